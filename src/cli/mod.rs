@@ -1,0 +1,132 @@
+//! Argument parsing and dispatch. Exit codes: 0 success, 1 run failure, 2 bad input (scene,
+//! arguments), 3 store damage, 130 interrupted (checkpoint written; rerun to resume).
+
+mod bench;
+mod pack;
+mod store_cmds;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+
+use dragnet::scene::{self, Scene, SceneError};
+use dragnet::stages::StageError;
+use dragnet::store::{Store, StoreError};
+
+/// Event-sourced DEM pipeline: an intruder dragged through a granular monolayer.
+#[derive(Parser, Debug)]
+#[command(name = "dragnet", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Options shared by every command that touches the store.
+#[derive(Args, Debug, Clone)]
+pub struct StoreArgs {
+    /// Store directory.
+    #[arg(
+        long,
+        env = "DRAGNET_STORE",
+        default_value = "dragnet-store",
+        global = true
+    )]
+    pub store: PathBuf,
+}
+
+/// Options of commands that read a scene.
+#[derive(Args, Debug, Clone)]
+pub struct SceneArgs {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    /// Override a scene value, e.g. `--set pack.phi=0.80` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+}
+
+impl SceneArgs {
+    /// Loads and validates the scene.
+    pub fn load(&self) -> Result<Scene, SceneError> {
+        scene::load(&self.scene, &self.overrides)
+    }
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Make (or fetch from the store) the scene's packing: insertion, compression, relaxation.
+    Pack(pack::PackArgs),
+    /// Print the journal.
+    Log(store_cmds::LogArgs),
+    /// Describe a stored object.
+    Show(store_cmds::ShowArgs),
+    /// Re-hash every object and check the journal chain.
+    Verify(store_cmds::VerifyArgs),
+    /// Export a stored state as a grain table (CSV or Parquet).
+    Export(store_cmds::ExportArgs),
+    /// Time the step on a scene's packing at several thread counts.
+    Bench(bench::BenchArgs),
+}
+
+/// Errors of the command line, sorted by exit code.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// Bad scene.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// Bad argument.
+    #[error("{0}")]
+    Usage(String),
+    /// Store error.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// Stage error.
+    #[error(transparent)]
+    Stage(#[from] StageError),
+    /// Anything else.
+    #[error("{0}")]
+    Other(String),
+}
+
+impl CliError {
+    fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Scene(_) | CliError::Usage(_) => 2,
+            CliError::Store(StoreError::Corrupt { .. } | StoreError::Journal { .. }) => 3,
+            CliError::Stage(StageError::Store(StoreError::Corrupt { .. })) => 3,
+            CliError::Stage(StageError::Interrupted { .. }) => 130,
+            _ => 1,
+        }
+    }
+}
+
+/// Opens (creating) the store named by `args`; call only after the input validated, so that
+/// bad input leaves nothing behind.
+pub fn create_store(args: &StoreArgs) -> Result<Store, CliError> {
+    Ok(Store::create(&args.store)?)
+}
+
+/// Entry point.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Pack(a) => pack::cmd_pack(a),
+        Command::Log(a) => store_cmds::cmd_log(a),
+        Command::Show(a) => store_cmds::cmd_show(a),
+        Command::Verify(a) => store_cmds::cmd_verify(a),
+        Command::Export(a) => store_cmds::cmd_export(a),
+        Command::Bench(a) => bench::cmd_bench(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+/// Prints a progress line to stderr (plain lines: the output is often a log file).
+pub fn progress_line(stage: &str, text: &str) {
+    eprintln!("[{stage}] {text}");
+}

@@ -1,0 +1,232 @@
+//! `dragnet log`, `show`, `verify`, `export`.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+use super::{CliError, StoreArgs};
+use dragnet::output::GrainTable;
+use dragnet::stages::pack::{self, Packing};
+use dragnet::store::{Event, Store};
+
+/// Arguments of `log`.
+#[derive(Args, Debug)]
+pub struct LogArgs {
+    #[command(flatten)]
+    store: StoreArgs,
+    /// Only events of stage keys starting with this prefix.
+    #[arg(long)]
+    key: Option<String>,
+    /// Only events of this stage (`pack`, …).
+    #[arg(long)]
+    stage: Option<String>,
+    /// Print the raw JSON lines.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Prints the journal.
+pub fn cmd_log(args: LogArgs) -> Result<(), CliError> {
+    let store = Store::open(&args.store.store)?;
+    let read = store.journal().read_checked();
+    for note in &read.notes {
+        eprintln!("note: {note}");
+    }
+    for err in &read.errors {
+        eprintln!("damage: {err}");
+    }
+    let mut stage_of = std::collections::BTreeMap::new();
+    for e in &read.entries {
+        if let Event::StageStarted { key, stage, .. } = &e.event {
+            stage_of.insert(key.clone(), stage.clone());
+        }
+    }
+    for e in &read.entries {
+        let key = e.event.key();
+        if args
+            .key
+            .as_ref()
+            .is_some_and(|k| !key.starts_with(k.as_str()))
+        {
+            continue;
+        }
+        let stage = stage_of.get(key).map(String::as_str).unwrap_or("?");
+        if args.stage.as_ref().is_some_and(|s| s != stage) {
+            continue;
+        }
+        if args.json {
+            println!("{}", serde_json::to_string(e).expect("serialises"));
+            continue;
+        }
+        let detail = match &e.event {
+            Event::StageStarted { resumed_from, .. } => match resumed_from {
+                Some(id) => format!("resumed from checkpoint {}", &id[..12]),
+                None => "fresh start".to_string(),
+            },
+            Event::Checkpoint {
+                label,
+                step,
+                t,
+                object,
+                ..
+            } => format!("{label} step {step} t = {t:.4} s {}", &object[..12]),
+            Event::StageFinished {
+                outputs, wall_s, ..
+            } => format!(
+                "outputs {} ({wall_s:.1} s)",
+                outputs
+                    .iter()
+                    .map(|(k, v)| format!("{k}={}", &v[..12]))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            ),
+            Event::StageFailed { error, .. } => error.clone(),
+        };
+        println!(
+            "{:.3} {:<8} {} {:<14} {detail}",
+            e.time,
+            stage,
+            &key[..12],
+            e.event.type_name()
+        );
+    }
+    Ok(())
+}
+
+/// Arguments of `show`.
+#[derive(Args, Debug)]
+pub struct ShowArgs {
+    /// Object id (or a unique prefix of ≥ 6 hex digits).
+    id: String,
+    #[command(flatten)]
+    store: StoreArgs,
+}
+
+/// Describes an object.
+pub fn cmd_show(args: ShowArgs) -> Result<(), CliError> {
+    let store = Store::open(&args.store.store)?;
+    let id = store.resolve(&args.id)?;
+    let (kind, bytes) = store.read_raw(&id)?;
+    println!(
+        "object {id}\n  kind {kind}\n  {} bytes (canonical encoding)",
+        bytes.len()
+    );
+    if kind == pack::PACKING_KIND {
+        let p: Packing = store.get(&kind, &id)?;
+        println!(
+            "  {} grains\n  report {}",
+            p.bodies.len(),
+            serde_json::to_string_pretty(&p.report).expect("serialises")
+        );
+    }
+    Ok(())
+}
+
+/// Arguments of `verify`.
+#[derive(Args, Debug)]
+pub struct VerifyArgs {
+    #[command(flatten)]
+    store: StoreArgs,
+}
+
+/// Verifies the store.
+pub fn cmd_verify(args: VerifyArgs) -> Result<(), CliError> {
+    let store = Store::open(&args.store.store)?;
+    let r = store.verify()?;
+    for note in &r.journal_notes {
+        println!("note: {note}");
+    }
+    for (id, why) in &r.corrupt {
+        println!("CORRUPT {id}: {why}");
+    }
+    for e in &r.journal_errors {
+        println!("JOURNAL {e}");
+    }
+    for id in &r.missing {
+        println!("MISSING {id} (named by the journal)");
+    }
+    println!(
+        "{} objects, {} corrupt; {} journal lines, {} damaged; {} orphans; {} missing",
+        r.objects,
+        r.corrupt.len(),
+        r.journal_lines,
+        r.journal_errors.len(),
+        r.orphans.len(),
+        r.missing.len()
+    );
+    if r.ok() {
+        Ok(())
+    } else {
+        let first = r
+            .corrupt
+            .first()
+            .map(|(id, why)| format!("object {id} is corrupt: {why}"))
+            .or_else(|| r.journal_errors.first().cloned())
+            .or_else(|| r.missing.first().map(|m| format!("object {m} is missing")))
+            .unwrap_or_default();
+        Err(CliError::Store(dragnet::store::StoreError::Corrupt {
+            id: "store".into(),
+            reason: first,
+        }))
+    }
+}
+
+/// Export formats.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum Format {
+    /// Comma-separated values with a header.
+    Csv,
+    /// Apache Parquet, zstd.
+    Parquet,
+}
+
+/// Arguments of `export`.
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// Object id of a packing or checkpoint (or a unique prefix).
+    id: String,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "csv")]
+    format: Format,
+    /// Output file (default `<id prefix>.<format>`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    store: StoreArgs,
+}
+
+/// Exports a grain table.
+pub fn cmd_export(args: ExportArgs) -> Result<(), CliError> {
+    let store = Store::open(&args.store.store)?;
+    let id = store.resolve(&args.id)?;
+    let (kind, _) = store.read_raw(&id)?;
+    let table = match kind.as_str() {
+        pack::PACKING_KIND => {
+            let p: Packing = store.get(&kind, &id)?;
+            GrainTable::new(&p.bodies, &p.state)
+        }
+        other => {
+            return Err(CliError::Usage(format!(
+                "object {id} is a `{other}`; export takes a `{}`",
+                pack::PACKING_KIND
+            )));
+        }
+    };
+    let ext = match args.format {
+        Format::Csv => "csv",
+        Format::Parquet => "parquet",
+    };
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from(format!("{}.{ext}", &id.hex()[..12])));
+    match args.format {
+        Format::Csv => table
+            .write_csv(&out)
+            .map_err(|e| CliError::Other(format!("{}: {e}", out.display())))?,
+        Format::Parquet => table
+            .write_parquet(&out, &id.hex())
+            .map_err(CliError::Other)?,
+    }
+    println!("{} rows → {}", table.len(), out.display());
+    Ok(())
+}

@@ -1,0 +1,206 @@
+//! Hertz–Mindlin contact with tangential history and restitution damping, exactly as LIGGGHTS
+//! `model hertz tangential history` (PHYSICS.md §3; Di Renzo & Di Maio 2005).
+//!
+//! Everything here is a pure function of the pair geometry, the kinematics and the tangential
+//! history. The engine calls [`hertz_mindlin`] for grain–grain, grain–intruder and grain–wall
+//! contacts; only the effective radius `R*`, the effective mass `m*` and the lever arm of the
+//! partner differ between them (§2.1, §2.2, §3.5).
+
+use serde::{Deserialize, Serialize};
+
+/// Elastic constants of one material (PHYSICS.md Table I).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Elastic {
+    /// Young's modulus E (Pa).
+    pub young: f64,
+    /// Poisson ratio ν.
+    pub poisson: f64,
+}
+
+/// `Y*` of a pair: 1/Y* = (1 − ν_i²)/E_i + (1 − ν_j²)/E_j (PHYSICS.md §3.1).
+pub fn effective_young(a: Elastic, b: Elastic) -> f64 {
+    1.0 / ((1.0 - a.poisson * a.poisson) / a.young + (1.0 - b.poisson * b.poisson) / b.young)
+}
+
+/// `G*` of a pair, the LIGGGHTS (Di Renzo) tangential modulus:
+/// 1/G* = 2(2 − ν_i)(1 + ν_i)/E_i + 2(2 − ν_j)(1 + ν_j)/E_j (PHYSICS.md §3.1).
+pub fn effective_shear(a: Elastic, b: Elastic) -> f64 {
+    let term = |m: Elastic| 2.0 * (2.0 - m.poisson) * (1.0 + m.poisson) / m.young;
+    1.0 / (term(a) + term(b))
+}
+
+/// β = ln e / √(ln² e + π²), negative for e < 1 and 0 for e = 1 (PHYSICS.md §3.1).
+pub fn damping_beta(restitution: f64) -> f64 {
+    let l = restitution.ln();
+    l / (l * l + std::f64::consts::PI * std::f64::consts::PI).sqrt()
+}
+
+/// The constants of one class of contact (grain–grain, grain–intruder or grain–wall), computed
+/// once when a scene is resolved so that the kernel does no material arithmetic.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PairLaw {
+    /// Effective Young's modulus Y* (Pa).
+    pub y_eff: f64,
+    /// Effective tangential modulus G* (Pa).
+    pub g_eff: f64,
+    /// Restitution coefficient e, kept for reports.
+    pub restitution: f64,
+    /// Coulomb cap μ of the tangential force.
+    pub friction: f64,
+    /// −2√(5/6) β ≥ 0: the prefactor of γ = −2√(5/6) β √(S m*) (PHYSICS.md §3.2).
+    pub damping_prefactor: f64,
+    /// Clamp attractive normal forces to zero (LIGGGHTS `limitForce`, default off, §3.4).
+    pub limit_force: bool,
+    /// −2√(5/6) β √(2Y*): γ_n = this × (R*δ)^¼ × √m*, so the kernel needs no extra root.
+    pub damping_n: f64,
+    /// −2√(5/6) β √(8G*): γ_t = this × (R*δ)^¼ × √m*.
+    pub damping_t: f64,
+}
+
+impl PairLaw {
+    /// Builds the law of a pair of materials with restitution `e` and friction `mu`.
+    pub fn new(a: Elastic, b: Elastic, restitution: f64, friction: f64, limit_force: bool) -> Self {
+        let y_eff = effective_young(a, b);
+        let g_eff = effective_shear(a, b);
+        let damping_prefactor = -2.0 * (5.0f64 / 6.0).sqrt() * damping_beta(restitution);
+        PairLaw {
+            y_eff,
+            g_eff,
+            restitution,
+            friction,
+            damping_prefactor,
+            limit_force,
+            damping_n: damping_prefactor * (2.0 * y_eff).sqrt(),
+            damping_t: damping_prefactor * (8.0 * g_eff).sqrt(),
+        }
+    }
+
+    /// Stiffnesses and damping coefficients at overlap `delta` for a pair with effective radius
+    /// `r_eff` and effective mass `m_eff` (PHYSICS.md §3.2). Used by tests, reports and the
+    /// time-step estimate; the kernel inlines the same arithmetic.
+    pub fn coefficients(&self, r_eff: f64, m_eff: f64, delta: f64) -> Coefficients {
+        let root = (r_eff * delta).sqrt();
+        let s_n = 2.0 * self.y_eff * root;
+        let s_t = 8.0 * self.g_eff * root;
+        Coefficients {
+            k_n: 4.0 / 3.0 * self.y_eff * root,
+            k_t: s_t,
+            s_n,
+            s_t,
+            gamma_n: self.damping_prefactor * (s_n * m_eff).sqrt(),
+            gamma_t: self.damping_prefactor * (s_t * m_eff).sqrt(),
+        }
+    }
+}
+
+/// Stiffness and damping of one contact at one overlap (PHYSICS.md §3.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coefficients {
+    /// Normal spring k_n = (4/3) Y* √(R* δ) (N/m), so that F_n,el = k_n δ.
+    pub k_n: f64,
+    /// Tangential spring k_t = S_t (N/m).
+    pub k_t: f64,
+    /// Normal contact stiffness S_n = 2 Y* √(R* δ) = dF_n/dδ (N/m).
+    pub s_n: f64,
+    /// Tangential contact stiffness S_t = 8 G* √(R* δ) (N/m).
+    pub s_t: f64,
+    /// Normal damping γ_n (N s/m).
+    pub gamma_n: f64,
+    /// Tangential damping γ_t (N s/m).
+    pub gamma_t: f64,
+}
+
+/// Geometry and kinematics of one contact, in the frame of body i.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactInput {
+    /// Unit normal from j to i.
+    pub n: [f64; 2],
+    /// Overlap δ > 0 (m).
+    pub delta: f64,
+    /// √R* (√m), precomputed per pair.
+    pub sqrt_r_eff: f64,
+    /// √m* (√kg), precomputed per pair.
+    pub sqrt_m_eff: f64,
+    /// Relative velocity of the centres v_i − v_j (m/s).
+    pub v_rel: [f64; 2],
+    /// c_i ω_i + c_j ω_j (m/s): the rolling part of the contact-point velocity (§3.3).
+    pub spin: f64,
+}
+
+/// Result of one contact evaluation: the force on body i (the partner gets the opposite) and
+/// the shared torque factor.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactOutput {
+    /// Force on i, F_n n + F_t (N).
+    pub force: [f64; 2],
+    /// Normal force F_n (N), negative for an attractive damping tail.
+    pub f_n: f64,
+    /// n × F_t (N); the torques are T_i = −c_i (n × F_t), T_j = −c_j (n × F_t) (§3.4 step 7).
+    pub n_cross_ft: f64,
+    /// Whether the Coulomb cap was active (sliding contact).
+    pub sliding: bool,
+}
+
+/// One Hertz–Mindlin evaluation (PHYSICS.md §3.2–3.4), updating the tangential history `xi` in
+/// place. `dt` is the time step used to integrate the history.
+#[inline(always)]
+pub fn hertz_mindlin(law: &PairLaw, c: &ContactInput, xi: &mut [f64; 2], dt: f64) -> ContactOutput {
+    let [nx, ny] = c.n;
+    // √(R* δ), shared by every stiffness; (R* δ)^¼ enters the damping through √S.
+    let root = c.sqrt_r_eff * c.delta.sqrt();
+    let quarter = root.sqrt();
+    let k_n = 4.0 / 3.0 * law.y_eff * root;
+    let k_t = 8.0 * law.g_eff * root;
+    // γ = −2√(5/6) β √(S m*), with √S = √(2Y* or 8G*) (R*δ)^¼.
+    let damp = quarter * c.sqrt_m_eff;
+    let gamma_n = law.damping_n * damp;
+    let gamma_t = law.damping_t * damp;
+
+    let [vx, vy] = c.v_rel;
+    let v_n = vx * nx + vy * ny;
+    let mut f_n = k_n * c.delta - gamma_n * v_n;
+    if law.limit_force && f_n < 0.0 {
+        f_n = 0.0;
+    }
+    // Tangential relative velocity at the contact point: v_t − (c_i ω_i + c_j ω_j) t, t = ẑ × n.
+    let (tx, ty) = (-ny, nx);
+    let vtr_x = vx - v_n * nx - c.spin * tx;
+    let vtr_y = vy - v_n * ny - c.spin * ty;
+
+    // 1. increment, 2. project onto the current tangent plane.
+    let mut sx = xi[0] + vtr_x * dt;
+    let mut sy = xi[1] + vtr_y * dt;
+    let sn = sx * nx + sy * ny;
+    sx -= sn * nx;
+    sy -= sn * ny;
+    // 3. elastic trial force, 4./5. Coulomb cap or damped stick.
+    let mut ftx = -k_t * sx;
+    let mut fty = -k_t * sy;
+    let cap = law.friction * f_n.abs();
+    let trial2 = ftx * ftx + fty * fty;
+    let sliding = trial2 > cap * cap;
+    if sliding {
+        let trial = trial2.sqrt();
+        if trial > 0.0 {
+            let scale = cap / trial;
+            ftx *= scale;
+            fty *= scale;
+        } else {
+            ftx = 0.0;
+            fty = 0.0;
+        }
+        sx = -ftx / k_t;
+        sy = -fty / k_t;
+    } else {
+        ftx -= gamma_t * vtr_x;
+        fty -= gamma_t * vtr_y;
+    }
+    xi[0] = sx;
+    xi[1] = sy;
+    ContactOutput {
+        force: [f_n * nx + ftx, f_n * ny + fty],
+        f_n,
+        n_cross_ft: nx * fty - ny * ftx,
+        sliding,
+    }
+}

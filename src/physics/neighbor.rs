@@ -1,0 +1,139 @@
+//! Cell list for the Verlet neighbour list (PHYSICS.md §2.3).
+//!
+//! [`CellList::pairs_within`] finds every pair (i < j) with |x_i − x_j| < r_i + r_j + skin,
+//! sorted by (i, j). The sort makes the list a canonical function of the positions, so contact
+//! forces are summed in the same order however and whenever the list was built: the list
+//! decides what is *checked*, never what is *computed*.
+
+/// Reusable buffers of the cell list, so that a rebuild does not allocate once warmed up.
+#[derive(Debug, Default, Clone)]
+pub struct CellList {
+    cell_start: Vec<u32>,
+    cell_items: Vec<u32>,
+    cell_of: Vec<u32>,
+    scratch: Vec<u32>,
+}
+
+/// The most cells a grid may have per grain: a scene with far-flung grains gets bigger cells
+/// instead of an enormous grid.
+const MAX_CELLS_PER_GRAIN: usize = 4;
+
+impl CellList {
+    /// Appends to `out` every pair (i, j), i < j, with centre distance below
+    /// r_i + r_j + skin, in increasing (i, j) order. `out` is cleared first.
+    pub fn pairs_within(
+        &mut self,
+        x: &[[f64; 2]],
+        radius: &[f64],
+        skin: f64,
+        out: &mut Vec<(u32, u32)>,
+    ) {
+        out.clear();
+        let n = x.len();
+        if n < 2 {
+            return;
+        }
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        let mut r_max: f64 = 0.0;
+        for (p, &r) in x.iter().zip(radius) {
+            for a in 0..2 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+            r_max = r_max.max(r);
+        }
+        let mut size = 2.0 * r_max + skin;
+        let dims = |size: f64| -> [usize; 2] {
+            [
+                ((hi[0] - lo[0]) / size).floor() as usize + 1,
+                ((hi[1] - lo[1]) / size).floor() as usize + 1,
+            ]
+        };
+        let mut d = dims(size);
+        while d[0].saturating_mul(d[1]) > MAX_CELLS_PER_GRAIN * n + 64 {
+            size *= 2.0;
+            d = dims(size);
+        }
+        let ncell = d[0] * d[1];
+        let cell_index = |p: &[f64; 2]| -> usize {
+            let cx = (((p[0] - lo[0]) / size) as usize).min(d[0] - 1);
+            let cy = (((p[1] - lo[1]) / size) as usize).min(d[1] - 1);
+            cy * d[0] + cx
+        };
+        // Counting sort of grains into cells (CSR); grains stay in id order within a cell.
+        self.cell_start.clear();
+        self.cell_start.resize(ncell + 1, 0);
+        self.cell_of.clear();
+        for p in x {
+            let c = cell_index(p);
+            self.cell_of.push(c as u32);
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..ncell {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.cell_items.clear();
+        self.cell_items.resize(n, 0);
+        self.scratch.clear();
+        self.scratch.extend_from_slice(&self.cell_start[..ncell]);
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            let slot = &mut self.scratch[c as usize];
+            self.cell_items[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        let mut candidates: Vec<u32> = std::mem::take(&mut self.scratch);
+        for i in 0..n {
+            let c = self.cell_of[i] as usize;
+            let (cx, cy) = ((c % d[0]) as isize, (c / d[0]) as isize);
+            candidates.clear();
+            for dy in -1..=1isize {
+                let yy = cy + dy;
+                if yy < 0 || yy >= d[1] as isize {
+                    continue;
+                }
+                for dx in -1..=1isize {
+                    let xx = cx + dx;
+                    if xx < 0 || xx >= d[0] as isize {
+                        continue;
+                    }
+                    let cc = yy as usize * d[0] + xx as usize;
+                    let (s, e) = (
+                        self.cell_start[cc] as usize,
+                        self.cell_start[cc + 1] as usize,
+                    );
+                    for &j in &self.cell_items[s..e] {
+                        if j as usize <= i {
+                            continue;
+                        }
+                        let ju = j as usize;
+                        let cut = radius[i] + radius[ju] + skin;
+                        let ddx = x[i][0] - x[ju][0];
+                        let ddy = x[i][1] - x[ju][1];
+                        if ddx * ddx + ddy * ddy < cut * cut {
+                            candidates.push(j);
+                        }
+                    }
+                }
+            }
+            candidates.sort_unstable();
+            out.extend(candidates.iter().map(|&j| (i as u32, j)));
+        }
+        self.scratch = candidates;
+    }
+}
+
+/// The same pairs by brute force, O(N²): the reference for tests.
+pub fn pairs_brute_force(x: &[[f64; 2]], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    for i in 0..x.len() {
+        for j in i + 1..x.len() {
+            let cut = radius[i] + radius[j] + skin;
+            let dx = x[i][0] - x[j][0];
+            let dy = x[i][1] - x[j][1];
+            if dx * dx + dy * dy < cut * cut {
+                out.push((i as u32, j as u32));
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,1050 @@
+//! The DEM engine: grains, optional walls and intruder, and the velocity-Verlet step
+//! (PHYSICS.md §5.1).
+//!
+//! One [`World::step`]:
+//! 1. first half-kick and drift of every grain; kinematic bodies move to t_{n+1};
+//! 2. Verlet-list rebuild if some grain, wall or the intruder moved more than the skin allows;
+//! 3. grain–grain contact forces, in parallel, one slot per listed pair;
+//! 4. per grain, in parallel: the sum of its pair forces in partner-id order;
+//! 5. grain–intruder then grain–wall contacts (few, sequential, in grain order);
+//! 6. per grain, in parallel: basal friction and viscous drag (post-force), second half-kick.
+//!
+//! Floating-point sums are always taken in an order fixed by grain ids, never by thread
+//! scheduling or by when the neighbour list was built, so a run is bitwise identical on any
+//! thread count and across a checkpoint/resume. The step does no I/O and, once the buffers
+//! have grown to the scene, no allocation.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::physics::basal::{BasalGrain, BasalVariant, basal_friction};
+use crate::physics::contact::{ContactInput, PairLaw, hertz_mindlin};
+use crate::physics::neighbor::CellList;
+
+/// Grains per parallel work item. Fixed, so that partitions never depend on the thread count.
+const GRAIN_CHUNK: usize = 512;
+/// Pairs per parallel work item.
+const PAIR_CHUNK: usize = 1024;
+/// Below this many grains the passes run on the calling thread (same arithmetic, no overhead).
+const PARALLEL_MIN_GRAINS: usize = 2048;
+
+/// Static properties of one grain.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GrainProps {
+    /// Radius (m).
+    pub radius: f64,
+    /// Mass ρ π r² h (kg).
+    pub mass: f64,
+    /// 1/m.
+    pub inv_mass: f64,
+    /// 1/I with I = ½ m r².
+    pub inv_inertia: f64,
+    /// Basal thresholds μ m g.
+    pub basal: BasalGrain,
+    /// Steady applied force (N).
+    pub applied: [f64; 2],
+}
+
+/// Kinematic state of one grain: exactly one 64-byte cache line, so a neighbour's position,
+/// velocity and spin arrive in one load.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C, align(64))]
+pub struct Kin {
+    /// Position (m).
+    pub x: [f64; 2],
+    /// Velocity (m/s).
+    pub v: [f64; 2],
+    /// Angular velocity about z (rad/s).
+    pub omega: f64,
+    /// Total force of the last step, contact + basal + applied (N).
+    pub f: [f64; 2],
+    /// Total torque of the last step (N m).
+    pub torque: f64,
+}
+
+/// One listed grain pair with its tangential history and the outputs of the last evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Pair {
+    i: u32,
+    j: u32,
+    touching: bool,
+    r_sum: f64,
+    r_i: f64,
+    r_j: f64,
+    sqrt_r_eff: f64,
+    sqrt_m_eff: f64,
+    xi: [f64; 2],
+    force: [f64; 2],
+    torque_i: f64,
+    torque_j: f64,
+}
+
+/// A grain listed near the intruder or a wall.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct BodyContact {
+    grain: u32,
+    /// Wall index 0..4 (left, right, bottom, top); unused for the intruder.
+    wall: u8,
+    touching: bool,
+    xi: [f64; 2],
+    /// Force on the grain at the last evaluation (N).
+    force: [f64; 2],
+}
+
+/// The tangential history of one touching grain pair, as checkpointed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PairHistory {
+    /// Lower grain id.
+    pub i: u32,
+    /// Higher grain id.
+    pub j: u32,
+    /// Tangential spring ξ (m).
+    pub xi: [f64; 2],
+}
+
+/// The tangential history of one touching grain–body contact, as checkpointed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BodyHistory {
+    /// Grain id.
+    pub grain: u32,
+    /// Wall index (0 left, 1 right, 2 bottom, 3 top); 0 for the intruder.
+    pub wall: u8,
+    /// Tangential spring ξ (m).
+    pub xi: [f64; 2],
+}
+
+/// The complete dynamic state, column by column: what a checkpoint holds. Together with the
+/// bodies and the laws it determines every later step bit for bit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DynState {
+    /// Steps taken since the motion origin.
+    pub step: u64,
+    /// x (m).
+    pub x: Vec<f64>,
+    /// y (m).
+    pub y: Vec<f64>,
+    /// v_x (m/s).
+    pub vx: Vec<f64>,
+    /// v_y (m/s).
+    pub vy: Vec<f64>,
+    /// ω (rad/s).
+    pub omega: Vec<f64>,
+    /// Last total force x (N), needed by the first half-kick of the next step.
+    pub fx: Vec<f64>,
+    /// Last total force y (N).
+    pub fy: Vec<f64>,
+    /// Last total torque (N m).
+    pub torque: Vec<f64>,
+    /// Basal `stuck` flags.
+    pub stuck: Vec<bool>,
+    /// Touching grain pairs, sorted by (i, j).
+    pub pairs: Vec<PairHistory>,
+    /// Grains touching the intruder, sorted.
+    pub intruder: Vec<BodyHistory>,
+    /// Grain–wall contacts, sorted by (grain, wall).
+    pub walls: Vec<BodyHistory>,
+}
+
+/// Prescribed motion of the intruder: x(n) = origin + velocity · n Δt (PHYSICS.md §1.4).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct IntruderMotion {
+    /// Position at step 0 (m).
+    pub origin: [f64; 2],
+    /// Constant velocity (m/s).
+    pub velocity: [f64; 2],
+}
+
+/// The kinematic intruder.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IntruderBody {
+    /// Radius R_I (m).
+    pub radius: f64,
+    /// Mass (kg), for the reduced effective mass.
+    pub mass: f64,
+    /// Use m* = m_g instead of the reduced mass.
+    pub infinite_mass: bool,
+    /// Motion.
+    pub motion: IntruderMotion,
+}
+
+/// Prescribed motion of the four walls: each half-width h(n) = max(target, start − speed · n Δt).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WallMotion {
+    /// Half-widths (x, y) at step 0 (m).
+    pub start: [f64; 2],
+    /// Final half-widths (m).
+    pub target: [f64; 2],
+    /// Inward speed while moving (m/s).
+    pub speed: f64,
+}
+
+impl WallMotion {
+    /// Walls at rest at half-widths `h`.
+    pub fn fixed(h: [f64; 2]) -> Self {
+        WallMotion {
+            start: h,
+            target: h,
+            speed: 0.0,
+        }
+    }
+
+    /// Half-widths and inward speeds at time t.
+    pub fn at(&self, t: f64) -> ([f64; 2], [f64; 2]) {
+        let mut h = [0.0; 2];
+        let mut s = [0.0; 2];
+        for a in 0..2 {
+            let free = self.start[a] - self.speed * t;
+            if free > self.target[a] {
+                h[a] = free;
+                s[a] = self.speed;
+            } else {
+                h[a] = self.target[a];
+            }
+        }
+        (h, s)
+    }
+
+    /// Whether the walls have reached their target at time t.
+    pub fn arrived(&self, t: f64) -> bool {
+        let (_, s) = self.at(t);
+        s == [0.0, 0.0]
+    }
+}
+
+/// Inward unit normals of the walls: left, right, bottom, top.
+pub const WALL_NORMALS: [[f64; 2]; 4] = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]];
+
+/// The laws in force. The stage may change them between steps (the packing compresses with
+/// reduced friction and no basal friction, then relaxes with both).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Laws {
+    /// Grain–grain.
+    pub grain_grain: PairLaw,
+    /// Grain–intruder.
+    pub grain_intruder: PairLaw,
+    /// Grain–wall.
+    pub grain_wall: PairLaw,
+    /// Basal friction, if it acts.
+    pub basal: Option<BasalLaw>,
+    /// Viscous drag rate c_v (1/s): F = −c_v m v; 0 for none.
+    pub viscous: f64,
+}
+
+/// Basal friction in force.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BasalLaw {
+    /// Variant.
+    pub variant: BasalVariant,
+    /// Threshold speed v' (m/s).
+    pub v_threshold: f64,
+    /// μ_s multiplier (scale); the per-grain forces hold μ m g at 100 %.
+    pub scale: f64,
+    /// Intruder basal friction magnitude μ_iw m_I g × scale (N), reported only.
+    pub intruder_force: f64,
+}
+
+/// What a grain sees at one contact, used by the analysis and reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactRecord {
+    /// Grain i.
+    pub i: u32,
+    /// Partner.
+    pub partner: Partner,
+    /// Overlap δ (m).
+    pub delta: f64,
+    /// Unit normal from the partner to i.
+    pub n: [f64; 2],
+    /// Force on i (N).
+    pub force: [f64; 2],
+}
+
+/// The other body of a contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Partner {
+    /// Another grain.
+    Grain(u32),
+    /// The intruder.
+    Intruder,
+    /// Wall 0..4.
+    Wall(u8),
+}
+
+/// The engine state and its scratch buffers.
+#[derive(Debug, Clone)]
+pub struct World {
+    /// Per-grain constants.
+    pub props: Vec<GrainProps>,
+    /// Per-grain kinematics.
+    pub kin: Vec<Kin>,
+    /// Basal stuck flags.
+    pub stuck: Vec<bool>,
+    /// The intruder, if the scene has one.
+    pub intruder: Option<IntruderBody>,
+    /// The walls, if the scene has them.
+    pub walls: Option<WallMotion>,
+    /// Laws in force.
+    pub laws: Laws,
+    /// Δt (s).
+    pub dt: f64,
+    /// Verlet skin (m).
+    pub skin: f64,
+    /// Steps since the motion origin.
+    pub step: u64,
+    /// Contact force on the intruder at the last step (N): −Σ F_ij over its contacts.
+    pub intruder_force: [f64; 2],
+
+    pairs: Vec<Pair>,
+    spare_pairs: Vec<Pair>,
+    incidence_start: Vec<u32>,
+    incidence: Vec<u32>,
+    intruder_contacts: Vec<BodyContact>,
+    wall_contacts: Vec<BodyContact>,
+    spare_bodies: Vec<BodyContact>,
+    cells: CellList,
+    pair_ids: Vec<(u32, u32)>,
+    fill: Vec<u32>,
+    positions: Vec<[f64; 2]>,
+    radii: Vec<f64>,
+    ref_x: Vec<[f64; 2]>,
+    ref_intruder: [f64; 2],
+    ref_walls: [f64; 2],
+    list_valid: bool,
+    /// Neighbour-list rebuilds so far (a performance counter, not state).
+    pub rebuilds: u64,
+}
+
+/// Bit marking an incidence entry in which the grain is the second member j of the pair.
+const SECOND: u32 = 1 << 31;
+
+impl World {
+    /// A world of grains with the given constants and kinematics.
+    pub fn new(props: Vec<GrainProps>, kin: Vec<Kin>, laws: Laws, dt: f64, skin: f64) -> Self {
+        let n = props.len();
+        assert_eq!(n, kin.len());
+        assert!(n < (SECOND as usize), "too many grains");
+        World {
+            props,
+            kin,
+            stuck: vec![false; n],
+            intruder: None,
+            walls: None,
+            laws,
+            dt,
+            skin,
+            step: 0,
+            intruder_force: [0.0; 2],
+            pairs: Vec::new(),
+            spare_pairs: Vec::new(),
+            incidence_start: Vec::new(),
+            incidence: Vec::new(),
+            intruder_contacts: Vec::new(),
+            wall_contacts: Vec::new(),
+            spare_bodies: Vec::new(),
+            cells: CellList::default(),
+            pair_ids: Vec::new(),
+            fill: Vec::new(),
+            positions: Vec::new(),
+            radii: Vec::new(),
+            ref_x: Vec::new(),
+            ref_intruder: [0.0; 2],
+            ref_walls: [0.0; 2],
+            list_valid: false,
+            rebuilds: 0,
+        }
+    }
+
+    /// Number of grains.
+    pub fn len(&self) -> usize {
+        self.kin.len()
+    }
+
+    /// Whether there are no grains.
+    pub fn is_empty(&self) -> bool {
+        self.kin.is_empty()
+    }
+
+    /// Simulated time since the motion origin, n Δt (s).
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.dt
+    }
+
+    /// Intruder position and velocity at the current step.
+    pub fn intruder_state(&self) -> Option<([f64; 2], [f64; 2])> {
+        self.intruder.map(|b| {
+            let t = self.time();
+            let m = b.motion;
+            (
+                [
+                    m.origin[0] + m.velocity[0] * t,
+                    m.origin[1] + m.velocity[1] * t,
+                ],
+                m.velocity,
+            )
+        })
+    }
+
+    /// Wall half-widths and inward speeds at the current step.
+    pub fn wall_state(&self) -> Option<([f64; 2], [f64; 2])> {
+        self.walls.map(|w| w.at(self.time()))
+    }
+
+    /// Marks the neighbour list stale, e.g. after the stage moved bodies by hand.
+    pub fn invalidate_neighbours(&mut self) {
+        self.list_valid = false;
+    }
+
+    /// Advances the world by one step.
+    pub fn step(&mut self) {
+        self.first_half(); // kick + drift, and n → n + 1
+        self.step += 1;
+        if !self.list_valid || self.needs_rebuild() {
+            self.rebuild();
+        }
+        self.pair_forces();
+        self.gather_pair_forces();
+        self.body_contacts();
+        self.second_half();
+    }
+
+    /// Forces of the current configuration without advancing: used after a restore or at the
+    /// start of a run so that `kin.f` holds the forces of step n.
+    pub fn compute_forces(&mut self) {
+        if !self.list_valid || self.needs_rebuild() {
+            self.rebuild();
+        }
+        self.pair_forces();
+        self.gather_pair_forces();
+        self.body_contacts();
+    }
+
+    fn first_half(&mut self) {
+        let dt = self.dt;
+        let half = 0.5 * dt;
+        let kick_drift = |(k, p): (&mut Kin, &GrainProps)| {
+            k.v[0] += half * k.f[0] * p.inv_mass;
+            k.v[1] += half * k.f[1] * p.inv_mass;
+            k.omega += half * k.torque * p.inv_inertia;
+            k.x[0] += dt * k.v[0];
+            k.x[1] += dt * k.v[1];
+        };
+        if self.kin.len() >= PARALLEL_MIN_GRAINS {
+            self.kin
+                .par_chunks_mut(GRAIN_CHUNK)
+                .zip(self.props.par_chunks(GRAIN_CHUNK))
+                .for_each(|(k, p)| k.iter_mut().zip(p).for_each(kick_drift));
+        } else {
+            self.kin.iter_mut().zip(&self.props).for_each(kick_drift);
+        }
+    }
+
+    fn max_displacement2(&self) -> f64 {
+        let d2 = |(k, r): (&Kin, &[f64; 2])| {
+            let dx = k.x[0] - r[0];
+            let dy = k.x[1] - r[1];
+            dx * dx + dy * dy
+        };
+        // max is exact and order-independent, so a parallel reduction is deterministic.
+        if self.kin.len() >= PARALLEL_MIN_GRAINS {
+            self.kin
+                .par_iter()
+                .zip(self.ref_x.par_iter())
+                .map(d2)
+                .reduce(|| 0.0, f64::max)
+        } else {
+            self.kin.iter().zip(&self.ref_x).map(d2).fold(0.0, f64::max)
+        }
+    }
+
+    fn needs_rebuild(&self) -> bool {
+        let d_grain = self.max_displacement2().sqrt();
+        if 2.0 * d_grain > self.skin || d_grain.is_nan() {
+            return true;
+        }
+        if let Some((p, _)) = self.intruder_state() {
+            let d = ((p[0] - self.ref_intruder[0]).powi(2) + (p[1] - self.ref_intruder[1]).powi(2))
+                .sqrt();
+            if d_grain + d > self.skin {
+                return true;
+            }
+        }
+        if let Some((h, _)) = self.wall_state() {
+            let d = (h[0] - self.ref_walls[0])
+                .abs()
+                .max((h[1] - self.ref_walls[1]).abs());
+            if d_grain + d > self.skin {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Rebuilds the Verlet lists, carrying the tangential history of listed pairs over.
+    fn rebuild(&mut self) {
+        self.rebuilds += 1;
+        let n = self.kin.len();
+        self.positions.clear();
+        self.positions.extend(self.kin.iter().map(|k| k.x));
+        self.radii.clear();
+        self.radii.extend(self.props.iter().map(|p| p.radius));
+        self.cells
+            .pairs_within(&self.positions, &self.radii, self.skin, &mut self.pair_ids);
+
+        // Merge the new pair ids with the old list (both sorted) to keep histories.
+        std::mem::swap(&mut self.pairs, &mut self.spare_pairs);
+        self.pairs.clear();
+        let mut old = 0;
+        for &(i, j) in &self.pair_ids {
+            while old < self.spare_pairs.len()
+                && (self.spare_pairs[old].i, self.spare_pairs[old].j) < (i, j)
+            {
+                old += 1;
+            }
+            let (xi, touching) = match self.spare_pairs.get(old) {
+                Some(p) if (p.i, p.j) == (i, j) => (p.xi, p.touching),
+                _ => ([0.0; 2], false),
+            };
+            let (pi, pj) = (&self.props[i as usize], &self.props[j as usize]);
+            let r_eff = pi.radius * pj.radius / (pi.radius + pj.radius);
+            let m_eff = pi.mass * pj.mass / (pi.mass + pj.mass);
+            self.pairs.push(Pair {
+                i,
+                j,
+                touching,
+                r_sum: pi.radius + pj.radius,
+                r_i: pi.radius,
+                r_j: pj.radius,
+                sqrt_r_eff: r_eff.sqrt(),
+                sqrt_m_eff: m_eff.sqrt(),
+                xi,
+                ..Pair::default()
+            });
+        }
+
+        // Per-grain incidence lists (CSR), in partner-id order (see module docs).
+        self.incidence_start.clear();
+        self.incidence_start.resize(n + 1, 0);
+        for p in &self.pairs {
+            self.incidence_start[p.i as usize + 1] += 1;
+            self.incidence_start[p.j as usize + 1] += 1;
+        }
+        for g in 0..n {
+            self.incidence_start[g + 1] += self.incidence_start[g];
+        }
+        self.incidence.clear();
+        self.incidence.resize(2 * self.pairs.len(), 0);
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.incidence_start[..n]);
+        for (k, p) in self.pairs.iter().enumerate() {
+            for (g, tag) in [(p.i, 0), (p.j, SECOND)] {
+                let slot = &mut self.fill[g as usize];
+                self.incidence[*slot as usize] = k as u32 | tag;
+                *slot += 1;
+            }
+        }
+
+        // Intruder and wall lists, sorted by grain (then wall).
+        if let Some((pos, _)) = self.intruder_state() {
+            let reach = self.intruder.map(|b| b.radius).unwrap_or(0.0) + self.skin;
+            std::mem::swap(&mut self.intruder_contacts, &mut self.spare_bodies);
+            self.intruder_contacts.clear();
+            let mut old = 0;
+            for (g, (k, p)) in self.kin.iter().zip(&self.props).enumerate() {
+                let dx = k.x[0] - pos[0];
+                let dy = k.x[1] - pos[1];
+                let cut = reach + p.radius;
+                if dx * dx + dy * dy < cut * cut {
+                    let g = g as u32;
+                    while old < self.spare_bodies.len() && self.spare_bodies[old].grain < g {
+                        old += 1;
+                    }
+                    let (xi, touching) = match self.spare_bodies.get(old) {
+                        Some(c) if c.grain == g => (c.xi, c.touching),
+                        _ => ([0.0; 2], false),
+                    };
+                    self.intruder_contacts.push(BodyContact {
+                        grain: g,
+                        wall: 0,
+                        touching,
+                        xi,
+                        force: [0.0; 2],
+                    });
+                }
+            }
+            self.ref_intruder = pos;
+        }
+        if let Some((h, _)) = self.wall_state() {
+            std::mem::swap(&mut self.wall_contacts, &mut self.spare_bodies);
+            self.wall_contacts.clear();
+            let mut old = 0;
+            for (g, (k, p)) in self.kin.iter().zip(&self.props).enumerate() {
+                for (w, gap) in wall_gaps(k.x, h).into_iter().enumerate() {
+                    if gap - p.radius < self.skin {
+                        let key = (g as u32, w as u8);
+                        while old < self.spare_bodies.len()
+                            && (self.spare_bodies[old].grain, self.spare_bodies[old].wall) < key
+                        {
+                            old += 1;
+                        }
+                        let (xi, touching) = match self.spare_bodies.get(old) {
+                            Some(c) if (c.grain, c.wall) == key => (c.xi, c.touching),
+                            _ => ([0.0; 2], false),
+                        };
+                        self.wall_contacts.push(BodyContact {
+                            grain: key.0,
+                            wall: key.1,
+                            touching,
+                            xi,
+                            force: [0.0; 2],
+                        });
+                    }
+                }
+            }
+            self.ref_walls = h;
+        }
+
+        self.ref_x.clear();
+        self.ref_x.extend(self.kin.iter().map(|k| k.x));
+        self.list_valid = true;
+    }
+
+    fn pair_forces(&mut self) {
+        let kin = &self.kin;
+        let law = self.laws.grain_grain;
+        let dt = self.dt;
+        let eval = |p: &mut Pair| {
+            let a = &kin[p.i as usize];
+            let b = &kin[p.j as usize];
+            let dx = a.x[0] - b.x[0];
+            let dy = a.x[1] - b.x[1];
+            let r2 = dx * dx + dy * dy;
+            if r2 >= p.r_sum * p.r_sum || r2 == 0.0 {
+                p.touching = false;
+                p.xi = [0.0; 2];
+                return;
+            }
+            let r = r2.sqrt();
+            let delta = p.r_sum - r;
+            let inv = 1.0 / r;
+            let n = [dx * inv, dy * inv];
+            let c_i = p.r_i - 0.5 * delta;
+            let c_j = p.r_j - 0.5 * delta;
+            let input = ContactInput {
+                n,
+                delta,
+                sqrt_r_eff: p.sqrt_r_eff,
+                sqrt_m_eff: p.sqrt_m_eff,
+                v_rel: [a.v[0] - b.v[0], a.v[1] - b.v[1]],
+                spin: c_i * a.omega + c_j * b.omega,
+            };
+            let out = hertz_mindlin(&law, &input, &mut p.xi, dt);
+            p.touching = true;
+            p.force = out.force;
+            p.torque_i = -c_i * out.n_cross_ft;
+            p.torque_j = -c_j * out.n_cross_ft;
+        };
+        if self.kin.len() >= PARALLEL_MIN_GRAINS {
+            self.pairs
+                .par_chunks_mut(PAIR_CHUNK)
+                .for_each(|c| c.iter_mut().for_each(eval));
+        } else {
+            self.pairs.iter_mut().for_each(eval);
+        }
+    }
+
+    fn gather_pair_forces(&mut self) {
+        let pairs = &self.pairs;
+        let start = &self.incidence_start;
+        let inc = &self.incidence;
+        let gather = |g: usize, k: &mut Kin, p: &GrainProps| {
+            let mut f = p.applied;
+            let mut t = 0.0;
+            for &e in &inc[start[g] as usize..start[g + 1] as usize] {
+                let pair = &pairs[(e & !SECOND) as usize];
+                if !pair.touching {
+                    continue;
+                }
+                if e & SECOND == 0 {
+                    f[0] += pair.force[0];
+                    f[1] += pair.force[1];
+                    t += pair.torque_i;
+                } else {
+                    f[0] -= pair.force[0];
+                    f[1] -= pair.force[1];
+                    t += pair.torque_j;
+                }
+            }
+            k.f = f;
+            k.torque = t;
+        };
+        if self.kin.len() >= PARALLEL_MIN_GRAINS {
+            self.kin
+                .par_chunks_mut(GRAIN_CHUNK)
+                .zip(self.props.par_chunks(GRAIN_CHUNK))
+                .enumerate()
+                .for_each(|(c, (ks, ps))| {
+                    for (o, (k, p)) in ks.iter_mut().zip(ps).enumerate() {
+                        gather(c * GRAIN_CHUNK + o, k, p);
+                    }
+                });
+        } else {
+            for (g, (k, p)) in self.kin.iter_mut().zip(&self.props).enumerate() {
+                gather(g, k, p);
+            }
+        }
+    }
+
+    /// Grain–intruder and grain–wall contacts, added after the pair forces in grain order.
+    fn body_contacts(&mut self) {
+        let dt = self.dt;
+        self.intruder_force = [0.0; 2];
+        if let (Some(body), Some((pos, vel))) = (self.intruder, self.intruder_state()) {
+            let law = self.laws.grain_intruder;
+            let mut total = [0.0; 2];
+            for c in self.intruder_contacts.iter_mut() {
+                let g = c.grain as usize;
+                let p = &self.props[g];
+                let k = &mut self.kin[g];
+                let dx = k.x[0] - pos[0];
+                let dy = k.x[1] - pos[1];
+                let r2 = dx * dx + dy * dy;
+                let r_sum = p.radius + body.radius;
+                if r2 >= r_sum * r_sum || r2 == 0.0 {
+                    c.touching = false;
+                    c.xi = [0.0; 2];
+                    continue;
+                }
+                let r = r2.sqrt();
+                let delta = r_sum - r;
+                let n = [dx / r, dy / r];
+                let c_i = p.radius - 0.5 * delta;
+                let m_eff = if body.infinite_mass {
+                    p.mass
+                } else {
+                    p.mass * body.mass / (p.mass + body.mass)
+                };
+                let input = ContactInput {
+                    n,
+                    delta,
+                    sqrt_r_eff: (p.radius * body.radius / r_sum).sqrt(),
+                    sqrt_m_eff: m_eff.sqrt(),
+                    v_rel: [k.v[0] - vel[0], k.v[1] - vel[1]],
+                    spin: c_i * k.omega,
+                };
+                let out = hertz_mindlin(&law, &input, &mut c.xi, dt);
+                c.touching = true;
+                c.force = out.force;
+                k.f[0] += out.force[0];
+                k.f[1] += out.force[1];
+                k.torque += -c_i * out.n_cross_ft;
+                total[0] -= out.force[0];
+                total[1] -= out.force[1];
+            }
+            self.intruder_force = total;
+        }
+        if let Some((h, s)) = self.wall_state() {
+            let law = self.laws.grain_wall;
+            for c in self.wall_contacts.iter_mut() {
+                let g = c.grain as usize;
+                let w = c.wall as usize;
+                let p = &self.props[g];
+                let k = &mut self.kin[g];
+                let gap = wall_gaps(k.x, h)[w];
+                let delta = p.radius - gap;
+                if delta <= 0.0 {
+                    c.touching = false;
+                    c.xi = [0.0; 2];
+                    continue;
+                }
+                let n = WALL_NORMALS[w];
+                // A wall moving inward moves along its normal at the inward speed.
+                let speed = s[w / 2];
+                let vw = [n[0] * speed, n[1] * speed];
+                let c_i = p.radius - 0.5 * delta;
+                let input = ContactInput {
+                    n,
+                    delta,
+                    sqrt_r_eff: p.radius.sqrt(),
+                    sqrt_m_eff: p.mass.sqrt(),
+                    v_rel: [k.v[0] - vw[0], k.v[1] - vw[1]],
+                    spin: c_i * k.omega,
+                };
+                let out = hertz_mindlin(&law, &input, &mut c.xi, dt);
+                c.touching = true;
+                c.force = out.force;
+                k.f[0] += out.force[0];
+                k.f[1] += out.force[1];
+                k.torque += -c_i * out.n_cross_ft;
+            }
+        }
+    }
+
+    fn second_half(&mut self) {
+        let half = 0.5 * self.dt;
+        let basal = self.laws.basal;
+        let viscous = self.laws.viscous;
+        let finish = |(k, (p, stuck)): (&mut Kin, (&GrainProps, &mut bool))| {
+            if viscous > 0.0 {
+                k.f[0] -= viscous * p.mass * k.v[0];
+                k.f[1] -= viscous * p.mass * k.v[1];
+            }
+            if let Some(b) = basal {
+                let grain = BasalGrain {
+                    static_force: p.basal.static_force * b.scale,
+                    dynamic_force: p.basal.dynamic_force * b.scale,
+                };
+                let out = basal_friction(b.variant, grain, b.v_threshold, k.v, k.f);
+                if out.zero_velocity {
+                    k.v = [0.0; 2];
+                }
+                k.f[0] += out.force[0];
+                k.f[1] += out.force[1];
+                *stuck = out.stuck;
+            }
+            k.v[0] += half * k.f[0] * p.inv_mass;
+            k.v[1] += half * k.f[1] * p.inv_mass;
+            k.omega += half * k.torque * p.inv_inertia;
+        };
+        if self.kin.len() >= PARALLEL_MIN_GRAINS {
+            self.kin
+                .par_chunks_mut(GRAIN_CHUNK)
+                .zip(
+                    self.props
+                        .par_chunks(GRAIN_CHUNK)
+                        .zip(self.stuck.par_chunks_mut(GRAIN_CHUNK)),
+                )
+                .for_each(|(ks, (ps, ss))| {
+                    ks.iter_mut()
+                        .zip(ps.iter().zip(ss.iter_mut()))
+                        .for_each(finish)
+                });
+        } else {
+            self.kin
+                .iter_mut()
+                .zip(self.props.iter().zip(self.stuck.iter_mut()))
+                .for_each(finish);
+        }
+    }
+
+    /// The complete dynamic state (a checkpoint's payload).
+    pub fn dyn_state(&self) -> DynState {
+        let col = |f: fn(&Kin) -> f64| self.kin.iter().map(f).collect::<Vec<f64>>();
+        DynState {
+            step: self.step,
+            x: col(|k| k.x[0]),
+            y: col(|k| k.x[1]),
+            vx: col(|k| k.v[0]),
+            vy: col(|k| k.v[1]),
+            omega: col(|k| k.omega),
+            fx: col(|k| k.f[0]),
+            fy: col(|k| k.f[1]),
+            torque: col(|k| k.torque),
+            stuck: self.stuck.clone(),
+            pairs: self
+                .pairs
+                .iter()
+                .filter(|p| p.touching)
+                .map(|p| PairHistory {
+                    i: p.i,
+                    j: p.j,
+                    xi: p.xi,
+                })
+                .collect(),
+            intruder: self
+                .intruder_contacts
+                .iter()
+                .filter(|c| c.touching)
+                .map(|c| BodyHistory {
+                    grain: c.grain,
+                    wall: 0,
+                    xi: c.xi,
+                })
+                .collect(),
+            walls: self
+                .wall_contacts
+                .iter()
+                .filter(|c| c.touching)
+                .map(|c| BodyHistory {
+                    grain: c.grain,
+                    wall: c.wall,
+                    xi: c.xi,
+                })
+                .collect(),
+        }
+    }
+
+    /// Restores a dynamic state captured by [`World::dyn_state`] on a world with the same
+    /// grains. The next [`World::step`] continues exactly as the original run did.
+    pub fn restore(&mut self, s: &DynState) {
+        let n = self.kin.len();
+        assert_eq!(s.x.len(), n, "checkpoint grain count");
+        self.step = s.step;
+        for (g, k) in self.kin.iter_mut().enumerate() {
+            *k = Kin {
+                x: [s.x[g], s.y[g]],
+                v: [s.vx[g], s.vy[g]],
+                omega: s.omega[g],
+                f: [s.fx[g], s.fy[g]],
+                torque: s.torque[g],
+            };
+        }
+        self.stuck.clone_from(&s.stuck);
+        // Rebuild the lists, then plant the saved histories into them.
+        self.pairs.clear();
+        self.intruder_contacts.clear();
+        self.wall_contacts.clear();
+        self.list_valid = false;
+        self.rebuild();
+        let mut k = 0;
+        for h in &s.pairs {
+            while k < self.pairs.len() && (self.pairs[k].i, self.pairs[k].j) < (h.i, h.j) {
+                k += 1;
+            }
+            let p = self
+                .pairs
+                .get_mut(k)
+                .filter(|p| (p.i, p.j) == (h.i, h.j))
+                .expect("a touching pair of the checkpoint is within the neighbour cutoff");
+            p.xi = h.xi;
+            p.touching = true;
+        }
+        plant(&mut self.intruder_contacts, &s.intruder);
+        plant(&mut self.wall_contacts, &s.walls);
+    }
+
+    /// Every touching contact with its force as evaluated in the last step, grain pairs first
+    /// (sorted), then the intruder's, then the walls'. Forces on i.
+    pub fn contacts(&self) -> Vec<ContactRecord> {
+        let mut out = Vec::new();
+        for p in self.pairs.iter().filter(|p| p.touching) {
+            let (a, b) = (&self.kin[p.i as usize], &self.kin[p.j as usize]);
+            let d = [a.x[0] - b.x[0], a.x[1] - b.x[1]];
+            let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            out.push(ContactRecord {
+                i: p.i,
+                partner: Partner::Grain(p.j),
+                delta: p.r_sum - r,
+                n: [d[0] / r, d[1] / r],
+                force: p.force,
+            });
+        }
+        if let (Some(body), Some((pos, _))) = (self.intruder, self.intruder_state()) {
+            for c in self.intruder_contacts.iter().filter(|c| c.touching) {
+                let k = &self.kin[c.grain as usize];
+                let d = [k.x[0] - pos[0], k.x[1] - pos[1]];
+                let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                out.push(ContactRecord {
+                    i: c.grain,
+                    partner: Partner::Intruder,
+                    delta: self.props[c.grain as usize].radius + body.radius - r,
+                    n: [d[0] / r, d[1] / r],
+                    force: c.force,
+                });
+            }
+        }
+        if let Some((h, _)) = self.wall_state() {
+            for c in self.wall_contacts.iter().filter(|c| c.touching) {
+                let k = &self.kin[c.grain as usize];
+                let gap = wall_gaps(k.x, h)[c.wall as usize];
+                out.push(ContactRecord {
+                    i: c.grain,
+                    partner: Partner::Wall(c.wall),
+                    delta: self.props[c.grain as usize].radius - gap,
+                    n: WALL_NORMALS[c.wall as usize],
+                    force: c.force,
+                });
+            }
+        }
+        out
+    }
+
+    /// Largest overlap among touching contacts of every kind (m), from the current positions.
+    pub fn max_overlap(&self) -> f64 {
+        let mut best: f64 = 0.0;
+        for p in self.pairs.iter().filter(|p| p.touching) {
+            let (a, b) = (&self.kin[p.i as usize], &self.kin[p.j as usize]);
+            let r = ((a.x[0] - b.x[0]).powi(2) + (a.x[1] - b.x[1]).powi(2)).sqrt();
+            best = best.max(p.r_sum - r);
+        }
+        if let (Some(body), Some((pos, _))) = (self.intruder, self.intruder_state()) {
+            for c in self.intruder_contacts.iter().filter(|c| c.touching) {
+                let k = &self.kin[c.grain as usize];
+                let r = ((k.x[0] - pos[0]).powi(2) + (k.x[1] - pos[1]).powi(2)).sqrt();
+                best = best.max(self.props[c.grain as usize].radius + body.radius - r);
+            }
+        }
+        if let Some((h, _)) = self.wall_state() {
+            for c in self.wall_contacts.iter().filter(|c| c.touching) {
+                let k = &self.kin[c.grain as usize];
+                let gap = wall_gaps(k.x, h)[c.wall as usize];
+                best = best.max(self.props[c.grain as usize].radius - gap);
+            }
+        }
+        best
+    }
+
+    /// Counts of touching contacts: (grain–grain, grain–intruder, grain–wall).
+    pub fn contact_counts(&self) -> (usize, usize, usize) {
+        (
+            self.pairs.iter().filter(|p| p.touching).count(),
+            self.intruder_contacts.iter().filter(|c| c.touching).count(),
+            self.wall_contacts.iter().filter(|c| c.touching).count(),
+        )
+    }
+
+    /// Translational and rotational kinetic energy (J), summed in fixed chunks in grain order.
+    pub fn kinetic_energy(&self) -> (f64, f64) {
+        let mut trans = 0.0;
+        let mut rot = 0.0;
+        for (ks, ps) in self
+            .kin
+            .chunks(GRAIN_CHUNK)
+            .zip(self.props.chunks(GRAIN_CHUNK))
+        {
+            let (mut a, mut b) = (0.0, 0.0);
+            for (k, p) in ks.iter().zip(ps) {
+                a += 0.5 * p.mass * (k.v[0] * k.v[0] + k.v[1] * k.v[1]);
+                b += 0.5 * k.omega * k.omega / p.inv_inertia;
+            }
+            trans += a;
+            rot += b;
+        }
+        (trans, rot)
+    }
+
+    /// Number of grains whose basal flag is `stuck`.
+    pub fn stuck_count(&self) -> usize {
+        self.stuck.iter().filter(|&&s| s).count()
+    }
+
+    /// Whether every position, velocity, spin and force is finite.
+    pub fn is_finite(&self) -> bool {
+        self.kin.iter().all(|k| {
+            k.x.iter()
+                .chain(&k.v)
+                .chain(&k.f)
+                .chain([&k.omega, &k.torque])
+                .all(|v| v.is_finite())
+        })
+    }
+}
+
+fn plant(list: &mut [BodyContact], saved: &[BodyHistory]) {
+    let mut k = 0;
+    for h in saved {
+        while k < list.len() && (list[k].grain, list[k].wall) < (h.grain, h.wall) {
+            k += 1;
+        }
+        let c = list
+            .get_mut(k)
+            .filter(|c| (c.grain, c.wall) == (h.grain, h.wall))
+            .expect("a touching body contact of the checkpoint is within the neighbour cutoff");
+        c.xi = h.xi;
+        c.touching = true;
+    }
+}
+
+/// Distances from a centre to the four walls (left, right, bottom, top) at half-widths h.
+#[inline]
+fn wall_gaps(x: [f64; 2], h: [f64; 2]) -> [f64; 4] {
+    [x[0] + h[0], h[0] - x[0], x[1] + h[1], h[1] - x[1]]
+}

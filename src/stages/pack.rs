@@ -1,0 +1,492 @@
+//! `pack`: the paper's preparation (§III; PHYSICS.md §6). Grain numbers from Eq. (5), random
+//! sequential insertion in a larger square, compression by the four walls to the cell, then
+//! relaxation with basal friction until every grain is at rest.
+//!
+//! The packing depends on the scene's geometry, materials, contact coefficients, the basal
+//! coefficients at 100 % and `[pack]`, but **not** on `basal.scale`, `basal.variant`,
+//! `traverse.*` or `integration.dt`: a sweep over those shares one packing per (φ, seed). The
+//! relaxation always uses the Coulomb-stick rule at 100 % (DECISIONS.md, D3).
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::{Begin, StageError, begin, canonical_params, interrupted};
+use crate::physics::basal::BasalVariant;
+use crate::physics::model::{self, Bodies, LawOptions, kind};
+use crate::physics::world::{DynState, IntruderMotion, Kin, WallMotion, World};
+use crate::rng::Rng;
+use crate::scene::{GrainSource, Scene};
+use crate::store::{ObjectId, Store};
+
+/// Object kind of a finished packing.
+pub const PACKING_KIND: &str = "packing";
+/// Object kind of a packing checkpoint.
+pub const CHECKPOINT_KIND: &str = "pack-checkpoint";
+
+/// Grain numbers of Eq. (5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GrainCounts {
+    /// N_s.
+    pub small: u32,
+    /// N_l.
+    pub large: u32,
+}
+
+/// N_s and N_l for the target φ (paper Eq. 5): equal areas of small and large grains,
+/// φ = (π/4)(N_s d_s² + N_l d_l²)/(Lx Ly − (π/4) d_int²). N_l is rounded first and N_s then
+/// chosen to hit φ best, which reproduces PHYSICS.md §6.1 for φ = 0.76 … 0.83.
+pub fn grain_counts(scene: &Scene) -> GrainCounts {
+    let Some(cell) = scene.cell else {
+        return GrainCounts { small: 0, large: 0 };
+    };
+    let quarter_pi = std::f64::consts::FRAC_PI_4;
+    let a_int = scene
+        .intruder
+        .map_or(0.0, |i| quarter_pi * i.diameter * i.diameter);
+    let free = cell.lx * cell.ly - a_int;
+    let target = scene.pack.phi * free;
+    let a_s = quarter_pi * scene.grains.small_diameter.powi(2);
+    let a_l = quarter_pi * scene.grains.large_diameter.powi(2);
+    let large = (0.5 * target / a_l).round().max(0.0);
+    let small = ((target - large * a_l) / a_s).round().max(0.0);
+    GrainCounts {
+        small: small as u32,
+        large: large as u32,
+    }
+}
+
+/// Packing fraction of Eq. (5) for the given bodies in `scene`'s cell.
+pub fn packing_fraction(scene: &Scene, bodies: &Bodies) -> f64 {
+    let Some(cell) = scene.cell else { return 0.0 };
+    let a_int = scene.intruder.map_or(0.0, |i| {
+        std::f64::consts::FRAC_PI_4 * i.diameter * i.diameter
+    });
+    let grains: f64 = bodies
+        .radius
+        .iter()
+        .map(|r| std::f64::consts::PI * r * r)
+        .sum();
+    grains / (cell.lx * cell.ly - a_int)
+}
+
+/// What `pack` reports about its result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PackReport {
+    /// Achieved φ (Eq. 5).
+    pub phi: f64,
+    /// N_s.
+    pub n_small: u32,
+    /// N_l.
+    pub n_large: u32,
+    /// Mean contacts per grain, 2 N_gg / N (grain–grain only).
+    pub z_grains: f64,
+    /// Mean contacts per grain counting intruder and wall contacts, (2 N_gg + N_gi + N_gw)/N.
+    pub z_all: f64,
+    /// Grain–grain contacts.
+    pub n_contacts: u64,
+    /// Largest overlap (m).
+    pub max_overlap: f64,
+    /// Translational kinetic energy (J).
+    pub kinetic_energy: f64,
+    /// Rotational kinetic energy (J).
+    pub rotational_energy: f64,
+    /// Fraction of grains with the basal `stuck` flag.
+    pub stuck_fraction: f64,
+    /// Whether every grain came to rest before `pack.relax_max_time`.
+    pub settled: bool,
+    /// Simulated compression time (s).
+    pub compress_time: f64,
+    /// Simulated relaxation time (s).
+    pub relax_time: f64,
+    /// Steps taken.
+    pub steps: u64,
+}
+
+/// A finished packing: bodies, the state at rest, where the walls and intruder are.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Packing {
+    /// Grains.
+    pub bodies: Bodies,
+    /// Wall half-widths (m), if the scene has walls.
+    pub walls: Option<[f64; 2]>,
+    /// Intruder position (m), if the scene has one.
+    pub intruder: Option<[f64; 2]>,
+    /// The state at rest.
+    pub state: DynState,
+    /// The report.
+    pub report: PackReport,
+}
+
+/// A packing in progress.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct PackCheckpoint {
+    bodies: Bodies,
+    walls: WallMotion,
+    state: DynState,
+    /// Step at which the walls arrived and relaxation began, once known.
+    relax_start: Option<u64>,
+}
+
+/// The parameters that determine a packing (the stage key hashes exactly these).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+struct PackParams<'a> {
+    seed: u64,
+    cell: &'a Option<crate::scene::Cell>,
+    grain_material: &'a crate::scene::Material,
+    intruder_material: &'a crate::scene::Material,
+    wall_material: &'a crate::scene::Material,
+    grains: &'a crate::scene::Grains,
+    intruder: &'a Option<crate::scene::Intruder>,
+    contact: &'a crate::scene::Contact,
+    basal_mu_dynamic: f64,
+    basal_mu_static: f64,
+    basal_v_threshold: f64,
+    gravity: f64,
+    pack: &'a crate::scene::Pack,
+}
+
+/// Canonical parameters of the pack stage of `scene`.
+pub fn params(scene: &Scene) -> serde_json::Value {
+    canonical_params(&PackParams {
+        seed: scene.seed,
+        cell: &scene.cell,
+        grain_material: &scene.grain_material,
+        intruder_material: &scene.intruder_material,
+        wall_material: &scene.wall_material,
+        grains: &scene.grains,
+        intruder: &scene.intruder,
+        contact: &scene.contact,
+        basal_mu_dynamic: scene.basal.mu_dynamic,
+        basal_mu_static: scene.basal.mu_static,
+        basal_v_threshold: scene.basal.v_threshold,
+        gravity: scene.basal.gravity,
+        pack: &scene.pack,
+    })
+}
+
+/// What [`run`] returns.
+#[derive(Debug, Clone)]
+pub struct PackOutcome {
+    /// Stage key.
+    pub key: String,
+    /// Packing artefact id.
+    pub artifact: ObjectId,
+    /// Whether it came from the cache.
+    pub cached: bool,
+    /// The packing.
+    pub packing: Packing,
+}
+
+/// Progress callback: (phase, simulated time in phase, kinetic energy, stuck fraction).
+pub type Progress<'a> = &'a mut dyn FnMut(&str, f64, f64, f64);
+
+/// Runs (or resumes, or returns cached) the pack stage of `scene`.
+pub fn run(
+    store: &Store,
+    scene: &Scene,
+    progress: Progress<'_>,
+) -> Result<PackOutcome, StageError> {
+    let fail = |message: String| StageError::Failed {
+        stage: "pack".into(),
+        message,
+    };
+    if scene.grains.source != GrainSource::Packed {
+        return Err(fail(
+            "the scene lists its grains explicitly; nothing to pack".into(),
+        ));
+    }
+    let params = params(scene);
+    let running = match begin(store, "pack", &params, &[])? {
+        Begin::Cached(outputs) => {
+            let id: ObjectId = outputs["artifact"].parse().map_err(fail)?;
+            let packing = store.get(PACKING_KIND, &id)?;
+            return Ok(PackOutcome {
+                key: super::stage_key("pack", &params, &[]),
+                artifact: id,
+                cached: true,
+                packing,
+            });
+        }
+        Begin::Run(r) => r,
+    };
+
+    let dt = scene.pack.dt;
+    let target = model::cell_half_widths(scene).expect("validated: packing needs walls");
+    let intruder_motion = scene.intruder.map(|i| IntruderMotion {
+        origin: i.start,
+        velocity: [0.0, 0.0],
+    });
+    let (bodies, walls, mut world, mut relax_start) = match running.resume {
+        Some(id) => {
+            let cp: PackCheckpoint = store.get(CHECKPOINT_KIND, &id)?;
+            let mut w = model::world(
+                scene,
+                &cp.bodies,
+                vec![Kin::default(); cp.bodies.len()],
+                dt,
+                compress_laws(scene),
+                intruder_motion,
+                Some(cp.walls),
+            );
+            w.restore(&cp.state);
+            (cp.bodies, cp.walls, w, cp.relax_start)
+        }
+        None => {
+            let (bodies, kin, start) = insert(scene).map_err(fail)?;
+            let walls = WallMotion {
+                start,
+                target,
+                speed: scene.pack.wall_speed,
+            };
+            let mut w = model::world(
+                scene,
+                &bodies,
+                kin,
+                dt,
+                compress_laws(scene),
+                intruder_motion,
+                Some(walls),
+            );
+            w.compute_forces();
+            (bodies, walls, w, None)
+        }
+    };
+    if relax_start.is_some() {
+        world.laws = relax_laws(scene);
+    }
+
+    let every = ((scene.pack.checkpoint_interval / dt).round() as u64).max(1);
+    let relax_steps = (scene.pack.relax_max_time / dt).ceil() as u64;
+    const CHECK: u64 = 100;
+    let mut settled = false;
+    let save = |world: &World, relax_start: Option<u64>| {
+        running.checkpoint(
+            "checkpoint",
+            CHECKPOINT_KIND,
+            world.step,
+            world.time(),
+            &PackCheckpoint {
+                bodies: bodies.clone(),
+                walls,
+                state: world.dyn_state(),
+                relax_start,
+            },
+        )
+    };
+    loop {
+        world.step();
+        let n = world.step;
+        if relax_start.is_none() && walls.arrived(world.time()) {
+            relax_start = Some(n);
+            world.laws = relax_laws(scene);
+        }
+        if n % CHECK == 0 {
+            if !world.is_finite() {
+                let msg = format!(
+                    "the packing became non-finite at step {n} (t = {:.4} s): pack.dt = {dt} s \
+                     is too large for these contacts; reduce it",
+                    world.time()
+                );
+                running.fail(&msg)?;
+                return Err(fail(msg));
+            }
+            if let Some(r0) = relax_start {
+                let all_stuck = world.stuck.iter().all(|&s| s);
+                if all_stuck && n > r0 {
+                    settled = true;
+                    break;
+                }
+                if n - r0 >= relax_steps {
+                    break;
+                }
+            }
+            if n % (CHECK * 50) == 0 {
+                let (ke, _) = world.kinetic_energy();
+                let phase = if relax_start.is_some() {
+                    "relax"
+                } else {
+                    "compress"
+                };
+                let t_phase = relax_start.map_or(world.time(), |r0| (n - r0) as f64 * dt);
+                progress(
+                    phase,
+                    t_phase,
+                    ke,
+                    world.stuck_count() as f64 / world.len() as f64,
+                );
+            }
+        }
+        if n % every == 0 {
+            save(&world, relax_start)?;
+        }
+        if interrupted() {
+            save(&world, relax_start)?;
+            running.fail("interrupted by a signal; checkpoint written")?;
+            return Err(StageError::Interrupted {
+                stage: "pack".into(),
+                key: running.key.clone(),
+                step: n,
+            });
+        }
+    }
+
+    let r0 = relax_start.expect("the loop ends only while relaxing");
+    let (n_gg, n_gi, n_gw) = world.contact_counts();
+    let (ke, kr) = world.kinetic_energy();
+    let counts = grain_counts(scene);
+    let n = world.len() as f64;
+    let report = PackReport {
+        phi: packing_fraction(scene, &bodies),
+        n_small: counts.small,
+        n_large: counts.large,
+        z_grains: 2.0 * n_gg as f64 / n,
+        z_all: (2 * n_gg + n_gi + n_gw) as f64 / n,
+        n_contacts: n_gg as u64,
+        max_overlap: world.max_overlap(),
+        kinetic_energy: ke,
+        rotational_energy: kr,
+        stuck_fraction: world.stuck_count() as f64 / n,
+        settled,
+        compress_time: r0 as f64 * dt,
+        relax_time: (world.step - r0) as f64 * dt,
+        steps: world.step,
+    };
+    let packing = Packing {
+        bodies,
+        walls: Some(target),
+        intruder: scene.intruder.map(|i| i.start),
+        state: world.dyn_state(),
+        report,
+    };
+    let artifact = store.put(PACKING_KIND, &packing)?;
+    let key = running.key.clone();
+    running.finish(BTreeMap::from([("artifact".to_string(), artifact.hex())]))?;
+    Ok(PackOutcome {
+        key,
+        artifact,
+        cached: false,
+        packing,
+    })
+}
+
+fn compress_laws(scene: &Scene) -> LawOptions {
+    LawOptions {
+        friction_factor: scene.pack.compress_friction,
+        basal: None,
+        viscous: scene.pack.viscous_damping,
+    }
+}
+
+fn relax_laws(scene: &Scene) -> crate::physics::world::Laws {
+    model::laws(
+        scene,
+        LawOptions {
+            friction_factor: 1.0,
+            basal: Some((BasalVariant::CoulombStick, 1.0)),
+            viscous: 0.0,
+        },
+    )
+}
+
+/// Random sequential insertion (PHYSICS.md §6.2 steps 2–3): large grains first, then small,
+/// uniform in a square of side L0 = √(A_grains/φ0 + A_I) scaled to the cell's aspect, kept one
+/// radius from the edges, rejecting overlaps with placed grains and the intruder. Returns the
+/// bodies, their kinematics and the initial wall half-widths.
+fn insert(scene: &Scene) -> Result<(Bodies, Vec<Kin>, [f64; 2]), String> {
+    let cell = scene.cell.expect("validated");
+    let counts = grain_counts(scene);
+    let rs = 0.5 * scene.grains.small_diameter;
+    let rl = 0.5 * scene.grains.large_diameter;
+    let pi = std::f64::consts::PI;
+    let a_grains = counts.small as f64 * pi * rs * rs + counts.large as f64 * pi * rl * rl;
+    let a_int = scene.intruder.map_or(0.0, |i| {
+        std::f64::consts::FRAC_PI_4 * i.diameter * i.diameter
+    });
+    let stretch = ((a_grains / scene.pack.phi_initial + a_int) / (cell.lx * cell.ly))
+        .sqrt()
+        .max(1.0);
+    let half = [0.5 * cell.lx * stretch, 0.5 * cell.ly * stretch];
+    let mut rng = Rng::new(scene.seed);
+    let n = (counts.small + counts.large) as usize;
+    let mut radius = Vec::with_capacity(n);
+    let mut kinds = Vec::with_capacity(n);
+    let mut pos: Vec<[f64; 2]> = Vec::with_capacity(n);
+    // Acceleration grid for the overlap test: cells of one large diameter.
+    let cs = 2.0 * rl;
+    let dims = [
+        (2.0 * half[0] / cs).ceil() as usize + 1,
+        (2.0 * half[1] / cs).ceil() as usize + 1,
+    ];
+    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); dims[0] * dims[1]];
+    let cell_of = |p: [f64; 2]| -> (usize, usize) {
+        (
+            (((p[0] + half[0]) / cs) as usize).min(dims[0] - 1),
+            (((p[1] + half[1]) / cs) as usize).min(dims[1] - 1),
+        )
+    };
+    const MAX_TRIES: u32 = 100_000;
+    let plan = std::iter::repeat_n((rl, kind::LARGE), counts.large as usize).chain(
+        std::iter::repeat_n((rs, kind::SMALL), counts.small as usize),
+    );
+    for (r, k) in plan {
+        let mut placed = false;
+        for _ in 0..MAX_TRIES {
+            let p = [
+                rng.range(-half[0] + r, half[0] - r),
+                rng.range(-half[1] + r, half[1] - r),
+            ];
+            if let Some(intr) = scene.intruder {
+                let d = 0.5 * intr.diameter + r;
+                if (p[0] - intr.start[0]).powi(2) + (p[1] - intr.start[1]).powi(2) < d * d {
+                    continue;
+                }
+            }
+            let (cx, cy) = cell_of(p);
+            let mut clash = false;
+            'outer: for yy in cy.saturating_sub(1)..=(cy + 1).min(dims[1] - 1) {
+                for xx in cx.saturating_sub(1)..=(cx + 1).min(dims[0] - 1) {
+                    for &j in &grid[yy * dims[0] + xx] {
+                        let q = pos[j as usize];
+                        let d = r + radius[j as usize];
+                        if (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) < d * d {
+                            clash = true;
+                            break 'outer;
+                        }
+                    }
+                }
+            }
+            if clash {
+                continue;
+            }
+            grid[cy * dims[0] + cx].push(pos.len() as u32);
+            pos.push(p);
+            radius.push(r);
+            kinds.push(k);
+            placed = true;
+            break;
+        }
+        if !placed {
+            return Err(format!(
+                "random insertion failed after {MAX_TRIES} tries for grain {} of {n}: lower \
+                 pack.phi_initial (now {})",
+                pos.len() + 1,
+                scene.pack.phi_initial
+            ));
+        }
+    }
+    let bodies = Bodies {
+        thickness: vec![scene.grains.thickness; n],
+        radius,
+        kind: kinds,
+        applied: Vec::new(),
+    };
+    let kin = pos
+        .into_iter()
+        .map(|x| Kin {
+            x,
+            ..Kin::default()
+        })
+        .collect();
+    Ok((bodies, kin, half))
+}

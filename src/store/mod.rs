@@ -1,0 +1,444 @@
+//! The content-addressed, event-sourced store (DESIGN.md, "The store").
+//!
+//! ```text
+//! STORE/
+//!   objects/ab/cdef…   immutable objects: header (magic, format, kind) + zstd frame
+//!   journal.jsonl      append-only events, each line carrying the sha256 of the previous one
+//!   journal.lock       lock file guarding appends
+//!   locks/KEY.lock     held by the process that runs stage KEY
+//!   tmp/               half-written objects, renamed into objects/ when durable
+//! ```
+//!
+//! An object's id is the sha256 of its *uncompressed canonical encoding*: a line naming the
+//! kind and the format version, then the bincode-format bytes of the value ([`codec`]). A zstd
+//! version or level never changes an id. Every read decompresses, re-hashes and refuses a
+//! mismatch with an error naming the object.
+
+pub mod codec;
+pub mod journal;
+
+use std::fmt;
+use std::fs::{self, File};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use sha2::{Digest, Sha256};
+
+pub use journal::{Event, Journal, JournalEntry};
+
+/// Version of the object and journal formats, part of every object's hashed bytes and of
+/// every stage key. Bump it on purpose when an encoding changes.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// zstd level: levels above 3 buy ≤ 2 % for 30–60× the time (ECOSYSTEM.md §1b).
+const ZSTD_LEVEL: i32 = 3;
+
+const MAGIC: &[u8; 4] = b"DRGN";
+
+/// A sha256 content address.
+#[derive(
+    Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+pub struct ObjectId(pub [u8; 32]);
+
+impl ObjectId {
+    /// The sha256 of `bytes`.
+    pub fn of(bytes: &[u8]) -> Self {
+        ObjectId(Sha256::digest(bytes).into())
+    }
+
+    /// Lower-case hex.
+    pub fn hex(&self) -> String {
+        hex(&self.0)
+    }
+}
+
+/// Lower-case hex of bytes.
+pub fn hex(bytes: &[u8]) -> String {
+    const DIGITS: &[u8; 16] = b"0123456789abcdef";
+    let mut s = String::with_capacity(2 * bytes.len());
+    for b in bytes {
+        s.push(DIGITS[(b >> 4) as usize] as char);
+        s.push(DIGITS[(b & 15) as usize] as char);
+    }
+    s
+}
+
+impl fmt::Display for ObjectId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.hex())
+    }
+}
+
+impl fmt::Debug for ObjectId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "ObjectId({})", &self.hex()[..12])
+    }
+}
+
+impl FromStr for ObjectId {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        if s.len() != 64 || !s.bytes().all(|b| b.is_ascii_hexdigit()) {
+            return Err(format!("`{s}` is not a 64-digit hex sha256"));
+        }
+        let mut out = [0u8; 32];
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = u8::from_str_radix(&s[2 * k..2 * k + 2], 16).map_err(|e| e.to_string())?;
+        }
+        Ok(ObjectId(out))
+    }
+}
+
+/// What can go wrong in the store. Every variant names the object, file or key.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// A file-system operation failed.
+    #[error("store: {action} {path}: {source}")]
+    Io {
+        /// What was being done.
+        action: &'static str,
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// An object failed its integrity check.
+    #[error("store object {id} is corrupt: {reason}")]
+    Corrupt {
+        /// Object id (hex).
+        id: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// No such object.
+    #[error("store object {id} not found in {root}")]
+    NotFound {
+        /// Object id or prefix.
+        id: String,
+        /// Store root.
+        root: PathBuf,
+    },
+    /// An object of another kind than expected.
+    #[error("store object {id} is a `{found}`, not a `{expected}`")]
+    WrongKind {
+        /// Object id.
+        id: String,
+        /// Kind wanted.
+        expected: String,
+        /// Kind found.
+        found: String,
+    },
+    /// The journal is damaged before its last line.
+    #[error("store journal {path} line {line}: {reason}")]
+    Journal {
+        /// Journal file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The store directory does not exist.
+    #[error("no store at {0} (run a stage first, or pass --store DIR / DRAGNET_STORE)")]
+    Missing(PathBuf),
+    /// An ambiguous id prefix.
+    #[error("id prefix `{0}` matches several objects; give more digits")]
+    Ambiguous(String),
+}
+
+/// Result alias for the store.
+pub type Result<T> = std::result::Result<T, StoreError>;
+
+pub(crate) fn io_err(
+    action: &'static str,
+    path: &Path,
+) -> impl FnOnce(std::io::Error) -> StoreError {
+    let path = path.to_path_buf();
+    move |source| StoreError::Io {
+        action,
+        path,
+        source,
+    }
+}
+
+/// A store rooted at a directory.
+#[derive(Debug, Clone)]
+pub struct Store {
+    root: PathBuf,
+}
+
+/// What [`Store::verify`] found.
+#[derive(Debug, Default)]
+pub struct VerifyReport {
+    /// Objects checked.
+    pub objects: usize,
+    /// Objects that failed, with the reason.
+    pub corrupt: Vec<(String, String)>,
+    /// Journal lines read.
+    pub journal_lines: usize,
+    /// Journal problems (a torn last line is reported here but is not an error).
+    pub journal_notes: Vec<String>,
+    /// Journal damage before the last line.
+    pub journal_errors: Vec<String>,
+    /// Objects not named by any journal event.
+    pub orphans: Vec<String>,
+    /// Objects named by the journal but missing.
+    pub missing: Vec<String>,
+}
+
+impl VerifyReport {
+    /// Whether the store is sound.
+    pub fn ok(&self) -> bool {
+        self.corrupt.is_empty() && self.journal_errors.is_empty() && self.missing.is_empty()
+    }
+}
+
+impl Store {
+    /// Opens a store, creating its directories if needed.
+    pub fn create(root: &Path) -> Result<Store> {
+        for sub in ["objects", "tmp", "locks"] {
+            let p = root.join(sub);
+            fs::create_dir_all(&p).map_err(io_err("create directory", &p))?;
+        }
+        Ok(Store {
+            root: root.to_path_buf(),
+        })
+    }
+
+    /// Opens an existing store (for reading commands); an error if there is none.
+    pub fn open(root: &Path) -> Result<Store> {
+        if !root.join("objects").is_dir() {
+            return Err(StoreError::Missing(root.to_path_buf()));
+        }
+        Store::create(root)
+    }
+
+    /// The root directory.
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// The journal.
+    pub fn journal(&self) -> Journal {
+        Journal::new(&self.root)
+    }
+
+    fn object_path(&self, id: &ObjectId) -> PathBuf {
+        let h = id.hex();
+        self.root.join("objects").join(&h[..2]).join(&h[2..])
+    }
+
+    /// The canonical (hashed) bytes of a value of `kind`.
+    pub fn canonical_bytes<T: Serialize + ?Sized>(kind: &str, value: &T) -> Vec<u8> {
+        let mut bytes = format!("dragnet/{kind}/v{FORMAT_VERSION}\n").into_bytes();
+        bytes.extend_from_slice(&codec::encode(value));
+        bytes
+    }
+
+    /// Stores a value; returns its id. Writing an object that exists intact is a no-op; one
+    /// that exists damaged is replaced.
+    pub fn put<T: Serialize + ?Sized>(&self, kind: &str, value: &T) -> Result<ObjectId> {
+        let bytes = Self::canonical_bytes(kind, value);
+        self.put_canonical(kind, &bytes)
+    }
+
+    fn put_canonical(&self, kind: &str, bytes: &[u8]) -> Result<ObjectId> {
+        let id = ObjectId::of(bytes);
+        let path = self.object_path(&id);
+        if path.exists() && self.read_raw(&id).is_ok() {
+            return Ok(id);
+        }
+        let compressed = zstd::bulk::compress(bytes, ZSTD_LEVEL)
+            .map_err(io_err("compress object for", &path))?;
+        let mut file_bytes = Vec::with_capacity(compressed.len() + 16 + kind.len());
+        file_bytes.extend_from_slice(MAGIC);
+        file_bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        file_bytes.extend_from_slice(&(kind.len() as u16).to_le_bytes());
+        file_bytes.extend_from_slice(kind.as_bytes());
+        file_bytes.extend_from_slice(&compressed);
+        self.write_atomic(&path, &file_bytes)?;
+        Ok(id)
+    }
+
+    /// Writes `bytes` to `path` through a temporary file in `tmp/`, fsync and rename.
+    pub fn write_atomic(&self, path: &Path, bytes: &[u8]) -> Result<()> {
+        let dir = path.parent().expect("object paths have a parent");
+        fs::create_dir_all(dir).map_err(io_err("create directory", dir))?;
+        let tmp = self.root.join("tmp").join(format!(
+            "{}.{}.{}",
+            path.file_name().and_then(|s| s.to_str()).unwrap_or("obj"),
+            std::process::id(),
+            unique_suffix()
+        ));
+        {
+            let mut f = File::create(&tmp).map_err(io_err("create", &tmp))?;
+            f.write_all(bytes).map_err(io_err("write", &tmp))?;
+            f.sync_all().map_err(io_err("fsync", &tmp))?;
+        }
+        fs::rename(&tmp, path).map_err(io_err("rename into place", path))?;
+        if let Ok(d) = File::open(dir) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    }
+
+    /// Reads an object's kind and value bytes (without the canonical prefix), verifying the
+    /// hash.
+    pub fn read_raw(&self, id: &ObjectId) -> Result<(String, Vec<u8>)> {
+        let path = self.object_path(id);
+        let data = match fs::read(&path) {
+            Ok(d) => d,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(StoreError::NotFound {
+                    id: id.hex(),
+                    root: self.root.clone(),
+                });
+            }
+            Err(e) => return Err(io_err("read", &path)(e)),
+        };
+        let corrupt = |reason: String| StoreError::Corrupt {
+            id: id.hex(),
+            reason,
+        };
+        if data.len() < 10 || &data[..4] != MAGIC {
+            return Err(corrupt("bad header magic".into()));
+        }
+        let version = u32::from_le_bytes(data[4..8].try_into().expect("4 bytes"));
+        if version != FORMAT_VERSION {
+            return Err(corrupt(format!(
+                "format version {version}, this build reads {FORMAT_VERSION}"
+            )));
+        }
+        let klen = u16::from_le_bytes(data[8..10].try_into().expect("2 bytes")) as usize;
+        if data.len() < 10 + klen {
+            return Err(corrupt("truncated header".into()));
+        }
+        let kind = std::str::from_utf8(&data[10..10 + klen])
+            .map_err(|_| corrupt("kind is not UTF-8".into()))?
+            .to_string();
+        let bytes = zstd::decode_all(&data[10 + klen..])
+            .map_err(|e| corrupt(format!("zstd frame does not decode: {e}")))?;
+        if ObjectId::of(&bytes) != *id {
+            return Err(corrupt(format!(
+                "content hashes to {}, not to its id",
+                ObjectId::of(&bytes)
+            )));
+        }
+        let prefix = format!("dragnet/{kind}/v{FORMAT_VERSION}\n");
+        if !bytes.starts_with(prefix.as_bytes()) {
+            return Err(corrupt(format!(
+                "payload does not start with `{}`",
+                prefix.trim()
+            )));
+        }
+        Ok((kind, bytes[prefix.len()..].to_vec()))
+    }
+
+    /// Reads and decodes an object of `kind`.
+    pub fn get<T: DeserializeOwned>(&self, kind: &str, id: &ObjectId) -> Result<T> {
+        let (found, bytes) = self.read_raw(id)?;
+        if found != kind {
+            return Err(StoreError::WrongKind {
+                id: id.hex(),
+                expected: kind.into(),
+                found,
+            });
+        }
+        codec::decode(&bytes).map_err(|reason| StoreError::Corrupt {
+            id: id.hex(),
+            reason: format!("does not decode as `{kind}`: {reason}"),
+        })
+    }
+
+    /// Whether an object file exists (not verified).
+    pub fn contains(&self, id: &ObjectId) -> bool {
+        self.object_path(id).exists()
+    }
+
+    /// Every object id on disk, sorted.
+    pub fn list_objects(&self) -> Result<Vec<ObjectId>> {
+        let dir = self.root.join("objects");
+        let mut ids = Vec::new();
+        for shard in fs::read_dir(&dir).map_err(io_err("list", &dir))? {
+            let shard = shard.map_err(io_err("list", &dir))?;
+            let prefix = shard.file_name().to_string_lossy().to_string();
+            if !shard.path().is_dir() {
+                continue;
+            }
+            for f in fs::read_dir(shard.path()).map_err(io_err("list", &shard.path()))? {
+                let f = f.map_err(io_err("list", &shard.path()))?;
+                let name = format!("{prefix}{}", f.file_name().to_string_lossy());
+                if let Ok(id) = name.parse() {
+                    ids.push(id);
+                }
+            }
+        }
+        ids.sort();
+        Ok(ids)
+    }
+
+    /// Resolves a full id or a unique prefix of at least 6 hex digits.
+    pub fn resolve(&self, text: &str) -> Result<ObjectId> {
+        if let Ok(id) = text.parse::<ObjectId>() {
+            return Ok(id);
+        }
+        let t = text.to_ascii_lowercase();
+        let not_found = || StoreError::NotFound {
+            id: text.to_string(),
+            root: self.root.clone(),
+        };
+        if t.len() < 6 || !t.bytes().all(|b| b.is_ascii_hexdigit()) {
+            return Err(not_found());
+        }
+        let matches: Vec<ObjectId> = self
+            .list_objects()?
+            .into_iter()
+            .filter(|id| id.hex().starts_with(&t))
+            .collect();
+        match matches.len() {
+            0 => Err(not_found()),
+            1 => Ok(matches[0]),
+            _ => Err(StoreError::Ambiguous(text.to_string())),
+        }
+    }
+
+    /// Re-hashes every object, checks the journal's hash chain and reports orphans.
+    pub fn verify(&self) -> Result<VerifyReport> {
+        let mut report = VerifyReport::default();
+        let ids = self.list_objects()?;
+        report.objects = ids.len();
+        for id in &ids {
+            if let Err(e) = self.read_raw(id) {
+                report.corrupt.push((id.hex(), e.to_string()));
+            }
+        }
+        let read = self.journal().read_checked();
+        report.journal_lines = read.entries.len();
+        report.journal_notes = read.notes;
+        report.journal_errors = read.errors;
+        let mut named = std::collections::BTreeSet::new();
+        for e in &read.entries {
+            for id in e.event.objects() {
+                named.insert(id);
+            }
+        }
+        let on_disk: std::collections::BTreeSet<ObjectId> = ids.iter().copied().collect();
+        report.orphans = on_disk.difference(&named).map(|i| i.hex()).collect();
+        report.missing = named.difference(&on_disk).map(|i| i.hex()).collect();
+        Ok(report)
+    }
+}
+
+fn unique_suffix() -> u64 {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0);
+    t ^ NEXT.fetch_add(1, Ordering::Relaxed).rotate_left(48)
+}
