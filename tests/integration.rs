@@ -1,1 +1,9 @@
+//! The single integration-test binary (one link step on two cores): each module tests one part.
 
+mod util;
+
+mod determinism;
+mod neighbor; // cell list vs brute force (property test)
+mod physics; // contact law check values, restitution, energy, basal law
+mod scenes; // scene defaults, overrides, Eq. 5, bad-scene table
+mod store; // encoding layout, integrity, verify, torn journal // thread count, skin, kill and resume

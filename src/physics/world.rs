@@ -21,12 +21,41 @@ use crate::physics::basal::{BasalGrain, BasalVariant, basal_friction};
 use crate::physics::contact::{ContactInput, PairLaw, hertz_mindlin};
 use crate::physics::neighbor::CellList;
 
-/// Grains per parallel work item. Fixed, so that partitions never depend on the thread count.
-const GRAIN_CHUNK: usize = 512;
-/// Pairs per parallel work item.
-const PAIR_CHUNK: usize = 1024;
-/// Below this many grains the passes run on the calling thread (same arithmetic, no overhead).
-const PARALLEL_MIN_GRAINS: usize = 2048;
+/// How the per-grain and per-pair passes are split into parallel work items.
+///
+/// No pass reduces floating-point values across items, so the split never changes a result;
+/// it is fixed (never derived from the thread count) all the same. Setting the environment
+/// variable `DRAGNET_PARALLEL_TEST=1` makes even a tiny scene use small parallel chunks, so that
+/// tests exercise the threaded path on scenes that run in seconds.
+#[derive(Debug, Clone, Copy)]
+struct Split {
+    grain_chunk: usize,
+    pair_chunk: usize,
+    parallel_min_grains: usize,
+}
+
+/// Chunk of every floating-point reduction over grains (partial sums combined in order): a
+/// constant, unlike [`Split`], because it does shape the rounding.
+const REDUCE_CHUNK: usize = 512;
+
+fn split() -> Split {
+    static SPLIT: std::sync::OnceLock<Split> = std::sync::OnceLock::new();
+    *SPLIT.get_or_init(|| {
+        if std::env::var_os("DRAGNET_PARALLEL_TEST").is_some_and(|v| v == "1") {
+            Split {
+                grain_chunk: 64,
+                pair_chunk: 64,
+                parallel_min_grains: 0,
+            }
+        } else {
+            Split {
+                grain_chunk: 512,
+                pair_chunk: 1024,
+                parallel_min_grains: 2048,
+            }
+        }
+    })
+}
 
 /// Static properties of one grain.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -309,6 +338,7 @@ pub struct World {
     ref_intruder: [f64; 2],
     ref_walls: [f64; 2],
     list_valid: bool,
+    split: Split,
     /// Neighbour-list rebuilds so far (a performance counter, not state).
     pub rebuilds: u64,
 }
@@ -349,8 +379,13 @@ impl World {
             ref_intruder: [0.0; 2],
             ref_walls: [0.0; 2],
             list_valid: false,
+            split: split(),
             rebuilds: 0,
         }
+    }
+
+    fn parallel(&self) -> bool {
+        self.kin.len() >= self.split.parallel_min_grains && rayon::current_num_threads() > 1
     }
 
     /// Number of grains.
@@ -403,11 +438,15 @@ impl World {
         self.pair_forces();
         self.gather_pair_forces();
         self.body_contacts();
-        self.second_half();
+        self.post_force_and_kick(true);
     }
 
     /// Forces of the current configuration without advancing: used after a restore or at the
     /// start of a run so that `kin.f` holds the forces of step n.
+    ///
+    /// Like a step's force evaluation it advances the tangential histories by one Δt of the
+    /// current velocities and applies the post-force rules (basal friction may zero a
+    /// velocity), exactly as LIGGGHTS's `setup()` does before the first step.
     pub fn compute_forces(&mut self) {
         if !self.list_valid || self.needs_rebuild() {
             self.rebuild();
@@ -415,6 +454,7 @@ impl World {
         self.pair_forces();
         self.gather_pair_forces();
         self.body_contacts();
+        self.post_force_and_kick(false);
     }
 
     fn first_half(&mut self) {
@@ -427,10 +467,10 @@ impl World {
             k.x[0] += dt * k.v[0];
             k.x[1] += dt * k.v[1];
         };
-        if self.kin.len() >= PARALLEL_MIN_GRAINS {
+        if self.parallel() {
             self.kin
-                .par_chunks_mut(GRAIN_CHUNK)
-                .zip(self.props.par_chunks(GRAIN_CHUNK))
+                .par_chunks_mut(self.split.grain_chunk)
+                .zip(self.props.par_chunks(self.split.grain_chunk))
                 .for_each(|(k, p)| k.iter_mut().zip(p).for_each(kick_drift));
         } else {
             self.kin.iter_mut().zip(&self.props).for_each(kick_drift);
@@ -444,7 +484,7 @@ impl World {
             dx * dx + dy * dy
         };
         // max is exact and order-independent, so a parallel reduction is deterministic.
-        if self.kin.len() >= PARALLEL_MIN_GRAINS {
+        if self.parallel() {
             self.kin
                 .par_iter()
                 .zip(self.ref_x.par_iter())
@@ -642,9 +682,9 @@ impl World {
             p.torque_i = -c_i * out.n_cross_ft;
             p.torque_j = -c_j * out.n_cross_ft;
         };
-        if self.kin.len() >= PARALLEL_MIN_GRAINS {
+        if self.parallel() {
             self.pairs
-                .par_chunks_mut(PAIR_CHUNK)
+                .par_chunks_mut(self.split.pair_chunk)
                 .for_each(|c| c.iter_mut().for_each(eval));
         } else {
             self.pairs.iter_mut().for_each(eval);
@@ -676,14 +716,14 @@ impl World {
             k.f = f;
             k.torque = t;
         };
-        if self.kin.len() >= PARALLEL_MIN_GRAINS {
+        if self.parallel() {
             self.kin
-                .par_chunks_mut(GRAIN_CHUNK)
-                .zip(self.props.par_chunks(GRAIN_CHUNK))
+                .par_chunks_mut(self.split.grain_chunk)
+                .zip(self.props.par_chunks(self.split.grain_chunk))
                 .enumerate()
                 .for_each(|(c, (ks, ps))| {
                     for (o, (k, p)) in ks.iter_mut().zip(ps).enumerate() {
-                        gather(c * GRAIN_CHUNK + o, k, p);
+                        gather(c * self.split.grain_chunk + o, k, p);
                     }
                 });
         } else {
@@ -778,7 +818,9 @@ impl World {
         }
     }
 
-    fn second_half(&mut self) {
+    /// Post-force modifiers (viscous drag, basal friction, §4.2) and, if `kick`, the second
+    /// half-kick.
+    fn post_force_and_kick(&mut self, kick: bool) {
         let half = 0.5 * self.dt;
         let basal = self.laws.basal;
         let viscous = self.laws.viscous;
@@ -800,17 +842,19 @@ impl World {
                 k.f[1] += out.force[1];
                 *stuck = out.stuck;
             }
-            k.v[0] += half * k.f[0] * p.inv_mass;
-            k.v[1] += half * k.f[1] * p.inv_mass;
-            k.omega += half * k.torque * p.inv_inertia;
+            if kick {
+                k.v[0] += half * k.f[0] * p.inv_mass;
+                k.v[1] += half * k.f[1] * p.inv_mass;
+                k.omega += half * k.torque * p.inv_inertia;
+            }
         };
-        if self.kin.len() >= PARALLEL_MIN_GRAINS {
+        if self.parallel() {
             self.kin
-                .par_chunks_mut(GRAIN_CHUNK)
+                .par_chunks_mut(self.split.grain_chunk)
                 .zip(
                     self.props
-                        .par_chunks(GRAIN_CHUNK)
-                        .zip(self.stuck.par_chunks_mut(GRAIN_CHUNK)),
+                        .par_chunks(self.split.grain_chunk)
+                        .zip(self.stuck.par_chunks_mut(self.split.grain_chunk)),
                 )
                 .for_each(|(ks, (ps, ss))| {
                     ks.iter_mut()
@@ -997,8 +1041,8 @@ impl World {
         let mut rot = 0.0;
         for (ks, ps) in self
             .kin
-            .chunks(GRAIN_CHUNK)
-            .zip(self.props.chunks(GRAIN_CHUNK))
+            .chunks(REDUCE_CHUNK)
+            .zip(self.props.chunks(REDUCE_CHUNK))
         {
             let (mut a, mut b) = (0.0, 0.0);
             for (k, p) in ks.iter().zip(ps) {

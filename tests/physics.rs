@@ -1,0 +1,389 @@
+//! Physics against analytic and independent values: the contact law's check values
+//! (PHYSICS.md §3.9), restitution of two-grain and grain–wall collisions, energy conservation
+//! at e = 1, the basal law's stopping distance and static threshold.
+
+use crate::util::{self, rel};
+use dragnet::physics::contact::{ContactInput, Elastic, PairLaw, hertz_mindlin};
+use dragnet::scene::defaults;
+
+fn law(a: Elastic, b: Elastic, e: f64) -> PairLaw {
+    PairLaw::new(a, b, e, 1.0, false)
+}
+
+/// PHYSICS.md §3.9, computed there by an independent Python check, at δ = 1e-4 m.
+#[test]
+fn contact_coefficients_match_check_values() {
+    let g = defaults::GRAIN.elastic();
+    let i = defaults::INTRUDER.elastic();
+    let w = defaults::WALL.elastic();
+    let pi = std::f64::consts::PI;
+    let m = |d: f64| 1280.0 * pi * (0.5 * d) * (0.5 * d) * 0.0032;
+    let (ms, ml) = (m(0.004), m(0.005));
+    let mi = 7800.0 * pi * 0.008 * 0.008 * 0.0036;
+    let red = |a: f64, b: f64| a * b / (a + b);
+    // (law, R*, m*, k_n, F_n, S_n, S_t, γ_n, γ_t)
+    let cases = [
+        (
+            law(g, g, 0.3),
+            1.0e-3,
+            red(ms, ms),
+            1163.72,
+            0.116372,
+            1745.58,
+            1163.72,
+            0.138480,
+            0.113069,
+        ),
+        (
+            law(g, g, 0.3),
+            red(0.002, 0.0025),
+            red(ms, ml),
+            1226.67,
+            0.122667,
+            1840.00,
+            1226.67,
+            0.157008,
+            0.128196,
+        ),
+        (
+            law(g, g, 0.3),
+            1.25e-3,
+            red(ml, ml),
+            1301.08,
+            0.130108,
+            1951.62,
+            1301.08,
+            0.183032,
+            0.149445,
+        ),
+        (
+            law(g, i, 0.7),
+            red(0.002, 0.008),
+            red(ms, mi),
+            2936.43,
+            0.293643,
+            4404.64,
+            2937.92,
+            0.0976226,
+            0.0797287,
+        ),
+        (
+            law(g, i, 0.7),
+            red(0.0025, 0.008),
+            red(ml, mi),
+            3203.90,
+            0.320390,
+            4805.85,
+            3205.53,
+            0.127142,
+            0.103838,
+        ),
+        (
+            law(g, w, 0.7),
+            0.002,
+            ms,
+            3291.22,
+            0.329122,
+            4936.84,
+            3291.29,
+            0.103822,
+            0.0847713,
+        ),
+        (
+            law(g, w, 0.7),
+            0.0025,
+            ml,
+            3679.70,
+            0.367970,
+            5519.55,
+            3679.77,
+            0.137223,
+            0.112043,
+        ),
+    ];
+    let delta = 1.0e-4;
+    for (k, (l, r_eff, m_eff, kn, fn_, sn, st, gn, gt)) in cases.into_iter().enumerate() {
+        let c = l.coefficients(r_eff, m_eff, delta);
+        // The table is printed to 6 significant figures: that is its precision.
+        let tol = 5e-6;
+        assert!(rel(c.k_n, kn) < tol, "case {k}: k_n {} vs {kn}", c.k_n);
+        assert!(rel(c.k_n * delta, fn_) < tol, "case {k}: F_n");
+        assert!(rel(c.s_n, sn) < tol, "case {k}: S_n {} vs {sn}", c.s_n);
+        assert!(rel(c.s_t, st) < tol, "case {k}: S_t {} vs {st}", c.s_t);
+        assert!(
+            rel(c.gamma_n, gn) < tol,
+            "case {k}: γ_n {} vs {gn}",
+            c.gamma_n
+        );
+        assert!(
+            rel(c.gamma_t, gt) < tol,
+            "case {k}: γ_t {} vs {gt}",
+            c.gamma_t
+        );
+        // The kernel must produce the same normal force: F_n = k_n δ − γ_n v_n.
+        let v_n = -0.01;
+        let input = ContactInput {
+            n: [1.0, 0.0],
+            delta,
+            sqrt_r_eff: r_eff.sqrt(),
+            sqrt_m_eff: m_eff.sqrt(),
+            v_rel: [v_n, 0.0],
+            spin: 0.0,
+        };
+        let out = hertz_mindlin(&l, &input, &mut [0.0; 2], 1e-6);
+        let expect = c.k_n * delta - c.gamma_n * v_n;
+        assert!(
+            rel(out.f_n, expect) < 1e-12,
+            "case {k}: kernel F_n {} vs {expect}",
+            out.f_n
+        );
+    }
+}
+
+/// The tangential law: a stuck contact's elastic force is −k_t ξ − γ_t v_t, a sliding one is
+/// capped at μ|F_n| and its history truncated to the cap (PHYSICS.md §3.4).
+#[test]
+fn tangential_spring_and_coulomb_cap() {
+    let g = defaults::GRAIN.elastic();
+    let l = PairLaw::new(g, g, 0.3, 0.5, false);
+    let (r_eff, m_eff, delta) = (1e-3, 2.5e-5, 1e-4);
+    let c = l.coefficients(r_eff, m_eff, delta);
+    let input = |vt: f64| ContactInput {
+        n: [1.0, 0.0],
+        delta,
+        sqrt_r_eff: r_eff.sqrt(),
+        sqrt_m_eff: m_eff.sqrt(),
+        v_rel: [0.0, vt],
+        spin: 0.0,
+    };
+    // Small slip: stick branch.
+    let dt = 1e-6;
+    let mut xi = [0.0, 1e-7];
+    let out = hertz_mindlin(&l, &input(1e-3), &mut xi, dt);
+    let xi_y = 1e-7 + 1e-3 * dt;
+    assert!(rel(xi[1], xi_y) < 1e-12);
+    let ft = -c.k_t * xi_y - c.gamma_t * 1e-3;
+    assert!(rel(out.force[1], ft) < 1e-12, "{} vs {ft}", out.force[1]);
+    assert!(!out.sliding);
+    // Large history: capped at μ F_n, history truncated, no damping.
+    let mut xi = [0.0, 1e-3];
+    let out = hertz_mindlin(&l, &input(1e-3), &mut xi, dt);
+    let cap = 0.5 * c.k_n * delta;
+    assert!(out.sliding);
+    assert!(rel(out.force[1].abs(), cap) < 1e-12);
+    assert!(rel(xi[1], cap / c.k_t) < 1e-12);
+    // The spin term: v_tr = v_t − (c_i ω_i + c_j ω_j) t with t = ẑ × n = (0, 1) here.
+    let mut xi = [0.0, 0.0];
+    let mut spun = input(0.0);
+    spun.spin = 2e-3;
+    hertz_mindlin(&l, &spun, &mut xi, dt);
+    assert!(rel(xi[1], -2e-3 * dt) < 1e-12);
+}
+
+fn pair_scene(e: f64, mu: f64, v: f64, dt: f64) -> String {
+    format!(
+        r#"
+        [cell]
+        walls = false
+        [intruder]
+        present = false
+        [basal]
+        enabled = false
+        [contact]
+        grain_grain = {{ restitution = {e}, friction = {mu} }}
+        [integration]
+        dt = {dt}
+        [[grains.list]]
+        x = -0.0023
+        y = 0.0
+        vx = {v}
+        [[grains.list]]
+        x = 0.0023
+        y = 0.0
+        vx = {mv}
+        diameter = 0.005
+        "#,
+        mv = -v
+    )
+}
+
+/// Runs two grains into each other until they separate and returns (e_measured, KE ratio).
+fn collide(scene_text: &str) -> (f64, f64) {
+    let scene = util::scene(scene_text);
+    let mut w = util::world(&scene);
+    let v_rel0 = w.kin[0].v[0] - w.kin[1].v[0];
+    let (ke0, _) = w.kinetic_energy();
+    let mut touched = false;
+    for _ in 0..20_000_000u64 {
+        w.step();
+        let (n, _, _) = w.contact_counts();
+        if n > 0 {
+            touched = true;
+        } else if touched {
+            break;
+        }
+    }
+    assert!(touched, "the grains never met");
+    let v_rel1 = w.kin[0].v[0] - w.kin[1].v[0];
+    let (ke1, _) = w.kinetic_energy();
+    (-v_rel1 / v_rel0, ke1 / ke0)
+}
+
+/// Head-on collisions of a small and a large grain: the measured restitution is the set one
+/// within 2 % over two decades of impact speed.
+#[test]
+fn grain_grain_restitution() {
+    for e in [0.3, 0.7] {
+        for v in [0.5e-3, 5e-3, 0.05] {
+            // Impact (relative) speed 2v: 1 mm/s, 10 mm/s, 0.1 m/s.
+            let (got, _) = collide(&pair_scene(e, 0.0, v, 3.2e-6));
+            eprintln!(
+                "grain-grain e = {e}, impact {} m/s: measured {got:.5}",
+                2.0 * v
+            );
+            assert!(
+                rel(got, e) < 0.02,
+                "e = {e}, impact speed {} m/s: measured {got}",
+                2.0 * v
+            );
+        }
+    }
+}
+
+/// With e = 1 and no friction the Hertz contact is conservative: kinetic energy is recovered
+/// to 1e-4.
+#[test]
+fn elastic_collision_conserves_energy() {
+    for v in [0.5e-3, 0.05] {
+        let (e, ratio) = collide(&pair_scene(1.0, 0.0, v, 3.2e-6));
+        eprintln!(
+            "e = 1, impact {} m/s: KE ratio − 1 = {:.3e}",
+            2.0 * v,
+            ratio - 1.0
+        );
+        assert!(
+            (ratio - 1.0).abs() < 1e-4,
+            "v = {v}: KE ratio {ratio}, e = {e}"
+        );
+    }
+}
+
+/// A grain thrown at a wall rebounds with the grain–wall restitution.
+#[test]
+fn grain_wall_restitution() {
+    for e in [0.3, 0.7] {
+        for v in [1e-3, 1e-2, 0.1] {
+            let text = format!(
+                r#"
+                [cell]
+                lx = 0.02
+                ly = 0.02
+                [intruder]
+                present = false
+                [basal]
+                enabled = false
+                [contact]
+                grain_wall = {{ restitution = {e}, friction = 0.0 }}
+                [integration]
+                dt = 3.2e-6
+                [[grains.list]]
+                x = 0.0075
+                y = 0.0
+                vx = {v}
+                "#
+            );
+            let scene = util::scene(&text);
+            let mut w = util::world(&scene);
+            let mut touched = false;
+            for _ in 0..20_000_000u64 {
+                w.step();
+                let (_, _, nw) = w.contact_counts();
+                if nw > 0 {
+                    touched = true;
+                } else if touched {
+                    break;
+                }
+            }
+            assert!(touched);
+            let got = -w.kin[0].v[0] / v;
+            eprintln!("grain-wall e = {e}, impact {v} m/s: measured {got:.5}");
+            assert!(rel(got, e) < 0.02, "wall e = {e}, v = {v}: measured {got}");
+        }
+    }
+}
+
+fn single_grain(vx: f64, fx: f64, dt: f64) -> dragnet::physics::world::World {
+    let text = format!(
+        r#"
+        [cell]
+        walls = false
+        [intruder]
+        present = false
+        [integration]
+        dt = {dt}
+        [[grains.list]]
+        x = 0.0
+        y = 0.0
+        vx = {vx}
+        fx = {fx}
+        "#
+    );
+    util::world(&util::scene(&text))
+}
+
+/// A grain launched on the plate stops after v0²/(2 μ_d g) (minus the v'²/(2 μ_d g) left when it
+/// sticks, < 0.3 % here) within 1 %.
+#[test]
+fn sliding_grain_stops_at_the_coulomb_distance() {
+    for v0 in [0.01, 0.03, 0.1] {
+        let mut w = single_grain(v0, 0.0, 3.2e-6);
+        let mut steps = 0;
+        while !w.stuck[0] {
+            w.step();
+            steps += 1;
+            assert!(steps < 10_000_000, "never stopped");
+        }
+        // One more step: a stuck grain must not move at all.
+        let x_stop = w.kin[0].x[0];
+        for _ in 0..1000 {
+            w.step();
+        }
+        assert_eq!(w.kin[0].x[0], x_stop, "a stuck grain crept");
+        assert_eq!(w.kin[0].v, [0.0, 0.0]);
+        let expect = v0 * v0 / (2.0 * 0.4 * 9.81);
+        assert!(
+            rel(x_stop, expect) < 0.01,
+            "v0 = {v0}: stopped at {x_stop}, expected {expect}"
+        );
+    }
+}
+
+/// A steady push below μ_s m g never moves a grain at rest; above it, the grain slides.
+#[test]
+fn static_threshold() {
+    let m = 1280.0 * std::f64::consts::PI * 0.002 * 0.002 * 0.0032;
+    let threshold = 0.7 * m * 9.81;
+    let mut below = single_grain(0.0, 0.99 * threshold, 3.2e-6);
+    for _ in 0..100_000 {
+        below.step();
+    }
+    assert_eq!(
+        below.kin[0].x,
+        [0.0, 0.0],
+        "moved below the static threshold"
+    );
+    let mut above = single_grain(0.0, 1.01 * threshold, 3.2e-6);
+    for _ in 0..100_000 {
+        above.step();
+    }
+    // Net acceleration (F − μ_d m g)/m once sliding.
+    let t = 100_000.0 * 3.2e-6;
+    let a = (1.01 * threshold - 0.4 * m * 9.81) / m;
+    let expect = 0.5 * a * t * t;
+    assert!(above.kin[0].x[0] > 0.0, "did not move above the threshold");
+    assert!(
+        rel(above.kin[0].x[0], expect) < 0.02,
+        "slid {} m, expected {expect} m",
+        above.kin[0].x[0]
+    );
+}

@@ -1,0 +1,135 @@
+//! Scene files: defaults, overrides, Eq. (5) counts, and a table of bad scenes that each fail
+//! with the field named and leave no store behind.
+
+use crate::util;
+use dragnet::stages::pack::grain_counts;
+
+/// Eq. (5): the counts hit φ within 5e-5 with N_l/N_s within 5e-4 of 0.64 (equal areas), and
+/// agree within a rounding with PHYSICS.md §6.1's independent table (whose rounding rule is not
+/// stated; ours is N_l = round(φA/2a_l) first, then the best N_s: DECISIONS.md D2).
+#[test]
+fn grain_counts_follow_eq5() {
+    let table = [
+        (0.76, 4832, 3093),
+        (0.77, 4896, 3133),
+        (0.78, 4959, 3174),
+        (0.79, 5024, 3214),
+        (0.80, 5087, 3255),
+        (0.81, 5150, 3296),
+        (0.82, 5215, 3336),
+        (0.83, 5278, 3377),
+    ];
+    for (phi, ns, nl) in table {
+        let scene = util::scene(&format!("[pack]\nphi = {phi}"));
+        let c = grain_counts(&scene);
+        let pi4 = std::f64::consts::FRAC_PI_4;
+        let area = 0.16 - pi4 * 0.016f64.powi(2);
+        let got =
+            pi4 * (c.small as f64 * 0.004f64.powi(2) + c.large as f64 * 0.005f64.powi(2)) / area;
+        assert!((got - phi).abs() < 5e-5, "φ = {phi}: achieved {got}");
+        assert!((c.large as f64 / c.small as f64 - 0.64).abs() < 5e-4);
+        // One large grain has the area of 1.5625 small ones: another rounding of N_l moves N_s
+        // by up to two.
+        assert!(
+            c.small.abs_diff(ns) <= 2 && c.large.abs_diff(nl) <= 1,
+            "φ = {phi}: {c:?}"
+        );
+    }
+}
+
+#[test]
+fn paper_scene_is_the_default_scene() {
+    let paper = dragnet::scene::load(&util::root().join("data/scenes/paper.toml"), &[]).unwrap();
+    assert_eq!(paper, util::scene(""));
+    assert_eq!(paper.integration.dt, 3.2e-6);
+    assert_eq!(paper.traverse.v0, 2.7e-3);
+    assert_eq!(paper.pack.phi, 0.76);
+}
+
+#[test]
+fn set_overrides_any_value() {
+    let s = dragnet::scene::load(
+        &util::root().join("data/scenes/paper.toml"),
+        &[
+            "pack.phi=0.80".into(),
+            "basal.variant=literal".into(),
+            "basal.scale=0.25".into(),
+            "traverse.v0=0.01".into(),
+            "seed=7".into(),
+            "integration.dt=1e-5".into(),
+        ],
+    )
+    .unwrap();
+    assert_eq!(s.pack.phi, 0.80);
+    assert_eq!(
+        s.basal.variant,
+        dragnet::physics::basal::BasalVariant::Literal
+    );
+    assert_eq!(s.basal.scale, 0.25);
+    assert_eq!(s.traverse.v0, 0.01);
+    assert_eq!(s.seed, 7);
+    assert_eq!(s.integration.dt, 1e-5);
+}
+
+/// Each bad scene: the CLI exits 2, names the field in its message, and creates no store.
+#[test]
+fn bad_scenes_fail_cleanly() {
+    let dir = util::temp_dir("bad");
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let tiny = tiny.to_str().unwrap();
+    let unknown = dir.join("unknown.toml");
+    std::fs::write(&unknown, "version = 1\n[basal]\nmu_statik = 0.7\n").unwrap();
+    let unknown = unknown.to_str().unwrap().to_string();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec![tiny, "--set", "basal.mu_dynamic=-0.1"],
+            "basal.mu_dynamic",
+        ),
+        (
+            vec![tiny, "--set", "contact.grain_grain.friction=-1"],
+            "contact.grain_grain.friction",
+        ),
+        (
+            vec![tiny, "--set", "contact.grain_grain.restitution=0"],
+            "contact.grain_grain.restitution",
+        ),
+        (
+            vec![tiny, "--set", "contact.grain_wall.restitution=1.2"],
+            "contact.grain_wall.restitution",
+        ),
+        (vec![tiny, "--set", "pack.phi=0.95"], "pack.phi"),
+        (vec![tiny, "--set", "integration.dt=1e-3"], "integration.dt"),
+        (vec![tiny, "--set", "pack.dt=1e-3"], "pack.dt"),
+        (vec![tiny, "--set", "basal.bogus=1"], "basal.bogus"),
+        (vec![&unknown], "basal.mu_statik"),
+        (vec!["/nonexistent/scene.toml"], "/nonexistent/scene.toml"),
+        (vec![tiny, "--set", "basal.variant=sticky"], "basal.variant"),
+        (
+            vec![tiny, "--set", "traverse.distance=1.0"],
+            "traverse.distance",
+        ),
+    ];
+    for (k, (args, field)) in cases.iter().enumerate() {
+        let store = dir.join(format!("store{k}"));
+        let mut all = vec!["pack"];
+        all.extend(args.iter().copied());
+        all.extend(["--store", store.to_str().unwrap()]);
+        let out = util::run(&all, &[]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "case {k} {args:?}: {err}");
+        assert!(
+            err.contains(field),
+            "case {k}: message does not name `{field}`: {err}"
+        );
+        assert!(!store.exists(), "case {k}: a store was created");
+    }
+    // The documented override lets a large dt through validation.
+    let s = dragnet::scene::load(
+        &util::root().join("data/scenes/tiny.toml"),
+        &[
+            "integration.dt=1e-3".into(),
+            "integration.allow_unstable_dt=true".into(),
+        ],
+    );
+    assert!(s.is_ok());
+}

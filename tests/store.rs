@@ -1,0 +1,184 @@
+//! The store: the canonical encoding's byte layout (golden), integrity on every read, `verify`,
+//! and a torn journal line.
+
+use crate::util;
+use dragnet::store::{Event, Store, StoreError, codec};
+
+#[derive(serde::Serialize, serde::Deserialize, PartialEq, Debug)]
+struct Sample {
+    step: u64,
+    x: Vec<f64>,
+    flags: Vec<bool>,
+    pair: (u32, u8),
+    name: String,
+    maybe: Option<i32>,
+}
+
+/// The layout is bincode 1.x / bincode 2 fixint little-endian: u64 lengths, fixed-width ints,
+/// bool as one byte, Option as a 0/1 tag. Built here by hand, byte by byte.
+#[test]
+fn canonical_encoding_layout_is_pinned() {
+    let v = Sample {
+        step: 0x0102030405060708,
+        x: vec![1.5, -0.0],
+        flags: vec![true, false],
+        pair: (7, 9),
+        name: "ab".into(),
+        maybe: Some(-2),
+    };
+    let mut expect = Vec::new();
+    expect.extend(0x0102030405060708u64.to_le_bytes());
+    expect.extend(2u64.to_le_bytes());
+    expect.extend(1.5f64.to_le_bytes());
+    expect.extend((-0.0f64).to_le_bytes());
+    expect.extend(2u64.to_le_bytes());
+    expect.extend([1u8, 0u8]);
+    expect.extend(7u32.to_le_bytes());
+    expect.push(9u8);
+    expect.extend(2u64.to_le_bytes());
+    expect.extend(b"ab");
+    expect.push(1);
+    expect.extend((-2i32).to_le_bytes());
+    let bytes = codec::encode(&v);
+    assert_eq!(bytes, expect);
+    assert_eq!(codec::decode::<Sample>(&bytes).unwrap(), v);
+    // The id is the sha256 of the kind line plus these bytes (checked against sha256sum's
+    // definition through the sha2 crate on a known vector).
+    let mut canon = b"dragnet/sample/v1\n".to_vec();
+    canon.extend(&expect);
+    assert_eq!(Store::canonical_bytes("sample", &v), canon);
+    assert_eq!(
+        dragnet::store::ObjectId::of(b"abc").hex(),
+        "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+    );
+}
+
+#[test]
+fn put_get_roundtrip_and_idempotent() {
+    let dir = util::temp_dir("store-rt");
+    let store = Store::create(&dir).unwrap();
+    let v = vec![1.0f64, 2.0, 3.0];
+    let a = store.put("vec", &v).unwrap();
+    let b = store.put("vec", &v).unwrap();
+    assert_eq!(a, b);
+    assert_eq!(store.get::<Vec<f64>>("vec", &a).unwrap(), v);
+    assert!(matches!(
+        store.get::<Vec<f64>>("other", &a),
+        Err(StoreError::WrongKind { .. })
+    ));
+    // The id does not depend on compression: it is the hash of the canonical bytes.
+    assert_eq!(
+        a,
+        dragnet::store::ObjectId::of(&Store::canonical_bytes("vec", &v))
+    );
+}
+
+/// Flip one byte anywhere in any object: every read and `verify` fail, naming the object.
+#[test]
+fn flipped_byte_is_detected_everywhere() {
+    let dir = util::temp_dir("store-flip");
+    let store_dir = dir.join("store");
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let out = util::run(
+        &[
+            "pack",
+            tiny.to_str().unwrap(),
+            "--store",
+            store_dir.to_str().unwrap(),
+            "--json",
+        ],
+        &[],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let store = Store::open(&store_dir).unwrap();
+    let ids = store.list_objects().unwrap();
+    assert!(
+        ids.len() >= 3,
+        "pack should leave checkpoints and a packing"
+    );
+    for id in &ids {
+        let h = id.hex();
+        let path = store_dir.join("objects").join(&h[..2]).join(&h[2..]);
+        let original = std::fs::read(&path).unwrap();
+        for pos in [0, 5, 12, original.len() / 2, original.len() - 1] {
+            let mut bad = original.clone();
+            bad[pos] ^= 0x40;
+            std::fs::write(&path, &bad).unwrap();
+            let err = store.read_raw(id).unwrap_err();
+            assert!(
+                err.to_string().contains(&h),
+                "read error does not name {h}: {err}"
+            );
+            let v = util::run(&["verify", "--store", store_dir.to_str().unwrap()], &[]);
+            assert!(
+                !v.status.success(),
+                "verify passed with byte {pos} of {h} flipped"
+            );
+            let text = String::from_utf8_lossy(&v.stdout);
+            assert!(text.contains(&h), "verify output does not name {h}: {text}");
+            let s = util::run(&["show", &h, "--store", store_dir.to_str().unwrap()], &[]);
+            assert!(!s.status.success());
+            assert!(String::from_utf8_lossy(&s.stderr).contains(&h));
+        }
+        std::fs::write(&path, &original).unwrap();
+    }
+    let v = util::run(&["verify", "--store", store_dir.to_str().unwrap()], &[]);
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stdout));
+}
+
+/// A crash mid-append leaves a torn last line: it is reported and ignored, every earlier event
+/// survives, and the next append continues the chain.
+#[test]
+fn torn_journal_line_is_reported_and_ignored() {
+    let dir = util::temp_dir("store-torn");
+    let store = Store::create(&dir).unwrap();
+    let j = store.journal();
+    for k in 0..3 {
+        j.append(Event::StageFailed {
+            key: format!("k{k}"),
+            stage: "test".into(),
+            error: "e".into(),
+        })
+        .unwrap();
+    }
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(j.path())
+        .unwrap();
+    std::io::Write::write_all(&mut f, br#"{"prev":"00","time":1.0,"type":"stage_fai"#).unwrap();
+    drop(f);
+    let r = j.read_checked();
+    assert_eq!(r.entries.len(), 3);
+    assert!(r.errors.is_empty());
+    assert_eq!(r.notes.len(), 1, "{:?}", r.notes);
+    let v = util::run(&["verify", "--store", dir.to_str().unwrap()], &[]);
+    assert!(v.status.success());
+    assert!(String::from_utf8_lossy(&v.stdout).contains("torn"));
+    j.append(Event::StageFailed {
+        key: "k3".into(),
+        stage: "test".into(),
+        error: "e".into(),
+    })
+    .unwrap();
+    let r = j.read_checked();
+    assert_eq!(r.entries.len(), 4);
+    assert!(
+        r.errors.is_empty() && r.notes.is_empty(),
+        "{:?} {:?}",
+        r.errors,
+        r.notes
+    );
+    assert!(
+        dir.join("journal.torn.0").exists(),
+        "the torn fragment is kept aside"
+    );
+    // Damage in the middle is an error, not a note.
+    let text = std::fs::read_to_string(j.path()).unwrap();
+    let damaged = text.replacen("\"k1\"", "\"kX\"", 1);
+    std::fs::write(j.path(), damaged).unwrap();
+    assert!(!j.read_checked().errors.is_empty());
+}

@@ -1,0 +1,87 @@
+//! Shared helpers: scenes from text, worlds from listed grains, the CLI binary, temp dirs.
+
+#![allow(dead_code)] // each test module uses a different subset
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use dragnet::physics::model::{self, LawOptions};
+use dragnet::physics::world::{IntruderMotion, WallMotion, World};
+use dragnet::scene::{self, Scene};
+
+/// A scene from TOML text (no CSV paths).
+pub fn scene(text: &str) -> Scene {
+    scene::from_str(text, "test", Path::new("."), &[]).expect("test scene is valid")
+}
+
+/// A world of the listed grains of `scene`, with its walls fixed at the cell, its intruder at
+/// rest at its start, Δt = integration.dt, and the scene's basal law.
+pub fn world(scene: &Scene) -> World {
+    let (bodies, kin) = model::listed_bodies(scene).expect("listed grains");
+    let intruder = scene.intruder.map(|i| IntruderMotion {
+        origin: i.start,
+        velocity: [0.0, 0.0],
+    });
+    let walls = model::cell_half_widths(scene).map(WallMotion::fixed);
+    let mut w = model::world(
+        scene,
+        &bodies,
+        kin,
+        scene.integration.dt,
+        LawOptions::traverse(scene),
+        intruder,
+        walls,
+    );
+    w.compute_forces();
+    w
+}
+
+/// A fresh temporary directory (removed by the caller if wanted).
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let base = std::env::temp_dir().join(format!(
+        "dragnet-test-{tag}-{}-{}",
+        std::process::id(),
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_nanos()
+    ));
+    std::fs::create_dir_all(&base).unwrap();
+    base
+}
+
+/// Path of the `dragnet` binary built for these tests.
+pub fn bin() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_dragnet"))
+}
+
+/// Runs `dragnet` with `args` and extra environment.
+pub fn run(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(bin());
+    c.args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().expect("dragnet runs")
+}
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Parses the one JSON object a `--json` command prints.
+pub fn json(out: &Output) -> serde_json::Value {
+    let text = String::from_utf8_lossy(&out.stdout);
+    serde_json::from_str(text.trim()).unwrap_or_else(|e| {
+        panic!(
+            "not JSON ({e}): stdout {text}\nstderr {}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    })
+}
+
+/// Relative difference.
+pub fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
