@@ -4,6 +4,7 @@
 mod bench;
 mod pack;
 mod store_cmds;
+mod traverse;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -56,6 +57,10 @@ impl SceneArgs {
 enum Command {
     /// Make (or fetch from the store) the scene's packing: insertion, compression, relaxation.
     Pack(pack::PackArgs),
+    /// Drive the intruder through the scene's packing (made first if needed).
+    Traverse(traverse::TraverseArgs),
+    /// The whole job: pack → traverse (→ analyze), each stage cached.
+    Run(traverse::RunArgs),
     /// Print the journal.
     Log(store_cmds::LogArgs),
     /// Describe a stored object.
@@ -111,6 +116,8 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Pack(a) => pack::cmd_pack(a),
+        Command::Traverse(a) => traverse::cmd_traverse(a),
+        Command::Run(a) => traverse::cmd_run(a),
         Command::Log(a) => store_cmds::cmd_log(a),
         Command::Show(a) => store_cmds::cmd_show(a),
         Command::Verify(a) => store_cmds::cmd_verify(a),

@@ -1,8 +1,8 @@
 //! Tables out of the store: one row per grain of a stored state, as CSV or Parquet (zstd).
 //!
 //! Columns, all SI: `id` (u32), `kind` (u8: 0 small, 1 large, 2 listed), `radius` (m),
-//! `x`, `y` (m), `vx`, `vy` (m/s), `omega` (rad/s), `fx`, `fy` (N, total force of the last
-//! step), `torque` (N m), `stuck` (bool, basal flag).
+//! `x`, `y` (m), `vx`, `vy` (m/s, the half-step velocities of the stored pre-force state),
+//! `omega` (rad/s), `stuck` (bool, basal flag of the last evaluation).
 
 use std::fs::File;
 use std::path::Path;
@@ -39,9 +39,6 @@ impl GrainTable {
                 ("vx", state.vx.clone()),
                 ("vy", state.vy.clone()),
                 ("omega", state.omega.clone()),
-                ("fx", state.fx.clone()),
-                ("fy", state.fy.clone()),
-                ("torque", state.torque.clone()),
             ],
             kind: bodies.kind.clone(),
             stuck: state.stuck.clone(),

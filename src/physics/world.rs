@@ -142,8 +142,9 @@ pub struct BodyHistory {
     pub xi: [f64; 2],
 }
 
-/// The complete dynamic state, column by column: what a checkpoint holds. Together with the
-/// bodies and the laws it determines every later step bit for bit.
+/// The complete dynamic state at a pre-force point (see [`World::step_observed`]), column by
+/// column: what a checkpoint holds. Together with the bodies and the laws it determines every
+/// later step bit for bit; forces are not stored because the next evaluation recomputes them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DynState {
     /// Steps taken since the motion origin.
@@ -152,18 +153,12 @@ pub struct DynState {
     pub x: Vec<f64>,
     /// y (m).
     pub y: Vec<f64>,
-    /// v_x (m/s).
+    /// Half-step v_x^{n−½} (m/s).
     pub vx: Vec<f64>,
-    /// v_y (m/s).
+    /// Half-step v_y^{n−½} (m/s).
     pub vy: Vec<f64>,
-    /// ω (rad/s).
+    /// Half-step ω^{n−½} (rad/s).
     pub omega: Vec<f64>,
-    /// Last total force x (N), needed by the first half-kick of the next step.
-    pub fx: Vec<f64>,
-    /// Last total force y (N).
-    pub fy: Vec<f64>,
-    /// Last total torque (N m).
-    pub torque: Vec<f64>,
     /// Basal `stuck` flags.
     pub stuck: Vec<bool>,
     /// Touching grain pairs, sorted by (i, j).
@@ -339,6 +334,8 @@ pub struct World {
     ref_walls: [f64; 2],
     list_valid: bool,
     split: Split,
+    /// Whether the first force evaluation (LIGGGHTS `setup()`) has happened.
+    started: bool,
     /// Neighbour-list rebuilds so far (a performance counter, not state).
     pub rebuilds: u64,
 }
@@ -380,6 +377,7 @@ impl World {
             ref_walls: [0.0; 2],
             list_valid: false,
             split: split(),
+            started: false,
             rebuilds: 0,
         }
     }
@@ -430,34 +428,45 @@ impl World {
 
     /// Advances the world by one step.
     pub fn step(&mut self) {
-        self.first_half(); // kick + drift, and n → n + 1
-        self.step += 1;
-        if !self.list_valid || self.needs_rebuild() {
-            self.rebuild();
-        }
-        self.pair_forces();
-        self.gather_pair_forces();
-        self.body_contacts();
-        self.post_force_and_kick(true);
+        self.step_observed(&mut |_| {});
     }
 
-    /// Forces of the current configuration without advancing: used after a restore or at the
-    /// start of a run so that `kin.f` holds the forces of step n.
+    /// Advances the world by one step, showing `observe` the full-step state of step n
+    /// (x^n, v^n, ω^n, the forces F^n and the intruder force of step n) before the first
+    /// half-kick and drift of step n + 1.
     ///
-    /// Like a step's force evaluation it advances the tangential histories by one Δt of the
-    /// current velocities and applies the post-force rules (basal friction may zero a
-    /// velocity), exactly as LIGGGHTS's `setup()` does before the first step.
-    pub fn compute_forces(&mut self) {
+    /// Between calls the world holds the *pre-force state* of its current step n: positions
+    /// x^n, half-step velocities v^{n−½}, ω^{n−½} and the histories ξ^{n−1}, exactly the
+    /// inputs of the next force evaluation. That is what a checkpoint stores, so a resumed
+    /// run and an analysis that re-evaluates the forces of a snapshot get the very bits the
+    /// run computed.
+    pub fn step_observed(&mut self, observe: &mut dyn FnMut(&World)) {
+        // The first evaluation of a new world is LIGGGHTS's `setup()`: forces, no half-kick.
+        self.forces_then_kick(self.started);
+        self.started = true;
+        observe(self);
+        self.kick_drift();
+        self.step += 1;
+    }
+
+    /// Evaluates every force of the current pre-force state: contacts (updating the
+    /// tangential histories as the step does) and the post-force rules (basal friction, which
+    /// may zero a velocity, and viscous drag). Forces land in `kin[..].f` and `intruder_force`.
+    pub fn evaluate_forces(&mut self) {
+        self.forces_then_kick(false);
+    }
+
+    fn forces_then_kick(&mut self, kick: bool) {
         if !self.list_valid || self.needs_rebuild() {
             self.rebuild();
         }
         self.pair_forces();
         self.gather_pair_forces();
         self.body_contacts();
-        self.post_force_and_kick(false);
+        self.post_force_and_kick(kick);
     }
 
-    fn first_half(&mut self) {
+    fn kick_drift(&mut self) {
         let dt = self.dt;
         let half = 0.5 * dt;
         let kick_drift = |(k, p): (&mut Kin, &GrainProps)| {
@@ -879,9 +888,6 @@ impl World {
             vx: col(|k| k.v[0]),
             vy: col(|k| k.v[1]),
             omega: col(|k| k.omega),
-            fx: col(|k| k.f[0]),
-            fy: col(|k| k.f[1]),
-            torque: col(|k| k.torque),
             stuck: self.stuck.clone(),
             pairs: self
                 .pairs
@@ -927,11 +933,12 @@ impl World {
                 x: [s.x[g], s.y[g]],
                 v: [s.vx[g], s.vy[g]],
                 omega: s.omega[g],
-                f: [s.fx[g], s.fy[g]],
-                torque: s.torque[g],
+                f: [0.0; 2],
+                torque: 0.0,
             };
         }
         self.stuck.clone_from(&s.stuck);
+        self.started = true;
         // Rebuild the lists, then plant the saved histories into them.
         self.pairs.clear();
         self.intruder_contacts.clear();

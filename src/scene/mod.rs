@@ -258,6 +258,11 @@ pub struct Integration {
     pub allow_unstable_dt: bool,
 }
 
+impl Integration {
+    /// The default Verlet skin (m).
+    pub const DEFAULT_SKIN: f64 = 1e-3;
+}
+
 /// A validated scene: every value present, in range and consistent.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Scene {
@@ -712,7 +717,10 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
     let ri = raw.integration.unwrap_or_default();
     let integration = Integration {
         dt: positive("integration.dt", ri.dt.unwrap_or(3.2e-6))?,
-        skin: positive("integration.skin", ri.skin.unwrap_or(1e-3))?,
+        skin: positive(
+            "integration.skin",
+            ri.skin.unwrap_or(Integration::DEFAULT_SKIN),
+        )?,
         allow_unstable_dt: ri.allow_unstable_dt.unwrap_or(false),
     };
 

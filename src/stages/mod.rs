@@ -7,6 +7,8 @@
 //! [`Running::checkpoint`] as it goes and [`Running::finish`] at the end.
 
 pub mod pack;
+pub mod snapshot;
+pub mod traverse;
 
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};

@@ -239,7 +239,7 @@ pub fn run(
                 target,
                 speed: scene.pack.wall_speed,
             };
-            let mut w = model::world(
+            let w = model::world(
                 scene,
                 &bodies,
                 kin,
@@ -248,7 +248,6 @@ pub fn run(
                 intruder_motion,
                 Some(walls),
             );
-            w.compute_forces();
             (bodies, walls, w, None)
         }
     };

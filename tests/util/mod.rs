@@ -32,7 +32,6 @@ pub fn world(scene: &Scene) -> World {
         intruder,
         walls,
     );
-    w.compute_forces();
     w
 }
 

@@ -1,0 +1,195 @@
+//! `dragnet traverse SCENE` and `dragnet run SCENE`.
+
+use std::io::IsTerminal;
+
+use clap::Args;
+
+use super::{CliError, SceneArgs, StoreArgs, create_store, progress_line};
+use dragnet::scene::Scene;
+use dragnet::stages::traverse::{self, TraverseOutcome};
+use dragnet::stages::{StageError, pack};
+use dragnet::store::{ObjectId, Store};
+
+/// Arguments of `traverse`.
+#[derive(Args, Debug)]
+pub struct TraverseArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    #[command(flatten)]
+    store: StoreArgs,
+    /// Start from this packing artefact instead of the scene's own packing.
+    #[arg(long)]
+    from: Option<String>,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `run`.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    #[command(flatten)]
+    store: StoreArgs,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Drives a traverse with a progress bar on a terminal, plain lines otherwise.
+fn drive(store: &Store, scene: &Scene, packing: ObjectId) -> Result<TraverseOutcome, StageError> {
+    let cad = traverse::Cadence::of(scene);
+    let dt = scene.integration.dt;
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = indicatif::ProgressBar::new(cad.total);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "[traverse] {bar:30} {percent:>3}% {msg} eta {eta}",
+            )
+            .expect("valid template"),
+        );
+        b
+    });
+    let start = std::time::Instant::now();
+    let mut last_line = std::time::Instant::now();
+    let mut first_step: Option<u64> = None;
+    let mut report = |step: u64, total: u64, x: f64, fd: f64| {
+        let s0 = *first_step.get_or_insert(step);
+        let rate = (step - s0) as f64 / start.elapsed().as_secs_f64().max(1e-9);
+        let msg = format!(
+            "t = {:.3} s, x_I = {:+.1} mm, F_D = {fd:.3} N, {rate:.0} steps/s",
+            step as f64 * dt,
+            1e3 * x
+        );
+        match &bar {
+            Some(b) => {
+                b.set_position(step);
+                b.set_message(msg);
+            }
+            None => {
+                if last_line.elapsed().as_secs_f64() > 10.0 {
+                    last_line = std::time::Instant::now();
+                    let eta = (total - step) as f64 / rate.max(1e-9);
+                    progress_line(
+                        "traverse",
+                        &format!("step {step}/{total} {msg}, eta {eta:.0} s"),
+                    );
+                }
+            }
+        }
+    };
+    let out = traverse::run(store, scene, packing, &mut report);
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    out
+}
+
+fn print(out: &TraverseOutcome, json: bool, extra: serde_json::Value, wall: f64) {
+    let s = &out.run.summary;
+    if json {
+        let mut v = serde_json::json!({
+            "stage": "traverse",
+            "key": out.key,
+            "artifact": out.artifact.hex(),
+            "cached": out.cached,
+            "steps": out.run.steps,
+            "snapshots": out.run.snapshots.len(),
+            "series_rows": out.run.series.len(),
+            "roi_window": s.roi_window,
+            "mean_fd_contact": s.mean_fd_contact,
+            "mean_fd_total": s.mean_fd_total,
+            "std_fd_total": s.std_fd_total,
+            "peak_to_mean_total": s.peak_to_mean_total,
+            "wall_s": wall,
+        });
+        if let (Some(o), Some(e)) = (v.as_object_mut(), extra.as_object()) {
+            o.extend(e.clone());
+        }
+        println!("{v}");
+    } else {
+        println!(
+            "traverse {} {}\n  artifact {}\n  {} steps, {} series rows, {} stored states\n  \
+             ROI window {:.2}–{:.2} s: ⟨F_D,contact⟩ = {:.4} N, ⟨F_D,total⟩ = {:.4} N \
+             (σ = {:.4} N per step, peak/mean {:.2})",
+            if out.cached { "cached" } else { "done" },
+            out.key,
+            out.artifact,
+            out.run.steps,
+            out.run.series.len(),
+            out.run.snapshots.len(),
+            s.roi_window[0],
+            s.roi_window[1],
+            s.mean_fd_contact,
+            s.mean_fd_total,
+            s.std_fd_total,
+            s.peak_to_mean_total,
+        );
+    }
+}
+
+/// Runs `traverse`.
+pub fn cmd_traverse(args: TraverseArgs) -> Result<(), CliError> {
+    let scene = args.scene.load()?;
+    if scene.intruder.is_none() {
+        return Err(CliError::Usage(
+            "the scene has no intruder (intruder.present = false)".into(),
+        ));
+    }
+    let store = create_store(&args.store)?;
+    let start = std::time::Instant::now();
+    let packing = match &args.from {
+        Some(text) => {
+            let id = store.resolve(text)?;
+            store.get::<pack::Packing>(pack::PACKING_KIND, &id)?;
+            id
+        }
+        None => pack::run(&store, &scene, &mut |_, _, _, _| {})?.artifact,
+    };
+    let out = drive(&store, &scene, packing)?;
+    print(
+        &out,
+        args.json,
+        serde_json::json!({}),
+        start.elapsed().as_secs_f64(),
+    );
+    Ok(())
+}
+
+/// Runs `run`: pack → traverse (→ analyze, as far as it exists), each cached.
+pub fn cmd_run(args: RunArgs) -> Result<(), CliError> {
+    let scene = args.scene.load()?;
+    if scene.intruder.is_none() {
+        return Err(CliError::Usage(
+            "the scene has no intruder (intruder.present = false)".into(),
+        ));
+    }
+    let store = create_store(&args.store)?;
+    let start = std::time::Instant::now();
+    let packed = pack::run(&store, &scene, &mut |phase, t, ke, stuck| {
+        progress_line(
+            "pack",
+            &format!(
+                "{phase} t = {t:.3} s, kinetic energy {ke:.3e} J, stuck {:.1} %",
+                100.0 * stuck
+            ),
+        )
+    })?;
+    if !args.json {
+        println!(
+            "pack {} {}\n  artifact {}",
+            if packed.cached { "cached" } else { "done" },
+            packed.key,
+            packed.artifact
+        );
+    }
+    let out = drive(&store, &scene, packed.artifact)?;
+    let extra = serde_json::json!({
+        "stage": "run",
+        "pack": { "key": packed.key, "artifact": packed.artifact.hex(), "cached": packed.cached },
+        "traverse": { "key": out.key, "artifact": out.artifact.hex(), "cached": out.cached },
+    });
+    print(&out, args.json, extra, start.elapsed().as_secs_f64());
+    Ok(())
+}

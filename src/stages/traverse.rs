@@ -1,0 +1,507 @@
+//! `traverse`: the intruder driven at V0 through a packing (paper §III), resumable bit for bit.
+//!
+//! Every step feeds running drag statistics; a time series is kept at `series_interval`, full
+//! checkpoints at `checkpoint_interval` (and on SIGINT/SIGTERM), analysis snapshots at
+//! `snapshot_interval` as exact deltas against the latest checkpoint ([`super::snapshot`]).
+//! Cadences are rounded to whole steps and nested: a snapshot falls on a series sample and a
+//! checkpoint on a snapshot, so every stored state has its drag recorded in the series.
+//!
+//! A stored state is a pre-force state (see [`World::step_observed`]): re-evaluating its forces
+//! gives the very numbers the series recorded for that step.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::pack::{self, Packing};
+use super::snapshot::{self, SNAPSHOT_KIND, STATE_KIND, StateDelta};
+use super::{Begin, Running, StageError, begin, canonical_params, interrupted, stage_key};
+use crate::physics::model;
+use crate::physics::world::{DynState, World};
+use crate::scene::Scene;
+use crate::store::{ObjectId, Store, StoreError};
+
+/// Object kind of a finished run.
+pub const RUN_KIND: &str = "run";
+/// Object kind of a traverse checkpoint.
+pub const CHECKPOINT_KIND: &str = "traverse-checkpoint";
+/// Object kind of a chunk of the time series.
+pub const SERIES_KIND: &str = "series-chunk";
+
+/// The ROI is the central 40 % of the cell in each direction (160 × 160 mm of 400 × 400 mm,
+/// paper Fig. 1a; PHYSICS.md §7.2).
+pub const ROI_FRACTION: f64 = 0.4;
+
+/// One sample of the time series (SI units).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct SeriesRow {
+    /// Step.
+    pub step: u64,
+    /// Time since the start of the traverse (s).
+    pub t: f64,
+    /// Intruder position x (m).
+    pub x_intruder: f64,
+    /// Contact force on the intruder, x (N).
+    pub fc_x: f64,
+    /// Contact force on the intruder, y (N).
+    pub fc_y: f64,
+    /// |F_D,contact| (N).
+    pub fc: f64,
+    /// Intruder basal friction, x (N) (PHYSICS.md §4.5; never moves the intruder).
+    pub fb_x: f64,
+    /// |F_D,total| = |F_contact + F_basal| (N) (§7.1).
+    pub ft: f64,
+    /// Mean |F_D,contact| over the steps since the previous sample (N).
+    pub fc_mean: f64,
+    /// Mean |F_D,total| over the steps since the previous sample (N).
+    pub ft_mean: f64,
+    /// Grain–grain contacts.
+    pub contacts: u32,
+    /// Grain–intruder contacts.
+    pub intruder_contacts: u32,
+    /// Grain–wall contacts.
+    pub wall_contacts: u32,
+    /// Fraction of grains with the basal `stuck` flag.
+    pub stuck_fraction: f64,
+    /// Translational kinetic energy (J).
+    pub kinetic_energy: f64,
+    /// Rotational kinetic energy (J).
+    pub rotational_energy: f64,
+    /// Largest overlap (m).
+    pub max_overlap: f64,
+}
+
+/// Drag statistics accumulated every step (checkpointed, so a resume continues them).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct DragStats {
+    /// Steps in the ROI window.
+    pub roi_steps: u64,
+    /// Σ |F_contact| over the ROI window.
+    pub roi_sum_fc: f64,
+    /// Σ |F_contact|².
+    pub roi_sum_fc2: f64,
+    /// Σ |F_total|.
+    pub roi_sum_ft: f64,
+    /// Σ |F_total|².
+    pub roi_sum_ft2: f64,
+    /// Largest |F_total| in the ROI window.
+    pub roi_max_ft: f64,
+    /// Steps in the whole run.
+    pub steps: u64,
+    /// Σ |F_contact| over the run.
+    pub sum_fc: f64,
+    /// Σ |F_total| over the run.
+    pub sum_ft: f64,
+    interval_steps: u64,
+    interval_fc: f64,
+    interval_ft: f64,
+}
+
+/// A stored state of the run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SnapshotRef {
+    /// Step.
+    pub step: u64,
+    /// Time (s).
+    pub t: f64,
+    /// Object: a full `state` (at checkpoints) or a `snapshot` delta.
+    pub object: ObjectId,
+    /// Whether `object` is a full state.
+    pub full: bool,
+}
+
+/// A traverse in progress.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct TraverseCheckpoint {
+    state: ObjectId,
+    stats: DragStats,
+    series: Vec<ObjectId>,
+    snapshots: Vec<SnapshotRef>,
+}
+
+/// Summary of a finished run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    /// ROI window [t_in, t_out] (s): the intruder centre inside the ROI.
+    pub roi_window: [f64; 2],
+    /// ⟨F_D,contact⟩ over the ROI window, every step (N).
+    pub mean_fd_contact: f64,
+    /// ⟨F_D,total⟩ over the ROI window (N).
+    pub mean_fd_total: f64,
+    /// Per-step standard deviation of F_D,contact in the window (N).
+    pub std_fd_contact: f64,
+    /// Per-step standard deviation of F_D,total (N).
+    pub std_fd_total: f64,
+    /// Largest F_D,total in the window over its mean.
+    pub peak_to_mean_total: f64,
+    /// Steps in the window.
+    pub roi_steps: u64,
+    /// ⟨F_D,contact⟩ over the whole run (N).
+    pub mean_fd_contact_all: f64,
+    /// ⟨F_D,total⟩ over the whole run (N).
+    pub mean_fd_total_all: f64,
+}
+
+/// A finished traverse: the artefact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Run {
+    /// The packing it started from.
+    pub packing: ObjectId,
+    /// The scene as it determines the run (skin zeroed: it never changes a result).
+    pub scene: Scene,
+    /// Steps taken.
+    pub steps: u64,
+    /// The time series, in order.
+    pub series: Vec<SeriesRow>,
+    /// Stored states in order (checkpoints are full states).
+    pub snapshots: Vec<SnapshotRef>,
+    /// The final state (full).
+    pub final_state: ObjectId,
+    /// Drag summary.
+    pub summary: RunSummary,
+}
+
+/// The scene as it enters a traverse key and artefact: performance-only knobs normalised.
+pub fn canonical_scene(scene: &Scene) -> Scene {
+    let mut s = scene.clone();
+    s.integration.skin = 0.0;
+    s.integration.allow_unstable_dt = false;
+    s
+}
+
+/// Steps between series samples, snapshots and checkpoints (nested multiples), and in total.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Cadence {
+    /// Steps between series samples.
+    pub series: u64,
+    /// Steps between snapshots (a multiple of `series`).
+    pub snapshot: u64,
+    /// Steps between checkpoints (a multiple of `snapshot`).
+    pub checkpoint: u64,
+    /// Total steps.
+    pub total: u64,
+}
+
+impl Cadence {
+    /// The cadences of `scene`.
+    pub fn of(scene: &Scene) -> Self {
+        let dt = scene.integration.dt;
+        let tr = &scene.traverse;
+        let series = ((tr.series_interval / dt).round() as u64).max(1);
+        let snapshot = series * ((tr.snapshot_interval / dt / series as f64).round() as u64).max(1);
+        let checkpoint =
+            snapshot * ((tr.checkpoint_interval / dt / snapshot as f64).round() as u64).max(1);
+        let total = (tr.distance / (tr.v0 * dt)).round() as u64;
+        Cadence {
+            series,
+            snapshot,
+            checkpoint,
+            total,
+        }
+    }
+}
+
+/// Progress report: (step, total steps, intruder x, latest |F_D,total|).
+pub type Progress<'a> = &'a mut dyn FnMut(u64, u64, f64, f64);
+
+/// What [`run`] returns.
+#[derive(Debug, Clone)]
+pub struct TraverseOutcome {
+    /// Stage key.
+    pub key: String,
+    /// Run artefact id.
+    pub artifact: ObjectId,
+    /// From the cache.
+    pub cached: bool,
+    /// The run.
+    pub run: Run,
+}
+
+/// Reads a stored state (full or delta).
+pub fn load_state(store: &Store, r: &SnapshotRef) -> Result<DynState, StoreError> {
+    if r.full {
+        return store.get(STATE_KIND, &r.object);
+    }
+    let delta: StateDelta = store.get(SNAPSHOT_KIND, &r.object)?;
+    let base: DynState = store.get(STATE_KIND, &delta.base)?;
+    snapshot::decode(&delta, &base).map_err(|reason| StoreError::Corrupt {
+        id: r.object.hex(),
+        reason,
+    })
+}
+
+/// A world in the state of a stored snapshot of `run`, ready to evaluate or continue.
+pub fn world_at(store: &Store, run: &Run, r: &SnapshotRef) -> Result<World, StoreError> {
+    let packing: Packing = store.get(pack::PACKING_KIND, &run.packing)?;
+    let mut scene = run.scene.clone();
+    scene.integration.skin = crate::scene::Integration::DEFAULT_SKIN;
+    let mut w = model::traverse_world(&scene, &packing);
+    w.restore(&load_state(store, r)?);
+    Ok(w)
+}
+
+/// Runs (or resumes, or returns cached) the traverse of `scene` from `packing`.
+pub fn run(
+    store: &Store,
+    scene: &Scene,
+    packing_id: ObjectId,
+    progress: Progress<'_>,
+) -> Result<TraverseOutcome, StageError> {
+    let fail = |message: String| StageError::Failed {
+        stage: "traverse".into(),
+        message,
+    };
+    let canon = canonical_scene(scene);
+    let params = canonical_params(&canon);
+    let key = stage_key("traverse", &params, &[packing_id]);
+    let running = match begin(store, "traverse", &params, &[packing_id])? {
+        Begin::Cached(outputs) => {
+            let id: ObjectId = outputs["artifact"].parse().map_err(fail)?;
+            let run = store.get(RUN_KIND, &id)?;
+            return Ok(TraverseOutcome {
+                key,
+                artifact: id,
+                cached: true,
+                run,
+            });
+        }
+        Begin::Run(r) => r,
+    };
+    let packing: Packing = store.get(pack::PACKING_KIND, &packing_id)?;
+    if packing.intruder.is_none() {
+        return Err(fail("the packing has no intruder to drive".into()));
+    }
+    let cad = Cadence::of(scene);
+    let mut world = model::traverse_world(scene, &packing);
+    let (mut stats, mut chunks, mut snapshots, mut base) = match running.resume {
+        Some(id) => {
+            let cp: TraverseCheckpoint = store.get(CHECKPOINT_KIND, &id)?;
+            let state: DynState = store.get(STATE_KIND, &cp.state)?;
+            world.restore(&state);
+            (cp.stats, cp.series, cp.snapshots, (cp.state, state))
+        }
+        None => {
+            let state = world.dyn_state();
+            let id = store.put(STATE_KIND, &state)?;
+            let mut snaps = Vec::new();
+            snaps.push(SnapshotRef {
+                step: 0,
+                t: 0.0,
+                object: id,
+                full: true,
+            });
+            let cp = TraverseCheckpoint {
+                state: id,
+                stats: DragStats::default(),
+                series: Vec::new(),
+                snapshots: snaps.clone(),
+            };
+            running.checkpoint("checkpoint", CHECKPOINT_KIND, 0, 0.0, &cp)?;
+            (DragStats::default(), Vec::new(), snaps, (id, state))
+        }
+    };
+
+    let cell = scene.cell.expect("validated: traverse needs a cell");
+    let roi = [0.5 * ROI_FRACTION * cell.lx, 0.5 * ROI_FRACTION * cell.ly];
+    let basal_intruder = world.laws.basal.map_or(0.0, |b| b.intruder_force);
+    let v_dir = 1.0f64.copysign(scene.traverse.v0);
+    let mut pending: Vec<SeriesRow> = Vec::new();
+    let overlap_limit = 0.5 * scene.grains.small_diameter;
+    let mut last_ft = 0.0;
+
+    while world.step < cad.total {
+        let mut bad: Option<String> = None;
+        world.step_observed(&mut |w: &World| {
+            let n = w.step;
+            let fc = w.intruder_force;
+            let fb_x = -basal_intruder * v_dir;
+            let ft = [fc[0] + fb_x, fc[1]];
+            let fc_mag = (fc[0] * fc[0] + fc[1] * fc[1]).sqrt();
+            let ft_mag = (ft[0] * ft[0] + ft[1] * ft[1]).sqrt();
+            let (xi, _) = w.intruder_state().expect("checked above");
+            stats.steps += 1;
+            stats.sum_fc += fc_mag;
+            stats.sum_ft += ft_mag;
+            if xi[0].abs() <= roi[0] && xi[1].abs() <= roi[1] {
+                stats.roi_steps += 1;
+                stats.roi_sum_fc += fc_mag;
+                stats.roi_sum_fc2 += fc_mag * fc_mag;
+                stats.roi_sum_ft += ft_mag;
+                stats.roi_sum_ft2 += ft_mag * ft_mag;
+                stats.roi_max_ft = stats.roi_max_ft.max(ft_mag);
+            }
+            stats.interval_steps += 1;
+            stats.interval_fc += fc_mag;
+            stats.interval_ft += ft_mag;
+            if n % cad.series == 0 {
+                let (gg, gi, gw) = w.contact_counts();
+                let (ke, kr) = w.kinetic_energy();
+                let k = stats.interval_steps as f64;
+                let row = SeriesRow {
+                    step: n,
+                    t: w.time(),
+                    x_intruder: xi[0],
+                    fc_x: fc[0],
+                    fc_y: fc[1],
+                    fc: fc_mag,
+                    fb_x,
+                    ft: ft_mag,
+                    fc_mean: stats.interval_fc / k,
+                    ft_mean: stats.interval_ft / k,
+                    contacts: gg as u32,
+                    intruder_contacts: gi as u32,
+                    wall_contacts: gw as u32,
+                    stuck_fraction: w.stuck_count() as f64 / w.len() as f64,
+                    kinetic_energy: ke,
+                    rotational_energy: kr,
+                    max_overlap: w.max_overlap(),
+                };
+                stats.interval_steps = 0;
+                stats.interval_fc = 0.0;
+                stats.interval_ft = 0.0;
+                if !w.is_finite() || !ke.is_finite() {
+                    bad = Some(format!(
+                        "non-finite state at step {n} (t = {:.5} s)",
+                        w.time()
+                    ));
+                } else if row.max_overlap > overlap_limit {
+                    bad = Some(format!(
+                        "overlap {:.3e} m above half a small diameter at step {n} (t = {:.5} s)",
+                        row.max_overlap,
+                        w.time()
+                    ));
+                }
+                last_ft = ft_mag;
+                pending.push(row);
+            }
+        });
+        if let Some(what) = bad {
+            let msg = format!(
+                "unstable: {what}; integration.dt = {} s is too large for these contacts \
+                 (estimate {:.3e} s). The last good checkpoint is step {}: rerun with a smaller \
+                 integration.dt to start a new run, or inspect it with `dragnet show`",
+                scene.integration.dt,
+                crate::physics::stability::critical_dt(scene),
+                base.1.step
+            );
+            running.fail(&msg)?;
+            return Err(fail(msg));
+        }
+        let m = world.step;
+        let stop = interrupted();
+        if m % cad.checkpoint == 0 || m == cad.total || stop {
+            let state = world.dyn_state();
+            let id = store.put(STATE_KIND, &state)?;
+            if !pending.is_empty() {
+                chunks.push(store.put(SERIES_KIND, &pending)?);
+                pending.clear();
+            }
+            if m % cad.snapshot == 0 || m == cad.total {
+                snapshots.push(SnapshotRef {
+                    step: m,
+                    t: world.time(),
+                    object: id,
+                    full: true,
+                });
+            }
+            let cp = TraverseCheckpoint {
+                state: id,
+                stats,
+                series: chunks.clone(),
+                snapshots: snapshots.clone(),
+            };
+            running.checkpoint("checkpoint", CHECKPOINT_KIND, m, world.time(), &cp)?;
+            base = (id, state);
+            if stop && m < cad.total {
+                running.fail("interrupted by a signal; checkpoint written")?;
+                return Err(StageError::Interrupted {
+                    stage: "traverse".into(),
+                    key,
+                    step: m,
+                });
+            }
+        } else if m % cad.snapshot == 0 {
+            let delta = snapshot::encode(&world.dyn_state(), &base.1, base.0);
+            let id = store.put(SNAPSHOT_KIND, &delta)?;
+            snapshots.push(SnapshotRef {
+                step: m,
+                t: world.time(),
+                object: id,
+                full: false,
+            });
+        }
+        if m % 1000 == 0 {
+            let (xi, _) = world.intruder_state().expect("has intruder");
+            progress(m, cad.total, xi[0], last_ft);
+        }
+    }
+    finish(
+        store, running, scene, packing_id, &world, stats, chunks, snapshots, base.0,
+    )
+}
+
+#[allow(clippy::too_many_arguments)] // the pieces of the artefact, assembled once
+fn finish(
+    store: &Store,
+    running: Running,
+    scene: &Scene,
+    packing_id: ObjectId,
+    world: &World,
+    stats: DragStats,
+    chunks: Vec<ObjectId>,
+    snapshots: Vec<SnapshotRef>,
+    final_state: ObjectId,
+) -> Result<TraverseOutcome, StageError> {
+    let mut series = Vec::new();
+    for c in &chunks {
+        let rows: Vec<SeriesRow> = store.get(SERIES_KIND, c)?;
+        series.extend(rows);
+    }
+    let cell = scene.cell.expect("validated");
+    let v0 = scene.traverse.v0.abs();
+    let x0 = scene.intruder.expect("validated").start[0];
+    let roi = 0.5 * ROI_FRACTION * cell.lx;
+    let mean = |s: f64, n: u64| if n > 0 { s / n as f64 } else { 0.0 };
+    let std = |s: f64, s2: f64, n: u64| {
+        if n > 1 {
+            let m = s / n as f64;
+            ((s2 / n as f64 - m * m).max(0.0) * n as f64 / (n - 1) as f64).sqrt()
+        } else {
+            0.0
+        }
+    };
+    let mean_ft = mean(stats.roi_sum_ft, stats.roi_steps);
+    let summary = RunSummary {
+        roi_window: [(-roi - x0) / v0, (roi - x0) / v0],
+        mean_fd_contact: mean(stats.roi_sum_fc, stats.roi_steps),
+        mean_fd_total: mean_ft,
+        std_fd_contact: std(stats.roi_sum_fc, stats.roi_sum_fc2, stats.roi_steps),
+        std_fd_total: std(stats.roi_sum_ft, stats.roi_sum_ft2, stats.roi_steps),
+        peak_to_mean_total: if mean_ft > 0.0 {
+            stats.roi_max_ft / mean_ft
+        } else {
+            0.0
+        },
+        roi_steps: stats.roi_steps,
+        mean_fd_contact_all: mean(stats.sum_fc, stats.steps),
+        mean_fd_total_all: mean(stats.sum_ft, stats.steps),
+    };
+    let run = Run {
+        packing: packing_id,
+        scene: canonical_scene(scene),
+        steps: world.step,
+        series,
+        snapshots,
+        final_state,
+        summary,
+    };
+    let artifact = store.put(RUN_KIND, &run)?;
+    let key = running.key.clone();
+    running.finish(BTreeMap::from([("artifact".to_string(), artifact.hex())]))?;
+    Ok(TraverseOutcome {
+        key,
+        artifact,
+        cached: false,
+        run,
+    })
+}
