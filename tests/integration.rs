@@ -7,3 +7,4 @@ mod neighbor; // cell list vs brute force (property test)
 mod physics; // contact law check values, restitution, energy, basal law
 mod scenes; // scene defaults, overrides, Eq. 5, bad-scene table
 mod store; // encoding layout, integrity, verify, torn journal // thread count, skin, kill and resume
+mod traverse; // kill/resume, threads, SIGTERM, snapshots reproduce the drag

@@ -7,6 +7,9 @@ use clap::{Args, ValueEnum};
 use super::{CliError, StoreArgs};
 use dragnet::output::GrainTable;
 use dragnet::stages::pack::{self, Packing};
+use dragnet::stages::snapshot;
+use dragnet::stages::traverse::{self, Run, SnapshotRef};
+use dragnet::store::ObjectId;
 use dragnet::store::{Event, Store};
 
 /// Arguments of `log`.
@@ -205,10 +208,20 @@ pub fn cmd_export(args: ExportArgs) -> Result<(), CliError> {
             let p: Packing = store.get(&kind, &id)?;
             GrainTable::new(&p.bodies, &p.state)
         }
+        snapshot::STATE_KIND | snapshot::SNAPSHOT_KIND => {
+            let (run, snap) = find_run_of(&store, &id)?;
+            let packing: Packing = store.get(pack::PACKING_KIND, &run.packing)?;
+            let mut world = traverse::world_at(&store, &run, &snap)?;
+            let table = GrainTable::new(&packing.bodies, &world.dyn_state());
+            world.evaluate_forces();
+            table.with_forces(&world)
+        }
         other => {
             return Err(CliError::Usage(format!(
-                "object {id} is a `{other}`; export takes a `{}`",
-                pack::PACKING_KIND
+                "object {id} is a `{other}`; export takes a `{}`, `{}` or `{}`",
+                pack::PACKING_KIND,
+                snapshot::STATE_KIND,
+                snapshot::SNAPSHOT_KIND
             )));
         }
     };
@@ -229,4 +242,25 @@ pub fn cmd_export(args: ExportArgs) -> Result<(), CliError> {
     }
     println!("{} rows → {}", table.len(), out.display());
     Ok(())
+}
+
+/// The finished run that stored snapshot `id`, found through the journal.
+fn find_run_of(store: &Store, id: &ObjectId) -> Result<(Run, SnapshotRef), CliError> {
+    for e in store.journal().read()?.iter().rev() {
+        if let Event::StageFinished { stage, outputs, .. } = &e.event {
+            if stage != "traverse" {
+                continue;
+            }
+            let Some(Ok(run_id)) = outputs.get("artifact").map(|s| s.parse::<ObjectId>()) else {
+                continue;
+            };
+            let run: Run = store.get(traverse::RUN_KIND, &run_id)?;
+            if let Some(snap) = run.snapshots.iter().find(|s| s.object == *id) {
+                return Ok((run.clone(), *snap));
+            }
+        }
+    }
+    Err(CliError::Usage(format!(
+        "no finished traverse in this store lists state {id}; export needs its run for the bodies"
+    )))
 }

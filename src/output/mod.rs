@@ -2,7 +2,11 @@
 //!
 //! Columns, all SI: `id` (u32), `kind` (u8: 0 small, 1 large, 2 listed), `radius` (m),
 //! `x`, `y` (m), `vx`, `vy` (m/s, the half-step velocities of the stored pre-force state),
-//! `omega` (rad/s), `stuck` (bool, basal flag of the last evaluation).
+//! `omega` (rad/s), `stuck` (bool, basal flag of the last evaluation). With forces
+//! ([`GrainTable::with_forces`], re-evaluated from the stored state exactly as the run did):
+//! `fx`, `fy` (N, total force: contacts, basal, applied), `torque` (N m), and `fdx`, `fdy` (N,
+//! the force the grain exerts on the intruder; summed in row order they are the drag the run
+//! recorded at that step, bit for bit).
 
 use std::fs::File;
 use std::path::Path;
@@ -43,6 +47,25 @@ impl GrainTable {
             kind: bodies.kind.clone(),
             stuck: state.stuck.clone(),
         }
+    }
+
+    /// Adds the force columns of `world`, whose forces must have just been evaluated.
+    pub fn with_forces(mut self, world: &crate::physics::world::World) -> Self {
+        let n = world.len();
+        let mut fdx = vec![0.0; n];
+        let mut fdy = vec![0.0; n];
+        for (g, f) in world.intruder_contact_forces() {
+            fdx[g as usize] = f[0];
+            fdy[g as usize] = f[1];
+        }
+        self.floats.extend([
+            ("fx", world.kin.iter().map(|k| k.f[0]).collect()),
+            ("fy", world.kin.iter().map(|k| k.f[1]).collect()),
+            ("torque", world.kin.iter().map(|k| k.torque).collect()),
+            ("fdx", fdx),
+            ("fdy", fdy),
+        ]);
+        self
     }
 
     /// Rows.

@@ -1008,6 +1008,16 @@ impl World {
         out
     }
 
+    /// The force each touching grain exerts on the intruder at the last evaluation (N), in
+    /// grain order: their sum, in this order, is `intruder_force` bit for bit.
+    pub fn intruder_contact_forces(&self) -> Vec<(u32, [f64; 2])> {
+        self.intruder_contacts
+            .iter()
+            .filter(|c| c.touching)
+            .map(|c| (c.grain, [-c.force[0], -c.force[1]]))
+            .collect()
+    }
+
     /// Largest overlap among touching contacts of every kind (m), from the current positions.
     pub fn max_overlap(&self) -> f64 {
         let mut best: f64 = 0.0;

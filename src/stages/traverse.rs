@@ -113,7 +113,12 @@ pub struct SnapshotRef {
 /// A traverse in progress.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct TraverseCheckpoint {
+    /// The state to resume from.
     state: ObjectId,
+    /// The state of the latest regular (cadence) checkpoint, the base of later snapshot
+    /// deltas. It differs from `state` only for a checkpoint written on a signal, whose timing
+    /// must not leak into any stored object.
+    base: ObjectId,
     stats: DragStats,
     series: Vec<ObjectId>,
     snapshots: Vec<SnapshotRef>,
@@ -278,7 +283,8 @@ pub fn run(
             let cp: TraverseCheckpoint = store.get(CHECKPOINT_KIND, &id)?;
             let state: DynState = store.get(STATE_KIND, &cp.state)?;
             world.restore(&state);
-            (cp.stats, cp.series, cp.snapshots, (cp.state, state))
+            let base: DynState = store.get(STATE_KIND, &cp.base)?;
+            (cp.stats, cp.series, cp.snapshots, (cp.base, base))
         }
         None => {
             let state = world.dyn_state();
@@ -292,6 +298,7 @@ pub fn run(
             });
             let cp = TraverseCheckpoint {
                 state: id,
+                base: id,
                 stats: DragStats::default(),
                 series: Vec::new(),
                 snapshots: snaps.clone(),
@@ -389,29 +396,40 @@ pub fn run(
         }
         let m = world.step;
         let stop = interrupted();
-        if m % cad.checkpoint == 0 || m == cad.total || stop {
+        let regular = m % cad.checkpoint == 0 || m == cad.total;
+        if regular || stop {
             let state = world.dyn_state();
             let id = store.put(STATE_KIND, &state)?;
             if !pending.is_empty() {
                 chunks.push(store.put(SERIES_KIND, &pending)?);
                 pending.clear();
             }
-            if m % cad.snapshot == 0 || m == cad.total {
+            if regular {
                 snapshots.push(SnapshotRef {
                     step: m,
                     t: world.time(),
                     object: id,
                     full: true,
                 });
+                base = (id, state);
+            } else if m % cad.snapshot == 0 {
+                // A signal on a snapshot step: the snapshot is stored exactly as without it.
+                let delta = snapshot::encode(&state, &base.1, base.0);
+                snapshots.push(SnapshotRef {
+                    step: m,
+                    t: world.time(),
+                    object: store.put(SNAPSHOT_KIND, &delta)?,
+                    full: false,
+                });
             }
             let cp = TraverseCheckpoint {
                 state: id,
+                base: base.0,
                 stats,
                 series: chunks.clone(),
                 snapshots: snapshots.clone(),
             };
             running.checkpoint("checkpoint", CHECKPOINT_KIND, m, world.time(), &cp)?;
-            base = (id, state);
             if stop && m < cad.total {
                 running.fail("interrupted by a signal; checkpoint written")?;
                 return Err(StageError::Interrupted {

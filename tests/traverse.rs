@@ -1,0 +1,222 @@
+//! `traverse`: killed with SIGKILL at random moments and rerun → the same artefact; thread
+//! count invariance; SIGTERM writes a checkpoint; stored snapshots reproduce the recorded drag.
+
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use crate::util;
+use dragnet::stages::traverse::{self, Run};
+use dragnet::store::{Event, Store};
+
+fn tiny() -> String {
+    util::root()
+        .join("data/scenes/tiny.toml")
+        .to_str()
+        .unwrap()
+        .to_string()
+}
+
+fn run_json(store: &std::path::Path, env: &[(&str, &str)]) -> serde_json::Value {
+    let out = util::run(
+        &["run", &tiny(), "--json", "--store", store.to_str().unwrap()],
+        env,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    util::json(&out)
+}
+
+fn load_run(store: &std::path::Path, id: &str) -> Run {
+    let st = Store::open(store).unwrap();
+    st.get(traverse::RUN_KIND, &id.parse().unwrap()).unwrap()
+}
+
+#[test]
+fn traverse_killed_three_times_matches_uninterrupted() {
+    let dir = util::temp_dir("tr-kill");
+    let reference = run_json(&dir.join("ref"), &[]);
+    let store = dir.join("killed");
+    // Random moments: the clock's nanoseconds pick three delays in 0.3–2.0 s.
+    let mut seed = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .subsec_nanos() as u64;
+    for _ in 0..3 {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let delay = 300 + (seed >> 33) % 1700;
+        eprintln!("killing after {delay} ms");
+        let mut child = Command::new(util::bin())
+            .args(["run", &tiny(), "--store", store.to_str().unwrap()])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(delay));
+        child.kill().unwrap();
+        child.wait().unwrap();
+    }
+    let resumed = run_json(&store, &[]);
+    assert_eq!(
+        resumed["traverse"]["artifact"],
+        reference["traverse"]["artifact"]
+    );
+    assert_eq!(resumed["pack"]["artifact"], reference["pack"]["artifact"]);
+    // The journal shows the resumes (at least one stage restarted from a checkpoint).
+    let st = Store::open(&store).unwrap();
+    let resumes = st
+        .journal()
+        .read()
+        .unwrap()
+        .iter()
+        .filter(|e| {
+            matches!(
+                &e.event,
+                Event::StageStarted {
+                    resumed_from: Some(_),
+                    ..
+                }
+            )
+        })
+        .count();
+    assert!(resumes >= 1, "no resume recorded");
+    let v = util::run(&["verify", "--store", store.to_str().unwrap()], &[]);
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stdout));
+}
+
+#[test]
+fn traverse_is_thread_count_invariant() {
+    let dir = util::temp_dir("tr-threads");
+    let a = run_json(&dir.join("a"), &[("RAYON_NUM_THREADS", "1")]);
+    let b = run_json(
+        &dir.join("b"),
+        &[("RAYON_NUM_THREADS", "2"), ("DRAGNET_PARALLEL_TEST", "1")],
+    );
+    assert_eq!(a["traverse"]["artifact"], b["traverse"]["artifact"]);
+    let again = run_json(&dir.join("a"), &[]);
+    assert_eq!(again["traverse"]["cached"], true);
+    assert_eq!(again["pack"]["cached"], true);
+}
+
+#[test]
+fn sigterm_checkpoints_and_resumes() {
+    let dir = util::temp_dir("tr-term");
+    let reference = run_json(&dir.join("ref"), &[]);
+    let store = dir.join("s");
+    let child = Command::new(util::bin())
+        .args(["run", &tiny(), "--store", store.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let pid = child.id().to_string();
+    let _ = Command::new("kill").args(["-TERM", &pid]).status();
+    let out = child.wait_with_output().unwrap();
+    let code = out.status.code();
+    // Either it was caught mid-traverse (130) or it had already finished (0).
+    assert!(
+        matches!(code, Some(130) | Some(0)),
+        "exit {code:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    if code == Some(130) {
+        assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
+    }
+    let resumed = run_json(&store, &[]);
+    assert_eq!(
+        resumed["traverse"]["artifact"],
+        reference["traverse"]["artifact"]
+    );
+}
+
+/// Re-evaluating the forces of a stored state gives, bit for bit, the drag the series
+/// recorded at that step: snapshots are enough for analysis.
+#[test]
+fn snapshots_reproduce_the_recorded_drag() {
+    let dir = util::temp_dir("tr-snap");
+    let v = run_json(&dir.join("s"), &[]);
+    let run = load_run(&dir.join("s"), v["traverse"]["artifact"].as_str().unwrap());
+    let st = Store::open(&dir.join("s")).unwrap();
+    let mut checked = (0, 0);
+    for snap in run
+        .snapshots
+        .iter()
+        .filter(|s| s.step > 0 && s.step < run.steps)
+    {
+        let row = run
+            .series
+            .iter()
+            .find(|r| r.step == snap.step)
+            .expect("every snapshot falls on a series sample");
+        let mut w = traverse::world_at(&st, &run, snap).unwrap();
+        w.evaluate_forces();
+        assert_eq!(
+            w.intruder_force,
+            [row.fc_x, row.fc_y],
+            "step {} ({})",
+            snap.step,
+            if snap.full { "full" } else { "delta" }
+        );
+        if snap.full {
+            checked.0 += 1
+        } else {
+            checked.1 += 1
+        }
+    }
+    assert!(checked.0 >= 3 && checked.1 >= 10, "checked {checked:?}");
+    assert!(
+        run.series.iter().any(|r| r.fc > 0.01),
+        "the intruder never pushed"
+    );
+    // The drag also comes out of the stored snapshot through `export`.
+    let snap = run.snapshots.iter().find(|s| !s.full).unwrap();
+    let csv = dir.join("snap.csv");
+    let out = util::run(
+        &[
+            "export",
+            &snap.object.hex(),
+            "--format",
+            "csv",
+            "--out",
+            csv.to_str().unwrap(),
+            "--store",
+            dir.join("s").to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (cx, cy) = (
+        header.iter().position(|h| *h == "fdx").unwrap(),
+        header.iter().position(|h| *h == "fdy").unwrap(),
+    );
+    let mut drag = [0.0f64; 2];
+    let mut rows = 0;
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        let (fx, fy): (f64, f64) = (cells[cx].parse().unwrap(), cells[cy].parse().unwrap());
+        if fx != 0.0 || fy != 0.0 {
+            drag[0] += fx;
+            drag[1] += fy;
+        }
+        rows += 1;
+    }
+    let row = run.series.iter().find(|r| r.step == snap.step).unwrap();
+    assert_eq!(
+        drag,
+        [row.fc_x, row.fc_y],
+        "exported drag differs from the recorded one"
+    );
+    assert!(rows > 250);
+}
