@@ -280,7 +280,7 @@ pub fn run(
             relax_start = Some(n);
             world.laws = relax_laws(scene);
         }
-        if n % CHECK == 0 {
+        if n.is_multiple_of(CHECK) {
             if !world.is_finite() {
                 let msg = format!(
                     "the packing became non-finite at step {n} (t = {:.4} s): pack.dt = {dt} s \
@@ -300,7 +300,7 @@ pub fn run(
                     break;
                 }
             }
-            if n % (CHECK * 50) == 0 {
+            if n.is_multiple_of(CHECK * 50) {
                 let (ke, _) = world.kinetic_energy();
                 let phase = if relax_start.is_some() {
                     "relax"
@@ -316,7 +316,7 @@ pub fn run(
                 );
             }
         }
-        if n % every == 0 {
+        if n.is_multiple_of(every) {
             save(&world, relax_start)?;
         }
         if interrupted() {

@@ -289,13 +289,12 @@ pub fn run(
         None => {
             let state = world.dyn_state();
             let id = store.put(STATE_KIND, &state)?;
-            let mut snaps = Vec::new();
-            snaps.push(SnapshotRef {
+            let snaps = vec![SnapshotRef {
                 step: 0,
                 t: 0.0,
                 object: id,
                 full: true,
-            });
+            }];
             let cp = TraverseCheckpoint {
                 state: id,
                 base: id,
@@ -340,7 +339,7 @@ pub fn run(
             stats.interval_steps += 1;
             stats.interval_fc += fc_mag;
             stats.interval_ft += ft_mag;
-            if n % cad.series == 0 {
+            if n.is_multiple_of(cad.series) {
                 let (gg, gi, gw) = w.contact_counts();
                 let (ke, kr) = w.kinetic_energy();
                 let k = stats.interval_steps as f64;
@@ -396,7 +395,7 @@ pub fn run(
         }
         let m = world.step;
         let stop = interrupted();
-        let regular = m % cad.checkpoint == 0 || m == cad.total;
+        let regular = m.is_multiple_of(cad.checkpoint) || m == cad.total;
         if regular || stop {
             let state = world.dyn_state();
             let id = store.put(STATE_KIND, &state)?;
@@ -412,7 +411,7 @@ pub fn run(
                     full: true,
                 });
                 base = (id, state);
-            } else if m % cad.snapshot == 0 {
+            } else if m.is_multiple_of(cad.snapshot) {
                 // A signal on a snapshot step: the snapshot is stored exactly as without it.
                 let delta = snapshot::encode(&state, &base.1, base.0);
                 snapshots.push(SnapshotRef {
@@ -438,7 +437,7 @@ pub fn run(
                     step: m,
                 });
             }
-        } else if m % cad.snapshot == 0 {
+        } else if m.is_multiple_of(cad.snapshot) {
             let delta = snapshot::encode(&world.dyn_state(), &base.1, base.0);
             let id = store.put(SNAPSHOT_KIND, &delta)?;
             snapshots.push(SnapshotRef {
@@ -448,7 +447,7 @@ pub fn run(
                 full: false,
             });
         }
-        if m % 1000 == 0 {
+        if m.is_multiple_of(1000) {
             let (xi, _) = world.intruder_state().expect("has intruder");
             progress(m, cad.total, xi[0], last_ft);
         }
