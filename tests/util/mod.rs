@@ -23,7 +23,7 @@ pub fn world(scene: &Scene) -> World {
         velocity: [0.0, 0.0],
     });
     let walls = model::cell_half_widths(scene).map(WallMotion::fixed);
-    let mut w = model::world(
+    model::world(
         scene,
         &bodies,
         kin,
@@ -31,8 +31,7 @@ pub fn world(scene: &Scene) -> World {
         LawOptions::traverse(scene),
         intruder,
         walls,
-    );
-    w
+    )
 }
 
 /// A fresh temporary directory (removed by the caller if wanted).
