@@ -53,6 +53,10 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
             let secs = t.elapsed().as_secs_f64();
             let (gg, gi, gw) = w.contact_counts();
             let z = (2 * gg + gi + gw) as f64 / n as f64;
+            progress_line(
+                "bench",
+                &format!("{} listed pairs, {gg} touching", w.listed_pairs()),
+            );
             let state = dragnet::store::Store::canonical_bytes("state", &w.dyn_state());
             (
                 secs,

@@ -160,7 +160,11 @@ pub fn grain_props(scene: &Scene, bodies: &Bodies) -> Vec<GrainProps> {
                     static_force: scene.basal.mu_static * mass * g,
                     dynamic_force: scene.basal.mu_dynamic * mass * g,
                 },
-                applied: bodies.applied.get(k).copied().unwrap_or([0.0; 2]),
+                // + 0.0 turns a −0.0 into +0.0: force sums must start at +0.0 (world.rs, PairOut).
+                applied: bodies
+                    .applied
+                    .get(k)
+                    .map_or([0.0; 2], |f| [f[0] + 0.0, f[1] + 0.0]),
             }
         })
         .collect()

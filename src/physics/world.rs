@@ -93,6 +93,7 @@ pub struct Kin {
 
 /// One listed grain pair with its tangential history and the outputs of the last evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C, align(64))]
 struct Pair {
     i: u32,
     j: u32,
@@ -103,6 +104,14 @@ struct Pair {
     sqrt_r_eff: f64,
     sqrt_m_eff: f64,
     xi: [f64; 2],
+}
+
+/// What the pair pass leaves for the per-grain gather: a compact array (32 bytes a pair) that
+/// stays in cache. A listed pair that does not touch holds exact zeros, which leave any sum
+/// that starts at +0.0 unchanged bit for bit (a running sum from +0.0 is never −0.0), so the
+/// gather needs no branch and its result does not depend on which pairs are listed.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct PairOut {
     force: [f64; 2],
     torque_i: f64,
     torque_j: f64,
@@ -318,6 +327,7 @@ pub struct World {
     pub intruder_force: [f64; 2],
 
     pairs: Vec<Pair>,
+    pair_out: Vec<PairOut>,
     spare_pairs: Vec<Pair>,
     incidence_start: Vec<u32>,
     incidence: Vec<u32>,
@@ -327,6 +337,8 @@ pub struct World {
     cells: CellList,
     pair_ids: Vec<(u32, u32)>,
     fill: Vec<u32>,
+    /// Largest squared displacement since the last list build, measured by the drift.
+    max_disp2: f64,
     positions: Vec<[f64; 2]>,
     radii: Vec<f64>,
     ref_x: Vec<[f64; 2]>,
@@ -361,6 +373,7 @@ impl World {
             step: 0,
             intruder_force: [0.0; 2],
             pairs: Vec::new(),
+            pair_out: Vec::new(),
             spare_pairs: Vec::new(),
             incidence_start: Vec::new(),
             incidence: Vec::new(),
@@ -370,6 +383,7 @@ impl World {
             cells: CellList::default(),
             pair_ids: Vec::new(),
             fill: Vec::new(),
+            max_disp2: 0.0,
             positions: Vec::new(),
             radii: Vec::new(),
             ref_x: Vec::new(),
@@ -466,46 +480,46 @@ impl World {
         self.post_force_and_kick(kick);
     }
 
+    /// First half-kick and drift; also measures the largest displacement since the last
+    /// Verlet-list build (a max, exact in any order, so the parallel reduction is
+    /// deterministic; it only decides when to rebuild anyway).
     fn kick_drift(&mut self) {
         let dt = self.dt;
         let half = 0.5 * dt;
-        let kick_drift = |(k, p): (&mut Kin, &GrainProps)| {
+        let kick_drift = |m: f64, ((k, p), r): ((&mut Kin, &GrainProps), &[f64; 2])| {
             k.v[0] += half * k.f[0] * p.inv_mass;
             k.v[1] += half * k.f[1] * p.inv_mass;
             k.omega += half * k.torque * p.inv_inertia;
             k.x[0] += dt * k.v[0];
             k.x[1] += dt * k.v[1];
-        };
-        if self.parallel() {
-            self.kin
-                .par_chunks_mut(self.split.grain_chunk)
-                .zip(self.props.par_chunks(self.split.grain_chunk))
-                .for_each(|(k, p)| k.iter_mut().zip(p).for_each(kick_drift));
-        } else {
-            self.kin.iter_mut().zip(&self.props).for_each(kick_drift);
-        }
-    }
-
-    fn max_displacement2(&self) -> f64 {
-        let d2 = |(k, r): (&Kin, &[f64; 2])| {
             let dx = k.x[0] - r[0];
             let dy = k.x[1] - r[1];
-            dx * dx + dy * dy
+            m.max(dx * dx + dy * dy)
         };
-        // max is exact and order-independent, so a parallel reduction is deterministic.
-        if self.parallel() {
+        let chunk = self.split.grain_chunk;
+        assert_eq!(
+            self.ref_x.len(),
+            self.kin.len(),
+            "drift before the first list build"
+        );
+        self.max_disp2 = if self.parallel() {
             self.kin
-                .par_iter()
-                .zip(self.ref_x.par_iter())
-                .map(d2)
+                .par_chunks_mut(chunk)
+                .zip(self.props.par_chunks(chunk))
+                .zip(self.ref_x.par_chunks(chunk))
+                .map(|((k, p), r)| k.iter_mut().zip(p).zip(r).fold(0.0, kick_drift))
                 .reduce(|| 0.0, f64::max)
         } else {
-            self.kin.iter().zip(&self.ref_x).map(d2).fold(0.0, f64::max)
-        }
+            self.kin
+                .iter_mut()
+                .zip(&self.props)
+                .zip(&self.ref_x)
+                .fold(0.0, kick_drift)
+        };
     }
 
     fn needs_rebuild(&self) -> bool {
-        let d_grain = self.max_displacement2().sqrt();
+        let d_grain = self.max_disp2.sqrt();
         if 2.0 * d_grain > self.skin || d_grain.is_nan() {
             return true;
         }
@@ -653,6 +667,7 @@ impl World {
 
         self.ref_x.clear();
         self.ref_x.extend(self.kin.iter().map(|k| k.x));
+        self.max_disp2 = 0.0;
         self.list_valid = true;
     }
 
@@ -660,7 +675,7 @@ impl World {
         let kin = &self.kin;
         let law = self.laws.grain_grain;
         let dt = self.dt;
-        let eval = |p: &mut Pair| {
+        let eval = |(p, o): (&mut Pair, &mut PairOut)| {
             let a = &kin[p.i as usize];
             let b = &kin[p.j as usize];
             let dx = a.x[0] - b.x[0];
@@ -669,6 +684,7 @@ impl World {
             if r2 >= p.r_sum * p.r_sum || r2 == 0.0 {
                 p.touching = false;
                 p.xi = [0.0; 2];
+                *o = PairOut::default();
                 return;
             }
             let r = r2.sqrt();
@@ -687,31 +703,36 @@ impl World {
             };
             let out = hertz_mindlin(&law, &input, &mut p.xi, dt);
             p.touching = true;
-            p.force = out.force;
-            p.torque_i = -c_i * out.n_cross_ft;
-            p.torque_j = -c_j * out.n_cross_ft;
+            *o = PairOut {
+                force: out.force,
+                torque_i: -c_i * out.n_cross_ft,
+                torque_j: -c_j * out.n_cross_ft,
+            };
         };
+        self.pair_out.resize(self.pairs.len(), PairOut::default());
         if self.parallel() {
             self.pairs
                 .par_chunks_mut(self.split.pair_chunk)
-                .for_each(|c| c.iter_mut().for_each(eval));
+                .zip(self.pair_out.par_chunks_mut(self.split.pair_chunk))
+                .for_each(|(c, o)| c.iter_mut().zip(o.iter_mut()).for_each(eval));
         } else {
-            self.pairs.iter_mut().for_each(eval);
+            self.pairs
+                .iter_mut()
+                .zip(self.pair_out.iter_mut())
+                .for_each(eval);
         }
     }
 
     fn gather_pair_forces(&mut self) {
-        let pairs = &self.pairs;
+        let pairs = &self.pair_out;
         let start = &self.incidence_start;
         let inc = &self.incidence;
         let gather = |g: usize, k: &mut Kin, p: &GrainProps| {
+            // `applied` is normalised to +0.0 when zero (see `model::grain_props`).
             let mut f = p.applied;
             let mut t = 0.0;
             for &e in &inc[start[g] as usize..start[g + 1] as usize] {
                 let pair = &pairs[(e & !SECOND) as usize];
-                if !pair.touching {
-                    continue;
-                }
                 if e & SECOND == 0 {
                     f[0] += pair.force[0];
                     f[1] += pair.force[1];
@@ -966,7 +987,12 @@ impl World {
     /// (sorted), then the intruder's, then the walls'. Forces on i.
     pub fn contacts(&self) -> Vec<ContactRecord> {
         let mut out = Vec::new();
-        for p in self.pairs.iter().filter(|p| p.touching) {
+        for (p, o) in self
+            .pairs
+            .iter()
+            .zip(&self.pair_out)
+            .filter(|(p, _)| p.touching)
+        {
             let (a, b) = (&self.kin[p.i as usize], &self.kin[p.j as usize]);
             let d = [a.x[0] - b.x[0], a.x[1] - b.x[1]];
             let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
@@ -975,7 +1001,7 @@ impl World {
                 partner: Partner::Grain(p.j),
                 delta: p.r_sum - r,
                 n: [d[0] / r, d[1] / r],
-                force: p.force,
+                force: o.force,
             });
         }
         if let (Some(body), Some((pos, _))) = (self.intruder, self.intruder_state()) {
@@ -1041,6 +1067,11 @@ impl World {
             }
         }
         best
+    }
+
+    /// Pairs in the Verlet list (touching or not).
+    pub fn listed_pairs(&self) -> usize {
+        self.pairs.len()
     }
 
     /// Counts of touching contacts: (grain–grain, grain–intruder, grain–wall).

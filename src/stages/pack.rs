@@ -128,9 +128,14 @@ struct PackCheckpoint {
     relax_start: Option<u64>,
 }
 
+/// Version of the packing algorithm, part of the stage key: bump it with any change that
+/// changes a packing's bytes (2: grains numbered along bands for locality).
+pub const PACK_ALGORITHM: u32 = 2;
+
 /// The parameters that determine a packing (the stage key hashes exactly these).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 struct PackParams<'a> {
+    algorithm: u32,
     seed: u64,
     cell: &'a Option<crate::scene::Cell>,
     grain_material: &'a crate::scene::Material,
@@ -149,6 +154,7 @@ struct PackParams<'a> {
 /// Canonical parameters of the pack stage of `scene`.
 pub fn params(scene: &Scene) -> serde_json::Value {
     canonical_params(&PackParams {
+        algorithm: PACK_ALGORITHM,
         seed: scene.seed,
         cell: &scene.cell,
         grain_material: &scene.grain_material,
@@ -474,10 +480,21 @@ fn insert(scene: &Scene) -> Result<(Bodies, Vec<Kin>, [f64; 2]), String> {
             ));
         }
     }
+    // Number the grains along horizontal bands two large diameters high, left to right
+    // within a band: neighbours then have nearby ids, so the pair kernel and the per-grain
+    // gather work in cache. (Insertion order, large first, would scatter them.)
+    let band = 4.0 * rl;
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| {
+        let ba = ((pos[a][1] + half[1]) / band).floor();
+        let bb = ((pos[b][1] + half[1]) / band).floor();
+        ba.total_cmp(&bb).then(pos[a][0].total_cmp(&pos[b][0]))
+    });
+    let pos: Vec<[f64; 2]> = order.iter().map(|&k| pos[k]).collect();
     let bodies = Bodies {
         thickness: vec![scene.grains.thickness; n],
-        radius,
-        kind: kinds,
+        radius: order.iter().map(|&k| radius[k]).collect(),
+        kind: order.iter().map(|&k| kinds[k]).collect(),
         applied: Vec::new(),
     };
     let kin = pos

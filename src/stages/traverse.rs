@@ -166,6 +166,10 @@ pub struct Run {
     pub summary: RunSummary,
 }
 
+/// Version of the traverse algorithm, part of the stage key: bump it with any change that
+/// changes a run's bytes.
+pub const TRAVERSE_ALGORITHM: u32 = 1;
+
 /// The scene as it enters a traverse key and artefact: performance-only knobs normalised.
 pub fn canonical_scene(scene: &Scene) -> Scene {
     let mut s = scene.clone();
@@ -257,7 +261,7 @@ pub fn run(
         message,
     };
     let canon = canonical_scene(scene);
-    let params = canonical_params(&canon);
+    let params = canonical_params(&(TRAVERSE_ALGORITHM, &canon));
     let key = stage_key("traverse", &params, &[packing_id]);
     let running = match begin(store, "traverse", &params, &[packing_id])? {
         Begin::Cached(outputs) => {
