@@ -579,7 +579,6 @@ impl World {
                 sqrt_r_eff: r_eff.sqrt(),
                 sqrt_m_eff: m_eff.sqrt(),
                 xi,
-                ..Pair::default()
             });
         }
 
