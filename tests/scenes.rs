@@ -133,3 +133,38 @@ fn bad_scenes_fail_cleanly() {
     );
     assert!(s.is_ok());
 }
+
+/// The densest target packs too: φ = 0.83 on the tiny scene settles with small overlaps.
+#[test]
+fn densest_packing_reaches_its_target() {
+    let dir = util::temp_dir("phi083");
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let out = util::run(
+        &[
+            "pack",
+            tiny.to_str().unwrap(),
+            "--set",
+            "pack.phi=0.83",
+            "--json",
+            "--store",
+            dir.join("s").to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = util::json(&out);
+    let phi = v["phi"].as_f64().unwrap();
+    assert!((phi - 0.83).abs() < 2e-3, "φ = {phi}");
+    assert_eq!(v["settled"], true);
+    // Overlaps stay below 5 % of a small diameter (a 0.6 N contact force makes 7.5 %,
+    // PHYSICS.md §3.9): compressed, not crushed. Measured: 2.2 % here, 0.6 % at full size.
+    assert!(v["max_overlap"].as_f64().unwrap() < 0.05 * 0.004, "{v}");
+    assert!(
+        v["z_grains"].as_f64().unwrap() > 2.5,
+        "a φ = 0.83 packing is well connected: {v}"
+    );
+}

@@ -182,3 +182,74 @@ fn torn_journal_line_is_reported_and_ignored() {
     std::fs::write(j.path(), damaged).unwrap();
     assert!(!j.read_checked().errors.is_empty());
 }
+
+/// `export` writes CSV and Parquet that read back to the stored values (Parquet through the
+/// parquet crate's Arrow reader, an implementation independent of our writer's code path).
+#[test]
+fn export_round_trips() {
+    use arrow_array::{Array, Float64Array};
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let dir = util::temp_dir("export");
+    let store_dir = dir.join("s");
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let out = util::run(
+        &[
+            "pack",
+            tiny.to_str().unwrap(),
+            "--json",
+            "--store",
+            store_dir.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let id = util::json(&out)["artifact"].as_str().unwrap().to_string();
+    let st = Store::open(&store_dir).unwrap();
+    let packing: dragnet::stages::pack::Packing = st
+        .get(dragnet::stages::pack::PACKING_KIND, &id.parse().unwrap())
+        .unwrap();
+    for fmt in ["csv", "parquet"] {
+        let path = dir.join(format!("p.{fmt}"));
+        let out = util::run(
+            &[
+                "export",
+                &id[..10],
+                "--format",
+                fmt,
+                "--out",
+                path.to_str().unwrap(),
+                "--store",
+                store_dir.to_str().unwrap(),
+            ],
+            &[],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let xs: Vec<f64> = if fmt == "csv" {
+            let text = std::fs::read_to_string(&path).unwrap();
+            let mut lines = text.lines();
+            let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+            let c = header.iter().position(|h| *h == "x").unwrap();
+            lines
+                .map(|l| l.split(',').nth(c).unwrap().parse().unwrap())
+                .collect()
+        } else {
+            let f = std::fs::File::open(&path).unwrap();
+            let reader = ParquetRecordBatchReaderBuilder::try_new(f)
+                .unwrap()
+                .build()
+                .unwrap();
+            let mut xs = Vec::new();
+            for batch in reader {
+                let batch = batch.unwrap();
+                let col = batch.column_by_name("x").unwrap();
+                let col = col.as_any().downcast_ref::<Float64Array>().unwrap();
+                xs.extend((0..col.len()).map(|k| col.value(k)));
+            }
+            xs
+        };
+        assert_eq!(xs, packing.state.x, "{fmt} x column");
+    }
+}
