@@ -168,3 +168,41 @@ fn densest_packing_reaches_its_target() {
         "a φ = 0.83 packing is well connected: {v}"
     );
 }
+
+/// Grains listed in a CSV file next to the scene load like grains listed in the TOML.
+#[test]
+fn grains_from_csv_equal_grains_from_toml() {
+    let dir = util::temp_dir("csv");
+    std::fs::write(
+        dir.join("g.csv"),
+        "x,y,vx,diameter\n-0.003,0.0,0.01,0.004\n0.003,0.0,-0.01,0.005\n",
+    )
+    .unwrap();
+    let common = "[cell]\nwalls = false\n[intruder]\npresent = false\n";
+    std::fs::write(
+        dir.join("csv.toml"),
+        format!("{common}[grains]\ncsv = \"g.csv\"\n"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("list.toml"),
+        format!(
+            "{common}[[grains.list]]\nx = -0.003\ny = 0.0\nvx = 0.01\ndiameter = 0.004\n\
+             [[grains.list]]\nx = 0.003\ny = 0.0\nvx = -0.01\ndiameter = 0.005\n"
+        ),
+    )
+    .unwrap();
+    let a = dragnet::scene::load(&dir.join("csv.toml"), &[]).unwrap();
+    let b = dragnet::scene::load(&dir.join("list.toml"), &[]).unwrap();
+    assert_eq!(a, b);
+    std::fs::write(dir.join("bad.csv"), "x,y,speed\n0,0,1\n").unwrap();
+    std::fs::write(
+        dir.join("bad.toml"),
+        format!("{common}[grains]\ncsv = \"bad.csv\"\n"),
+    )
+    .unwrap();
+    let err = dragnet::scene::load(&dir.join("bad.toml"), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("grains.csv") && err.contains("speed"), "{err}");
+}

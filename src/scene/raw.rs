@@ -79,7 +79,8 @@ pub struct RawGrains {
     pub thickness: Option<f64>,
     /// Grains listed in the scene instead of packed.
     pub list: Option<Vec<RawGrain>>,
-    /// A CSV file of grains (columns x,y[,vx,vy,omega,diameter,thickness,fx,fy]), relative to
+    /// A CSV file of grains (columns `x`, `y` and any of `vx`, `vy`, `omega`, `diameter`,
+    /// `thickness`, `fx`, `fy`), relative to
     /// the scene file.
     pub csv: Option<String>,
 }
