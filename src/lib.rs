@@ -16,6 +16,7 @@
 //! - [`stages`]: each stage a pure function of its key; cached, locked, resumable.
 //! - [`output`]: CSV and Parquet exports.
 
+pub mod analysis;
 pub mod output;
 pub mod physics;
 pub mod rng;

@@ -2,9 +2,10 @@
 
 mod util;
 
+mod analysis;
 mod determinism;
 mod neighbor; // cell list vs brute force (property test)
 mod physics; // contact law check values, restitution, energy, basal law
 mod scenes; // scene defaults, overrides, Eq. 5, bad-scene table
 mod store; // encoding layout, integrity, verify, torn journal // thread count, skin, kill and resume
-mod traverse; // kill/resume, threads, SIGTERM, snapshots reproduce the drag
+mod traverse; // kill/resume, threads, SIGTERM, snapshots reproduce the drag // fabric on lattices and chains, split, reach, cavity, block averaging, stage

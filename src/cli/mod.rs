@@ -1,6 +1,7 @@
 //! Argument parsing and dispatch. Exit codes: 0 success, 1 run failure, 2 bad input (scene,
 //! arguments), 3 store damage, 130 interrupted (checkpoint written; rerun to resume).
 
+mod analyze;
 mod bench;
 mod pack;
 mod store_cmds;
@@ -59,8 +60,10 @@ enum Command {
     Pack(pack::PackArgs),
     /// Drive the intruder through the scene's packing (made first if needed).
     Traverse(traverse::TraverseArgs),
-    /// The whole job: pack → traverse (→ analyze), each stage cached.
+    /// The whole job: pack → traverse → analyze, each stage cached.
     Run(traverse::RunArgs),
+    /// Networks, fabric by region, chain reach, cavity and drag statistics of a run.
+    Analyze(analyze::AnalyzeArgs),
     /// Print the journal.
     Log(store_cmds::LogArgs),
     /// Describe a stored object.
@@ -118,6 +121,7 @@ pub fn main() -> ExitCode {
         Command::Pack(a) => pack::cmd_pack(a),
         Command::Traverse(a) => traverse::cmd_traverse(a),
         Command::Run(a) => traverse::cmd_run(a),
+        Command::Analyze(a) => analyze::cmd_analyze(a),
         Command::Log(a) => store_cmds::cmd_log(a),
         Command::Show(a) => store_cmds::cmd_show(a),
         Command::Verify(a) => store_cmds::cmd_verify(a),

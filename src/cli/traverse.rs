@@ -185,11 +185,25 @@ pub fn cmd_run(args: RunArgs) -> Result<(), CliError> {
         );
     }
     let out = drive(&store, &scene, packed.artifact)?;
+    let (analysis, dir) = super::analyze::analyze_and_write(
+        &store,
+        out.artifact,
+        dragnet::stages::analyze::AnalyzeParams::default(),
+        None,
+    )?;
+    let summary = super::analyze::summary_json(&analysis, &dir);
     let extra = serde_json::json!({
         "stage": "run",
         "pack": { "key": packed.key, "artifact": packed.artifact.hex(), "cached": packed.cached },
         "traverse": { "key": out.key, "artifact": out.artifact.hex(), "cached": out.cached },
+        "analyze": summary,
     });
     print(&out, args.json, extra, start.elapsed().as_secs_f64());
+    if !args.json {
+        println!(
+            "analyze\n{}",
+            serde_json::to_string_pretty(&summary).expect("serialises")
+        );
+    }
     Ok(())
 }

@@ -8,6 +8,8 @@
 //! the force the grain exerts on the intruder; summed in row order they are the drag the run
 //! recorded at that step, bit for bit).
 
+pub mod table;
+
 use std::fs::File;
 use std::path::Path;
 use std::sync::Arc;

@@ -6,6 +6,7 @@
 //! that still reads back intact, and records `stage_started`. The stage then calls
 //! [`Running::checkpoint`] as it goes and [`Running::finish`] at the end.
 
+pub mod analyze;
 pub mod pack;
 pub mod snapshot;
 pub mod traverse;

@@ -1,0 +1,114 @@
+//! `dragnet analyze SCENE|RUN_ID`.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::{CliError, StoreArgs, create_store};
+use dragnet::analysis::fabric::SplitMeasure;
+use dragnet::stages::analyze::{self, AnalyzeOutcome, AnalyzeParams};
+use dragnet::stages::traverse::{self, Run};
+use dragnet::store::{ObjectId, Store};
+
+/// Arguments of `analyze`.
+#[derive(Args, Debug)]
+pub struct AnalyzeArgs {
+    /// A run artefact id (or unique prefix), or a scene file whose run is made first.
+    target: String,
+    /// Scene overrides when TARGET is a scene.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+    /// Force measure of the bearing/dissipative split.
+    #[arg(long, value_parser = ["total", "normal"], default_value = "total")]
+    split: String,
+    /// Directory for the Parquet tables (default `dragnet-out/<run id prefix>`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    store: StoreArgs,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Resolves TARGET to a run id, running pack and traverse for a scene.
+fn run_id(args: &AnalyzeArgs, store: &Store) -> Result<ObjectId, CliError> {
+    let path = PathBuf::from(&args.target);
+    if path.is_file() {
+        let scene = dragnet::scene::load(&path, &args.overrides)?;
+        let packed = dragnet::stages::pack::run(store, &scene, &mut |_, _, _, _| {})?;
+        let run = traverse::run(store, &scene, packed.artifact, &mut |_, _, _, _| {})?;
+        return Ok(run.artifact);
+    }
+    Ok(store.resolve(&args.target)?)
+}
+
+/// Runs `analyze` and writes its tables.
+pub fn cmd_analyze(args: AnalyzeArgs) -> Result<(), CliError> {
+    let params = AnalyzeParams {
+        split: if args.split == "normal" {
+            SplitMeasure::Normal
+        } else {
+            SplitMeasure::Total
+        },
+        ..AnalyzeParams::default()
+    };
+    let is_scene = PathBuf::from(&args.target).is_file();
+    let store = if is_scene {
+        // Validate before anything is written.
+        dragnet::scene::load(&PathBuf::from(&args.target), &args.overrides)?;
+        create_store(&args.store)?
+    } else {
+        Store::open(&args.store.store)?
+    };
+    let id = run_id(&args, &store)?;
+    let out = analyze_and_write(&store, id, params, args.out.clone())?;
+    report(&out, args.json);
+    Ok(())
+}
+
+/// Analyses run `id` and writes the tables; shared with `run`.
+pub fn analyze_and_write(
+    store: &Store,
+    id: ObjectId,
+    params: AnalyzeParams,
+    out: Option<PathBuf>,
+) -> Result<(AnalyzeOutcome, PathBuf), CliError> {
+    let run: Run = store.get(traverse::RUN_KIND, &id)?;
+    let outcome = analyze::run(store, id, params)?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("dragnet-out").join(&id.hex()[..12]));
+    analyze::write_tables(&run, &outcome.analysis, &dir, &outcome.artifact.hex())
+        .map_err(CliError::Other)?;
+    Ok((outcome, dir))
+}
+
+/// The analysis summary as JSON.
+pub fn summary_json(out: &AnalyzeOutcome, dir: &std::path::Path) -> serde_json::Value {
+    let a = &out.analysis;
+    let d_g = 4.5e-3;
+    serde_json::json!({
+        "stage": "analyze",
+        "key": out.key,
+        "artifact": out.artifact.hex(),
+        "cached": out.cached,
+        "tables": dir.display().to_string(),
+        "fd_contact": { "mean": a.drag_contact.mean, "block_se": a.drag_contact.block_se, "naive_se": a.drag_contact.naive_se, "peak_to_mean": a.drag_contact.peak_to_mean },
+        "fd_total": { "mean": a.drag_total.mean, "block_se": a.drag_total.block_se, "naive_se": a.drag_total.naive_se, "peak_to_mean": a.drag_total.peak_to_mean },
+        "roi": {
+            "all": { "z": a.roi_average[0].z, "rho": a.roi_average[0].rho, "frames": a.roi_average[0].frames },
+            "bearing": { "z": a.roi_average[1].z, "rho": a.roi_average[1].rho },
+            "dissipative": { "z": a.roi_average[2].z, "rho": a.roi_average[2].rho },
+        },
+        "reach_over_dg": { "mean": a.reach[0] / d_g, "std": a.reach[1] / d_g },
+        "cavity_area": a.cavity_area,
+    })
+}
+
+fn report(out: &(AnalyzeOutcome, PathBuf), json: bool) {
+    let v = summary_json(&out.0, &out.1);
+    if json {
+        println!("{v}");
+    } else {
+        println!("{}", serde_json::to_string_pretty(&v).expect("serialises"));
+    }
+}

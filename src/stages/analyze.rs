@@ -1,0 +1,500 @@
+//! `analyze`: drag statistics, networks and fabric by region, chain reach and cavity, per
+//! stored snapshot of a run (PHYSICS.md §7). Reads the store only: every frame is a stored
+//! state whose forces are re-evaluated exactly as the run did. Cached by its key (the run and
+//! the analysis parameters), so changing an analysis parameter reruns only the analysis.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::traverse::{self, ROI_FRACTION, Run};
+use super::{Begin, StageError, begin, canonical_params, stage_key};
+use crate::analysis::drag::{MeanError, mean_error};
+use crate::analysis::fabric::{self, Network, SplitMeasure};
+use crate::analysis::frame_of;
+use crate::analysis::reach::{self, CavityParams};
+use crate::output::table::{Column, Table};
+use crate::store::{ObjectId, Store};
+
+/// Object kind of an analysis.
+pub const ANALYSIS_KIND: &str = "analysis";
+
+/// Version of the analysis, part of its key.
+pub const ANALYZE_ALGORITHM: u32 = 1;
+
+/// Analysis parameters (PHYSICS.md §9 items 10–13).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AnalyzeParams {
+    /// Force measure of the bearing/dissipative split.
+    pub split: SplitMeasure,
+    /// Probe radii of the cavity measurement (m).
+    pub probes: [f64; 2],
+    /// Raster pixel of the cavity (m).
+    pub pixel: f64,
+}
+
+impl Default for AnalyzeParams {
+    fn default() -> Self {
+        AnalyzeParams {
+            split: SplitMeasure::Total,
+            probes: [1.0e-3, 2.0e-3],
+            pixel: 0.25e-3,
+        }
+    }
+}
+
+/// Per-frame results.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FrameRow {
+    /// Step.
+    pub step: u64,
+    /// Time (s).
+    pub t: f64,
+    /// Intruder x (m).
+    pub x_intruder: f64,
+    /// Mean pair-contact force f̄, the bearing threshold (N).
+    pub threshold: f64,
+    /// Pair contacts (grain–grain and grain–intruder).
+    pub contacts: u32,
+    /// Bearing contacts.
+    pub bearing: u32,
+    /// L: reach of the intruder's bearing component to grain centres (m).
+    pub reach: f64,
+    /// L to the far edge of the farthest grain (m).
+    pub reach_edge: f64,
+    /// Cavity area, length, width with the first probe (m², m, m).
+    pub cavity_small: [f64; 3],
+    /// The same with the second probe.
+    pub cavity_large: [f64; 3],
+}
+
+/// Per-frame fabric of one network in one region.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FabricRow {
+    /// Step.
+    pub step: u64,
+    /// Time (s).
+    pub t: f64,
+    /// 0 all pair contacts, 1 bearing, 2 dissipative.
+    pub network: u8,
+    /// Index into [`fabric::regions`] (0 all, 1 roi, 2–10 regions I–IX).
+    pub region: u8,
+    /// The fabric.
+    pub fabric: fabric::Fabric,
+}
+
+/// Time averages over the ROI window (spatial ROI region), per network.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NetworkAverage {
+    /// ⟨Z⟩.
+    pub z: f64,
+    /// ⟨ρ⟩.
+    pub rho: f64,
+    /// Frames averaged.
+    pub frames: u32,
+}
+
+/// The analysis artefact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Analysis {
+    /// The run analysed.
+    pub run: ObjectId,
+    /// Parameters.
+    pub params: AnalyzeParams,
+    /// ⟨F_D,contact⟩ over the ROI window, from the per-interval means of every step.
+    pub drag_contact: MeanError,
+    /// ⟨F_D,total⟩ over the ROI window.
+    pub drag_total: MeanError,
+    /// Frames.
+    pub frames: Vec<FrameRow>,
+    /// Fabric rows.
+    pub fabric: Vec<FabricRow>,
+    /// ROI-window averages for all, bearing, dissipative (spatial ROI).
+    pub roi_average: [NetworkAverage; 3],
+    /// ⟨L⟩ over the ROI window (m) and its standard deviation.
+    pub reach: [f64; 2],
+    /// ⟨cavity area⟩ over the ROI window with each probe (m²).
+    pub cavity_area: [f64; 2],
+}
+
+/// What [`run`] returns.
+#[derive(Debug, Clone)]
+pub struct AnalyzeOutcome {
+    /// Key.
+    pub key: String,
+    /// Artefact id.
+    pub artifact: ObjectId,
+    /// From the cache.
+    pub cached: bool,
+    /// The analysis.
+    pub analysis: Analysis,
+}
+
+/// Runs (or returns cached) the analysis of run `run_id`.
+pub fn run(
+    store: &Store,
+    run_id: ObjectId,
+    params: AnalyzeParams,
+) -> Result<AnalyzeOutcome, StageError> {
+    let fail = |message: String| StageError::Failed {
+        stage: "analyze".into(),
+        message,
+    };
+    let key_params = canonical_params(&(ANALYZE_ALGORITHM, &params));
+    let key = stage_key("analyze", &key_params, &[run_id]);
+    let running = match begin(store, "analyze", &key_params, &[run_id])? {
+        Begin::Cached(outputs) => {
+            let id: ObjectId = outputs["artifact"].parse().map_err(fail)?;
+            let analysis = store.get(ANALYSIS_KIND, &id)?;
+            return Ok(AnalyzeOutcome {
+                key,
+                artifact: id,
+                cached: true,
+                analysis,
+            });
+        }
+        Begin::Run(r) => r,
+    };
+    let run: Run = store.get(traverse::RUN_KIND, &run_id)?;
+    let analysis = analyze(store, run_id, &run, params)?;
+    let artifact = store.put(ANALYSIS_KIND, &analysis)?;
+    running.finish(BTreeMap::from([("artifact".to_string(), artifact.hex())]))?;
+    Ok(AnalyzeOutcome {
+        key,
+        artifact,
+        cached: false,
+        analysis,
+    })
+}
+
+/// The analysis of a run (pure: reads the store, writes nothing).
+pub fn analyze(
+    store: &Store,
+    run_id: ObjectId,
+    run: &Run,
+    params: AnalyzeParams,
+) -> Result<Analysis, StageError> {
+    let fail = |message: String| StageError::Failed {
+        stage: "analyze".into(),
+        message,
+    };
+    let cell = run.scene.cell.expect("validated");
+    let walls = cell.walls.then_some([0.5 * cell.lx, 0.5 * cell.ly]);
+    let regions = fabric::regions(cell.lx, cell.ly);
+    let [t_in, t_out] = run.summary.roi_window;
+    let in_window = |t: f64| t >= t_in && t <= t_out;
+
+    let pick = |f: fn(&traverse::SeriesRow) -> f64| -> Vec<f64> {
+        run.series
+            .iter()
+            .filter(|r| in_window(r.t))
+            .map(f)
+            .collect()
+    };
+    let drag_contact = mean_error(&pick(|r| r.fc_mean));
+    let drag_total = mean_error(&pick(|r| r.ft_mean));
+
+    let mut frames = Vec::new();
+    let mut rows = Vec::new();
+    let mut world = traverse::world_at(store, run, &run.snapshots[0])?;
+    let mut base: Option<(ObjectId, crate::physics::world::DynState)> = None;
+    for snap in &run.snapshots {
+        let state = if snap.full {
+            let s: crate::physics::world::DynState =
+                store.get(super::snapshot::STATE_KIND, &snap.object)?;
+            base = Some((snap.object, s.clone()));
+            s
+        } else {
+            let delta: super::snapshot::StateDelta =
+                store.get(super::snapshot::SNAPSHOT_KIND, &snap.object)?;
+            if base.as_ref().is_none_or(|b| b.0 != delta.base) {
+                base = Some((
+                    delta.base,
+                    store.get(super::snapshot::STATE_KIND, &delta.base)?,
+                ));
+            }
+            let b = &base.as_ref().expect("just set").1;
+            super::snapshot::decode(&delta, b).map_err(|m| fail(m))?
+        };
+        world.restore(&state);
+        world.evaluate_forces();
+        let frame = frame_of(&world);
+        let (labels, threshold) = fabric::split(&frame, params.split);
+        for (net, wanted) in [
+            (0u8, None),
+            (1, Some(Network::Bearing)),
+            (2, Some(Network::Dissipative)),
+        ] {
+            let member = |k: usize| match wanted {
+                None => labels[k] != Network::Wall,
+                Some(w) => labels[k] == w,
+            };
+            for (ri, region) in regions.iter().enumerate() {
+                rows.push(FabricRow {
+                    step: snap.step,
+                    t: snap.t,
+                    network: net,
+                    region: ri as u8,
+                    fabric: fabric::fabric(&frame, &member, region),
+                });
+            }
+        }
+        let cav = |probe: f64| {
+            let c = reach::cavity(
+                &frame,
+                walls,
+                &CavityParams {
+                    probe,
+                    pixel: params.pixel,
+                    ..CavityParams::default()
+                },
+            );
+            [c.area, c.length, c.width]
+        };
+        frames.push(FrameRow {
+            step: snap.step,
+            t: snap.t,
+            x_intruder: frame.intruder[0],
+            threshold,
+            contacts: labels.iter().filter(|l| **l != Network::Wall).count() as u32,
+            bearing: labels.iter().filter(|l| **l == Network::Bearing).count() as u32,
+            reach: reach::chain_reach(&frame, &labels, false),
+            reach_edge: reach::chain_reach(&frame, &labels, true),
+            cavity_small: cav(params.probes[0]),
+            cavity_large: cav(params.probes[1]),
+        });
+    }
+    let roi_average = [0u8, 1, 2].map(|net| {
+        let sel: Vec<&fabric::Fabric> = rows
+            .iter()
+            .filter(|r| r.network == net && r.region == 1 && in_window(r.t) && r.fabric.n > 0)
+            .map(|r| &r.fabric)
+            .collect();
+        let k = sel.len().max(1) as f64;
+        NetworkAverage {
+            z: sel.iter().map(|f| f.z).sum::<f64>() / k,
+            rho: sel.iter().map(|f| f.rho).sum::<f64>() / k,
+            frames: sel.len() as u32,
+        }
+    });
+    let window: Vec<&FrameRow> = frames.iter().filter(|f| in_window(f.t)).collect();
+    let k = window.len().max(1) as f64;
+    let l_mean = window.iter().map(|f| f.reach).sum::<f64>() / k;
+    let l_std = (window
+        .iter()
+        .map(|f| (f.reach - l_mean).powi(2))
+        .sum::<f64>()
+        / k)
+        .sqrt();
+    Ok(Analysis {
+        run: run_id,
+        params,
+        drag_contact,
+        drag_total,
+        roi_average,
+        reach: [l_mean, l_std],
+        cavity_area: [
+            window.iter().map(|f| f.cavity_small[0]).sum::<f64>() / k,
+            window.iter().map(|f| f.cavity_large[0]).sum::<f64>() / k,
+        ],
+        frames,
+        fabric: rows,
+    })
+}
+
+/// The ROI fraction used (re-exported for reports).
+pub const ROI: f64 = ROI_FRACTION;
+
+/// Writes the analysis tables (`drag.parquet`, `frames.parquet`, `fabric.parquet`) to `dir`.
+pub fn write_tables(
+    run: &Run,
+    analysis: &Analysis,
+    dir: &Path,
+    source: &str,
+) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let s = &run.series;
+    let f = |g: fn(&traverse::SeriesRow) -> f64| Column::F64(s.iter().map(g).collect());
+    let mut drag = Table::default();
+    drag.push(
+        "step",
+        "step",
+        Column::U64(s.iter().map(|r| r.step).collect()),
+    )
+    .push("t", "time since the traverse started (s)", f(|r| r.t))
+    .push("x_intruder", "intruder centre x (m)", f(|r| r.x_intruder))
+    .push(
+        "fc_x",
+        "contact force on the intruder, x (N)",
+        f(|r| r.fc_x),
+    )
+    .push(
+        "fc_y",
+        "contact force on the intruder, y (N)",
+        f(|r| r.fc_y),
+    )
+    .push("fd_contact", "|F_D,contact| at this step (N)", f(|r| r.fc))
+    .push("fb_x", "intruder basal friction, x (N)", f(|r| r.fb_x))
+    .push(
+        "fd_total",
+        "|F_D,contact + F_basal| at this step (N)",
+        f(|r| r.ft),
+    )
+    .push(
+        "fd_contact_mean",
+        "mean |F_D,contact| since the previous row, every step (N)",
+        f(|r| r.fc_mean),
+    )
+    .push(
+        "fd_total_mean",
+        "mean |F_D,total| since the previous row, every step (N)",
+        f(|r| r.ft_mean),
+    )
+    .push(
+        "contacts",
+        "grain–grain contacts",
+        Column::U32(s.iter().map(|r| r.contacts).collect()),
+    )
+    .push(
+        "intruder_contacts",
+        "grain–intruder contacts",
+        Column::U32(s.iter().map(|r| r.intruder_contacts).collect()),
+    )
+    .push(
+        "stuck_fraction",
+        "fraction of grains stuck on the plate",
+        f(|r| r.stuck_fraction),
+    )
+    .push(
+        "kinetic_energy",
+        "translational kinetic energy (J)",
+        f(|r| r.kinetic_energy),
+    )
+    .push(
+        "rotational_energy",
+        "rotational kinetic energy (J)",
+        f(|r| r.rotational_energy),
+    )
+    .push("max_overlap", "largest overlap (m)", f(|r| r.max_overlap));
+    drag.write_parquet(&dir.join("drag.parquet"), source)?;
+
+    let fr = &analysis.frames;
+    let g = |h: fn(&FrameRow) -> f64| Column::F64(fr.iter().map(h).collect());
+    let mut frames = Table::default();
+    frames
+        .push(
+            "step",
+            "step",
+            Column::U64(fr.iter().map(|r| r.step).collect()),
+        )
+        .push("t", "time (s)", g(|r| r.t))
+        .push("x_intruder", "intruder centre x (m)", g(|r| r.x_intruder))
+        .push(
+            "threshold",
+            "mean pair-contact force, the bearing threshold (N)",
+            g(|r| r.threshold),
+        )
+        .push(
+            "contacts",
+            "pair contacts",
+            Column::U32(fr.iter().map(|r| r.contacts).collect()),
+        )
+        .push(
+            "bearing",
+            "bearing contacts",
+            Column::U32(fr.iter().map(|r| r.bearing).collect()),
+        )
+        .push(
+            "reach",
+            "L: intruder centre to the farthest grain centre of its bearing component (m)",
+            g(|r| r.reach),
+        )
+        .push(
+            "reach_edge",
+            "L to that grain's far edge (m)",
+            g(|r| r.reach_edge),
+        )
+        .push(
+            "cavity_area_small",
+            "cavity area, first probe (m^2)",
+            g(|r| r.cavity_small[0]),
+        )
+        .push(
+            "cavity_length_small",
+            "cavity length behind the intruder, first probe (m)",
+            g(|r| r.cavity_small[1]),
+        )
+        .push(
+            "cavity_width_small",
+            "cavity width, first probe (m)",
+            g(|r| r.cavity_small[2]),
+        )
+        .push(
+            "cavity_area_large",
+            "cavity area, second probe (m^2)",
+            g(|r| r.cavity_large[0]),
+        )
+        .push(
+            "cavity_length_large",
+            "cavity length, second probe (m)",
+            g(|r| r.cavity_large[1]),
+        )
+        .push(
+            "cavity_width_large",
+            "cavity width, second probe (m)",
+            g(|r| r.cavity_large[2]),
+        );
+    frames.write_parquet(&dir.join("frames.parquet"), source)?;
+
+    let cell = run.scene.cell.expect("validated");
+    let names: Vec<&str> = fabric::regions(cell.lx, cell.ly)
+        .iter()
+        .map(|r| r.name)
+        .collect();
+    let fb = &analysis.fabric;
+    let h = |k: fn(&FabricRow) -> f64| Column::F64(fb.iter().map(k).collect());
+    let mut fab = Table::default();
+    fab.push(
+        "step",
+        "step",
+        Column::U64(fb.iter().map(|r| r.step).collect()),
+    )
+    .push("t", "time (s)", h(|r| r.t))
+    .push(
+        "network",
+        "all, bearing or dissipative",
+        Column::Str(
+            fb.iter()
+                .map(|r| ["all", "bearing", "dissipative"][r.network as usize].to_string())
+                .collect(),
+        ),
+    )
+    .push(
+        "region",
+        "all, roi or I..IX (Fig. 1b, row-major from the top left)",
+        Column::Str(
+            fb.iter()
+                .map(|r| names[r.region as usize].to_string())
+                .collect(),
+        ),
+    )
+    .push(
+        "n",
+        "non-rattlers (>= 2 contacts of the network)",
+        Column::U32(fb.iter().map(|r| r.fabric.n).collect()),
+    )
+    .push("z", "Z = tr R, contacts per non-rattler", h(|r| r.fabric.z))
+    .push(
+        "rho",
+        "rho = R1 - R2, contact anisotropy",
+        h(|r| r.fabric.rho),
+    )
+    .push(
+        "angle",
+        "principal direction of R (rad)",
+        h(|r| r.fabric.angle),
+    );
+    fab.write_parquet(&dir.join("fabric.parquet"), source)?;
+    Ok(())
+}

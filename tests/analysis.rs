@@ -1,0 +1,396 @@
+//! Analysis on constructed configurations with known answers (lattices, chains, an empty
+//! disk, synthetic correlated noise), and the analyze stage's reproducibility.
+
+use crate::util;
+use dragnet::analysis::drag::mean_error;
+use dragnet::analysis::fabric::{self, Body, Frame, FrameContact, Network, Region, SplitMeasure};
+use dragnet::analysis::reach::{self, CavityParams};
+
+const R: f64 = 0.002;
+
+fn frame(x: Vec<[f64; 2]>, contacts: Vec<FrameContact>) -> Frame {
+    let n = x.len();
+    Frame {
+        t: 0.0,
+        x,
+        radius: vec![R; n],
+        intruder: [1.0, 1.0],
+        intruder_radius: 0.008,
+        contacts,
+    }
+}
+
+/// Contacts between every pair of grains closer than `cut`, with force `f` along the normal.
+fn contacts_within(x: &[[f64; 2]], cut: f64, f: f64) -> Vec<FrameContact> {
+    let mut out = Vec::new();
+    for i in 0..x.len() {
+        for j in i + 1..x.len() {
+            let d = [x[i][0] - x[j][0], x[i][1] - x[j][1]];
+            let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            if r < cut {
+                let n = [d[0] / r, d[1] / r];
+                out.push(FrameContact {
+                    i: i as u32,
+                    partner: Body::Grain(j as u32),
+                    n,
+                    force: [f * n[0], f * n[1]],
+                });
+            }
+        }
+    }
+    out
+}
+
+fn all(_: usize) -> bool {
+    true
+}
+
+fn interior(half: f64) -> Region {
+    Region {
+        name: "interior",
+        x: [-half, half],
+        y: [-half, half],
+    }
+}
+
+#[test]
+fn square_lattice_has_z4_and_no_anisotropy() {
+    let a = 2.0 * R;
+    let x: Vec<[f64; 2]> = (-5..=5)
+        .flat_map(|i| (-5..=5).map(move |j| [i as f64 * a, j as f64 * a]))
+        .collect();
+    let f = frame(x.clone(), contacts_within(&x, 1.01 * a, 0.1));
+    let fab = fabric::fabric(&f, &all, &interior(3.5 * a));
+    assert_eq!(fab.n, 49);
+    assert!((fab.z - 4.0).abs() < 1e-12, "Z = {}", fab.z);
+    assert!(fab.rho.abs() < 1e-12, "ρ = {}", fab.rho);
+}
+
+#[test]
+fn triangular_lattice_has_z6_and_no_anisotropy() {
+    let a = 2.0 * R;
+    let mut x = Vec::new();
+    for j in -6i32..=6 {
+        for i in -6i32..=6 {
+            let off = if j.rem_euclid(2) == 1 { 0.5 * a } else { 0.0 };
+            x.push([i as f64 * a + off, j as f64 * a * 3f64.sqrt() / 2.0]);
+        }
+    }
+    let f = frame(x.clone(), contacts_within(&x, 1.01 * a, 0.1));
+    let fab = fabric::fabric(&f, &all, &interior(3.0 * a));
+    assert!(fab.n > 20);
+    assert!((fab.z - 6.0).abs() < 1e-12, "Z = {}", fab.z);
+    assert!(fab.rho.abs() < 1e-12, "ρ = {}", fab.rho);
+}
+
+/// A straight chain along x: interior grains have two contacts both along x, so
+/// R = [[2, 0], [0, 0]] and ρ = Z = 2; the two end grains have one contact each and are
+/// rattlers (the fewer-than-two rule), and so is an isolated grain.
+#[test]
+fn straight_chain_has_rho_equal_z_and_ends_are_rattlers() {
+    let a = 2.0 * R;
+    let mut x: Vec<[f64; 2]> = (0..10).map(|i| [i as f64 * a, 0.0]).collect();
+    x.push([0.0, 0.05]); // isolated
+    let f = frame(x.clone(), contacts_within(&x, 1.01 * a, 0.1));
+    let fab = fabric::fabric(&f, &all, &interior(1.0));
+    assert_eq!(
+        fab.n, 8,
+        "10 grains minus 2 ends; the isolated grain is out"
+    );
+    assert!((fab.z - 2.0).abs() < 1e-12);
+    assert!((fab.rho - fab.z).abs() < 1e-12);
+    assert!(fab.angle.abs() < 1e-12, "principal direction along x");
+    // Along y the same chain has its principal direction at ±π/2.
+    let xy: Vec<[f64; 2]> = (0..10).map(|i| [0.0, i as f64 * a]).collect();
+    let fy = frame(xy.clone(), contacts_within(&xy, 1.01 * a, 0.1));
+    let fab = fabric::fabric(&fy, &all, &interior(1.0));
+    assert!((fab.angle.abs() - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+}
+
+/// The split uses the mean |F| over pair contacts only; walls are in neither network.
+#[test]
+fn bearing_dissipative_split_on_hand_made_forces() {
+    let x = vec![[0.0, 0.0], [0.004, 0.0], [0.008, 0.0], [0.012, 0.0]];
+    let c = |i: u32, partner: Body, f: f64| FrameContact {
+        i,
+        partner,
+        n: [1.0, 0.0],
+        force: [f, 0.0],
+    };
+    let contacts = vec![
+        c(0, Body::Grain(1), 1.0),
+        c(1, Body::Grain(2), 2.0),
+        c(2, Body::Grain(3), 3.0),
+        c(3, Body::Intruder, -6.0), // |F| = 6
+        c(0, Body::Wall(0), 100.0),
+    ];
+    let f = frame(x, contacts);
+    let (labels, mean) = fabric::split(&f, SplitMeasure::Total);
+    assert_eq!(mean, 3.0);
+    use Network::*;
+    assert_eq!(
+        labels,
+        vec![Dissipative, Dissipative, Dissipative, Bearing, Wall]
+    );
+    // With the normal measure the intruder contact's F_n = −6 is the smallest.
+    let (labels, mean) = fabric::split(&f, SplitMeasure::Normal);
+    assert_eq!(mean, 0.0);
+    assert_eq!(labels, vec![Bearing, Bearing, Bearing, Dissipative, Wall]);
+}
+
+/// L of a straight bearing chain from the intruder is the distance to its last grain centre;
+/// weak side branches and bearing contacts not connected to the intruder do not count.
+#[test]
+fn chain_reach_of_a_constructed_chain() {
+    let ri = 0.008;
+    let a = 2.0 * R;
+    let mut x: Vec<[f64; 2]> = (0..12).map(|k| [ri + R + k as f64 * a, 0.0]).collect();
+    x.push([ri + R, a]); // a weak side contact of grain 0
+    x.push([0.2, 0.2]); // far away, in a strong pair with the next one
+    x.push([0.2 + a, 0.2]);
+    let mut contacts = Vec::new();
+    let mk = |i: u32, j: Body, n: [f64; 2], f: f64| FrameContact {
+        i,
+        partner: j,
+        n,
+        force: [f * n[0], f * n[1]],
+    };
+    // Chain forces 1 N, a 1 mN side contact, a detached strong pair at 1.5 N: the mean is
+    // 0.96 N, so the chain and the detached pair are bearing and the side contact is not.
+    contacts.push(mk(0, Body::Intruder, [1.0, 0.0], 1.0));
+    for k in 1..12u32 {
+        contacts.push(mk(k, Body::Grain(k - 1), [1.0, 0.0], 1.0));
+    }
+    contacts.push(mk(12, Body::Grain(0), [0.0, 1.0], 0.001));
+    contacts.push(mk(14, Body::Grain(13), [1.0, 0.0], 1.5));
+    let mut f = frame(x, contacts);
+    f.intruder = [0.0, 0.0];
+    f.intruder_radius = ri;
+    let (labels, _) = fabric::split(&f, SplitMeasure::Total);
+    let reach = reach::chain_reach(&f, &labels, false);
+    let expect = ri + R + 11.0 * a;
+    assert!(
+        (reach - expect).abs() < 1e-15,
+        "L = {reach}, expected {expect}"
+    );
+    assert!((reach::chain_reach(&f, &labels, true) - (expect + R)).abs() < 1e-15);
+    assert_eq!(reach::bearing_component(&f, &labels).len(), 12);
+}
+
+/// An empty disk of radius R_c behind the intruder, bounded by a closed ring of overlapping
+/// grains: the measured cavity is the disk minus the intruder's lens, within 2 %.
+#[test]
+fn cavity_of_an_empty_disk() {
+    let ri = 0.008;
+    let rc = 0.014;
+    let d = 0.020; // centre of the empty disk at x = −d
+    let rg = 0.001;
+    let mut x = Vec::new();
+    let ring = rc + rg;
+    let count = (2.0 * std::f64::consts::PI * ring / (0.5 * rg)).ceil() as usize;
+    for k in 0..count {
+        let th = 2.0 * std::f64::consts::PI * k as f64 / count as f64;
+        x.push([-d + ring * th.cos(), ring * th.sin()]);
+    }
+    // Outside the ring, a touching triangular lattice (its interstices are far smaller than
+    // any probe); lattice grains may overlap the intruder, so nothing leaks along its sides.
+    let a = 2.0 * rg;
+    for j in -30i32..=30 {
+        for i in -60i32..=5 {
+            let off = if j.rem_euclid(2) == 1 { 0.5 * a } else { 0.0 };
+            let p = [i as f64 * a + off, j as f64 * a * 3f64.sqrt() / 2.0];
+            let to_disk = ((p[0] + d).powi(2) + p[1].powi(2)).sqrt();
+            let to_intruder = (p[0].powi(2) + p[1].powi(2)).sqrt();
+            if to_disk > rc + rg && to_intruder > ri {
+                x.push(p);
+            }
+        }
+    }
+    let n = x.len();
+    let f = Frame {
+        t: 0.0,
+        x,
+        radius: vec![rg; n],
+        intruder: [0.0, 0.0],
+        intruder_radius: ri,
+        contacts: Vec::new(),
+    };
+    // Lens of the two circles (radii rc, ri, centres d apart).
+    let lens = rc * rc * ((d * d + rc * rc - ri * ri) / (2.0 * d * rc)).acos()
+        + ri * ri * ((d * d + ri * ri - rc * rc) / (2.0 * d * ri)).acos()
+        - 0.5 * ((-d + rc + ri) * (d + rc - ri) * (d - rc + ri) * (d + rc + ri)).sqrt();
+    let expect = std::f64::consts::PI * rc * rc - lens;
+    for probe in [1e-3, 2e-3] {
+        let c = reach::cavity(
+            &f,
+            None,
+            &CavityParams {
+                probe,
+                ..CavityParams::default()
+            },
+        );
+        let err = (c.area - expect).abs() / expect;
+        assert!(
+            err < 0.02,
+            "probe {probe}: area {} vs {expect} ({:.2} %)",
+            c.area,
+            100.0 * err
+        );
+        // From the intruder's rear edge (x = −R_I) to the far side of the disk (x = −d − R_c),
+        // and the disk's full height, to within two pixels.
+        assert!(
+            (c.length - (d + rc - ri)).abs() < 5e-4,
+            "length {}",
+            c.length
+        );
+        assert!((c.width - 2.0 * rc).abs() < 5e-4, "width {}", c.width);
+    }
+}
+
+/// Block averaging: on an AR(1) series with coefficient a the true standard error of the mean
+/// is σ/√n · √((1 + a)/(1 − a)); the blocked estimate finds it (within 25 %), the naive one
+/// does not.
+#[test]
+fn block_averaging_sees_correlation() {
+    let mut rng = dragnet::rng::Rng::new(3);
+    let a: f64 = 0.9;
+    let n = 1 << 16;
+    let mut x = Vec::with_capacity(n);
+    let mut v = 0.0;
+    for _ in 0..n {
+        // Gaussian by Box–Muller.
+        let (u1, u2) = (rng.uniform().max(1e-300), rng.uniform());
+        let g = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
+        v = a * v + (1.0 - a * a).sqrt() * g;
+        x.push(v);
+    }
+    let m = mean_error(&x);
+    let truth = (1.0 / n as f64).sqrt() * ((1.0 + a) / (1.0 - a)).sqrt();
+    assert!(
+        (m.block_se / truth - 1.0).abs() < 0.25,
+        "blocked {} vs {truth}",
+        m.block_se
+    );
+    assert!(
+        m.naive_se < 0.5 * truth,
+        "naive {} should underestimate",
+        m.naive_se
+    );
+}
+
+/// The analyze stage on a stored tiny run: identical tables when run twice (a second call is
+/// cached and a fresh store recomputes the same bytes), and the same fabric as the live run.
+#[test]
+fn analysis_is_reproducible_and_matches_the_live_run() {
+    let dir = util::temp_dir("analyze");
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let mut ids = Vec::new();
+    for k in 0..2 {
+        let store = dir.join(format!("s{k}"));
+        let out_dir = dir.join(format!("out{k}"));
+        let out = util::run(
+            &[
+                "run",
+                tiny.to_str().unwrap(),
+                "--json",
+                "--store",
+                store.to_str().unwrap(),
+            ],
+            &[],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v = util::json(&out);
+        let run_id = v["traverse"]["artifact"].as_str().unwrap().to_string();
+        let out = util::run(
+            &[
+                "analyze",
+                &run_id,
+                "--json",
+                "--out",
+                out_dir.to_str().unwrap(),
+                "--store",
+                store.to_str().unwrap(),
+            ],
+            &[],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let a = util::json(&out);
+        assert_eq!(a["cached"], true, "`run` already analysed it");
+        ids.push((
+            a["artifact"].as_str().unwrap().to_string(),
+            run_id,
+            store,
+            out_dir,
+        ));
+    }
+    assert_eq!(ids[0].0, ids[1].0, "analysis artefacts differ");
+    for t in ["drag.parquet", "frames.parquet", "fabric.parquet"] {
+        let a = std::fs::read(ids[0].3.join(t)).unwrap();
+        let b = std::fs::read(ids[1].3.join(t)).unwrap();
+        assert!(a == b, "{t} differs between two analyses");
+    }
+    // Live: step the same traverse in memory and compute the fabric where the run stored
+    // snapshots; it must equal the stored analysis.
+    let st = dragnet::store::Store::open(&ids[0].2).unwrap();
+    let run: dragnet::stages::traverse::Run = st
+        .get(
+            dragnet::stages::traverse::RUN_KIND,
+            &ids[0].1.parse().unwrap(),
+        )
+        .unwrap();
+    let analysis: dragnet::stages::analyze::Analysis = st
+        .get(
+            dragnet::stages::analyze::ANALYSIS_KIND,
+            &ids[0].0.parse().unwrap(),
+        )
+        .unwrap();
+    let packing: dragnet::stages::pack::Packing = st
+        .get(dragnet::stages::pack::PACKING_KIND, &run.packing)
+        .unwrap();
+    let scene = dragnet::scene::load(&tiny, &[]).unwrap();
+    let mut w = dragnet::physics::model::traverse_world(&scene, &packing);
+    let steps: std::collections::BTreeSet<u64> = run
+        .snapshots
+        .iter()
+        .map(|s| s.step)
+        .filter(|&s| s < run.steps)
+        .collect();
+    let regions = fabric::regions(0.08, 0.08);
+    let mut compared = 0;
+    while w.step < run.steps {
+        let mut live: Option<(u64, fabric::Fabric)> = None;
+        w.step_observed(&mut |world| {
+            if steps.contains(&world.step) {
+                let frame = dragnet::analysis::frame_of(world);
+                let (labels, _) = fabric::split(&frame, SplitMeasure::Total);
+                let member = |k: usize| labels[k] == Network::Bearing;
+                live = Some((world.step, fabric::fabric(&frame, &member, &regions[0])));
+            }
+        });
+        if let Some((step, fab)) = live {
+            let stored = analysis
+                .fabric
+                .iter()
+                .find(|r| r.step == step && r.network == 1 && r.region == 0)
+                .unwrap();
+            assert_eq!(stored.fabric.n, fab.n, "step {step}");
+            assert!(
+                stored.fabric.z.to_bits() == fab.z.to_bits()
+                    && stored.fabric.rho.to_bits() == fab.rho.to_bits(),
+                "step {step}: stored {:?} live {:?}",
+                stored.fabric,
+                fab
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared >= 30, "compared {compared} frames");
+}
