@@ -215,7 +215,7 @@ pub fn analyze(
                 ));
             }
             let b = &base.as_ref().expect("just set").1;
-            super::snapshot::decode(&delta, b).map_err(|m| fail(m))?
+            super::snapshot::decode(&delta, b).map_err(&fail)?
         };
         world.restore(&state);
         world.evaluate_forces();
