@@ -127,6 +127,8 @@ struct BodyContact {
     xi: [f64; 2],
     /// Force on the grain at the last evaluation (N).
     force: [f64; 2],
+    /// Torque on the grain at the last evaluation (N m).
+    torque: f64,
 }
 
 /// The tangential history of one touching grain pair, as checkpointed.
@@ -331,6 +333,10 @@ pub struct World {
     spare_pairs: Vec<Pair>,
     incidence_start: Vec<u32>,
     incidence: Vec<u32>,
+    /// Per grain (CSR), its entries in the intruder list (plain index) and the wall list
+    /// (index | [`SECOND`]), intruder first, walls by index.
+    body_start: Vec<u32>,
+    body_refs: Vec<u32>,
     intruder_contacts: Vec<BodyContact>,
     wall_contacts: Vec<BodyContact>,
     spare_bodies: Vec<BodyContact>,
@@ -377,6 +383,8 @@ impl World {
             spare_pairs: Vec::new(),
             incidence_start: Vec::new(),
             incidence: Vec::new(),
+            body_start: Vec::new(),
+            body_refs: Vec::new(),
             intruder_contacts: Vec::new(),
             wall_contacts: Vec::new(),
             spare_bodies: Vec::new(),
@@ -475,9 +483,8 @@ impl World {
             self.rebuild();
         }
         self.pair_forces();
-        self.gather_pair_forces();
-        self.body_contacts();
-        self.post_force_and_kick(kick);
+        self.body_forces();
+        self.gather_post_force_kick(kick);
     }
 
     /// First half-kick and drift; also measures the largest displacement since the last
@@ -582,6 +589,10 @@ impl World {
             });
         }
 
+        // Outputs start at zero: the kernel writes only pairs that touch or just stopped.
+        self.pair_out.clear();
+        self.pair_out.resize(self.pairs.len(), PairOut::default());
+
         // Per-grain incidence lists (CSR), in partner-id order (see module docs).
         self.incidence_start.clear();
         self.incidence_start.resize(n + 1, 0);
@@ -629,6 +640,7 @@ impl World {
                         touching,
                         xi,
                         force: [0.0; 2],
+                        torque: 0.0,
                     });
                 }
             }
@@ -657,6 +669,7 @@ impl World {
                             touching,
                             xi,
                             force: [0.0; 2],
+                            torque: 0.0,
                         });
                     }
                 }
@@ -664,6 +677,22 @@ impl World {
             self.ref_walls = h;
         }
 
+        // Per-grain references to its intruder and wall entries (both lists sorted by grain).
+        self.body_start.clear();
+        self.body_refs.clear();
+        let (mut a, mut b) = (0, 0);
+        for g in 0..n as u32 {
+            self.body_start.push(self.body_refs.len() as u32);
+            if self.intruder_contacts.get(a).is_some_and(|c| c.grain == g) {
+                self.body_refs.push(a as u32);
+                a += 1;
+            }
+            while self.wall_contacts.get(b).is_some_and(|c| c.grain == g) {
+                self.body_refs.push(b as u32 | SECOND);
+                b += 1;
+            }
+        }
+        self.body_start.push(self.body_refs.len() as u32);
         self.ref_x.clear();
         self.ref_x.extend(self.kin.iter().map(|k| k.x));
         self.max_disp2 = 0.0;
@@ -681,9 +710,12 @@ impl World {
             let dy = a.x[1] - b.x[1];
             let r2 = dx * dx + dy * dy;
             if r2 >= p.r_sum * p.r_sum || r2 == 0.0 {
-                p.touching = false;
-                p.xi = [0.0; 2];
-                *o = PairOut::default();
+                // Only a contact that just opened has anything to clear.
+                if p.touching {
+                    p.touching = false;
+                    p.xi = [0.0; 2];
+                    *o = PairOut::default();
+                }
                 return;
             }
             let r = r2.sqrt();
@@ -708,7 +740,7 @@ impl World {
                 torque_j: -c_j * out.n_cross_ft,
             };
         };
-        self.pair_out.resize(self.pairs.len(), PairOut::default());
+        debug_assert_eq!(self.pair_out.len(), self.pairs.len());
         if self.parallel() {
             self.pairs
                 .par_chunks_mut(self.split.pair_chunk)
@@ -722,48 +754,9 @@ impl World {
         }
     }
 
-    fn gather_pair_forces(&mut self) {
-        let pairs = &self.pair_out;
-        let start = &self.incidence_start;
-        let inc = &self.incidence;
-        let gather = |g: usize, k: &mut Kin, p: &GrainProps| {
-            // `applied` is normalised to +0.0 when zero (see `model::grain_props`).
-            let mut f = p.applied;
-            let mut t = 0.0;
-            for &e in &inc[start[g] as usize..start[g + 1] as usize] {
-                let pair = &pairs[(e & !SECOND) as usize];
-                if e & SECOND == 0 {
-                    f[0] += pair.force[0];
-                    f[1] += pair.force[1];
-                    t += pair.torque_i;
-                } else {
-                    f[0] -= pair.force[0];
-                    f[1] -= pair.force[1];
-                    t += pair.torque_j;
-                }
-            }
-            k.f = f;
-            k.torque = t;
-        };
-        if self.parallel() {
-            self.kin
-                .par_chunks_mut(self.split.grain_chunk)
-                .zip(self.props.par_chunks(self.split.grain_chunk))
-                .enumerate()
-                .for_each(|(c, (ks, ps))| {
-                    for (o, (k, p)) in ks.iter_mut().zip(ps).enumerate() {
-                        gather(c * self.split.grain_chunk + o, k, p);
-                    }
-                });
-        } else {
-            for (g, (k, p)) in self.kin.iter_mut().zip(&self.props).enumerate() {
-                gather(g, k, p);
-            }
-        }
-    }
-
-    /// Grain–intruder and grain–wall contacts, added after the pair forces in grain order.
-    fn body_contacts(&mut self) {
+    /// Grain–intruder and grain–wall contact forces (few, sequential), each stored on its
+    /// contact for the per-grain pass; the intruder's total is summed here in grain order.
+    fn body_forces(&mut self) {
         let dt = self.dt;
         self.intruder_force = [0.0; 2];
         if let (Some(body), Some((pos, vel))) = (self.intruder, self.intruder_state()) {
@@ -772,7 +765,7 @@ impl World {
             for c in self.intruder_contacts.iter_mut() {
                 let g = c.grain as usize;
                 let p = &self.props[g];
-                let k = &mut self.kin[g];
+                let k = &self.kin[g];
                 let dx = k.x[0] - pos[0];
                 let dy = k.x[1] - pos[1];
                 let r2 = dx * dx + dy * dy;
@@ -802,9 +795,7 @@ impl World {
                 let out = hertz_mindlin(&law, &input, &mut c.xi, dt);
                 c.touching = true;
                 c.force = out.force;
-                k.f[0] += out.force[0];
-                k.f[1] += out.force[1];
-                k.torque += -c_i * out.n_cross_ft;
+                c.torque = -c_i * out.n_cross_ft;
                 total[0] -= out.force[0];
                 total[1] -= out.force[1];
             }
@@ -816,7 +807,7 @@ impl World {
                 let g = c.grain as usize;
                 let w = c.wall as usize;
                 let p = &self.props[g];
-                let k = &mut self.kin[g];
+                let k = &self.kin[g];
                 let gap = wall_gaps(k.x, h)[w];
                 let delta = p.radius - gap;
                 if delta <= 0.0 {
@@ -840,61 +831,100 @@ impl World {
                 let out = hertz_mindlin(&law, &input, &mut c.xi, dt);
                 c.touching = true;
                 c.force = out.force;
-                k.f[0] += out.force[0];
-                k.f[1] += out.force[1];
-                k.torque += -c_i * out.n_cross_ft;
+                c.torque = -c_i * out.n_cross_ft;
             }
         }
     }
 
-    /// Post-force modifiers (viscous drag, basal friction, §4.2) and, if `kick`, the second
-    /// half-kick.
-    fn post_force_and_kick(&mut self, kick: bool) {
+    /// The per-grain pass: the sum of the grain's contact forces in a fixed order (grain
+    /// partners by id, then the intruder, then the walls by index), the post-force modifiers
+    /// (viscous drag, basal friction, §4.2) and, if `kick`, the second half-kick.
+    fn gather_post_force_kick(&mut self, kick: bool) {
         let half = 0.5 * self.dt;
         let basal = self.laws.basal;
         let viscous = self.laws.viscous;
-        let finish = |(k, (p, stuck)): (&mut Kin, (&GrainProps, &mut bool))| {
+        let pairs = &self.pair_out;
+        let start = &self.incidence_start;
+        let inc = &self.incidence;
+        let body_start = &self.body_start;
+        let body_refs = &self.body_refs;
+        let intruder_contacts = &self.intruder_contacts;
+        let wall_contacts = &self.wall_contacts;
+        let finish = |g: usize, k: &mut Kin, p: &GrainProps, stuck: &mut bool| {
+            // `applied` is normalised to +0.0 when zero (see `model::grain_props`).
+            let mut f = p.applied;
+            let mut t = 0.0;
+            for &e in &inc[start[g] as usize..start[g + 1] as usize] {
+                let pair = &pairs[(e & !SECOND) as usize];
+                if e & SECOND == 0 {
+                    f[0] += pair.force[0];
+                    f[1] += pair.force[1];
+                    t += pair.torque_i;
+                } else {
+                    f[0] -= pair.force[0];
+                    f[1] -= pair.force[1];
+                    t += pair.torque_j;
+                }
+            }
+            for &b in &body_refs[body_start[g] as usize..body_start[g + 1] as usize] {
+                let c = if b & SECOND == 0 {
+                    &intruder_contacts[b as usize]
+                } else {
+                    &wall_contacts[(b & !SECOND) as usize]
+                };
+                if c.touching {
+                    f[0] += c.force[0];
+                    f[1] += c.force[1];
+                    t += c.torque;
+                }
+            }
             if viscous > 0.0 {
-                k.f[0] -= viscous * p.mass * k.v[0];
-                k.f[1] -= viscous * p.mass * k.v[1];
+                f[0] -= viscous * p.mass * k.v[0];
+                f[1] -= viscous * p.mass * k.v[1];
             }
             if let Some(b) = basal {
                 let grain = BasalGrain {
                     static_force: p.basal.static_force * b.scale,
                     dynamic_force: p.basal.dynamic_force * b.scale,
                 };
-                let out = basal_friction(b.variant, grain, b.v_threshold, k.v, k.f);
+                let out = basal_friction(b.variant, grain, b.v_threshold, k.v, f);
                 if out.zero_velocity {
                     k.v = [0.0; 2];
                 }
-                k.f[0] += out.force[0];
-                k.f[1] += out.force[1];
+                f[0] += out.force[0];
+                f[1] += out.force[1];
                 *stuck = out.stuck;
             }
+            k.f = f;
+            k.torque = t;
             if kick {
                 k.v[0] += half * k.f[0] * p.inv_mass;
                 k.v[1] += half * k.f[1] * p.inv_mass;
                 k.omega += half * k.torque * p.inv_inertia;
             }
         };
+        let chunk = self.split.grain_chunk;
         if self.parallel() {
             self.kin
-                .par_chunks_mut(self.split.grain_chunk)
-                .zip(
-                    self.props
-                        .par_chunks(self.split.grain_chunk)
-                        .zip(self.stuck.par_chunks_mut(self.split.grain_chunk)),
-                )
-                .for_each(|(ks, (ps, ss))| {
-                    ks.iter_mut()
-                        .zip(ps.iter().zip(ss.iter_mut()))
-                        .for_each(finish)
+                .par_chunks_mut(chunk)
+                .zip(self.props.par_chunks(chunk))
+                .zip(self.stuck.par_chunks_mut(chunk))
+                .enumerate()
+                .for_each(|(c, ((ks, ps), ss))| {
+                    for (o, ((k, p), s)) in ks.iter_mut().zip(ps).zip(ss.iter_mut()).enumerate() {
+                        finish(c * chunk + o, k, p, s);
+                    }
                 });
         } else {
-            self.kin
+            for (g, ((k, p), s)) in self
+                .kin
                 .iter_mut()
-                .zip(self.props.iter().zip(self.stuck.iter_mut()))
-                .for_each(finish);
+                .zip(&self.props)
+                .zip(self.stuck.iter_mut())
+                .enumerate()
+            {
+                finish(g, k, p, s);
+            }
         }
     }
 
