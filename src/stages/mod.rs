@@ -7,6 +7,7 @@
 //! [`Running::checkpoint`] as it goes and [`Running::finish`] at the end.
 
 pub mod analyze;
+pub mod fingerprint;
 pub mod pack;
 pub mod snapshot;
 pub mod traverse;
