@@ -220,3 +220,35 @@ fn snapshots_reproduce_the_recorded_drag() {
     );
     assert!(rows > 250);
 }
+
+/// The energy budget the engine keeps closes: work done by the intruder + work of the history
+/// model = contact and basal dissipation + Δ(kinetic + elastic), within 1 % of the work, at
+/// every sample once the intruder has done measurable work (measured: 0.12 % at the end at
+/// Δt = 1e-5 s, 0.065 % at 5e-6 s: a discretisation error, first order in Δt).
+#[test]
+fn energy_budget_closes() {
+    let dir = util::temp_dir("tr-energy");
+    let v = run_json(&dir.join("s"), &[]);
+    let run = load_run(&dir.join("s"), v["traverse"]["artifact"].as_str().unwrap());
+    let last = run.series.last().unwrap();
+    assert!(last.work_intruder > 1e-3, "W = {}", last.work_intruder);
+    let mut checked = 0;
+    for r in &run.series {
+        if r.work_intruder < 0.05 * last.work_intruder {
+            continue;
+        }
+        let err = r.energy_residual.abs() / r.work_intruder;
+        assert!(
+            err < 0.01,
+            "t = {}: residual {} of W = {}",
+            r.t,
+            r.energy_residual,
+            r.work_intruder
+        );
+        checked += 1;
+    }
+    assert!(checked > 100);
+    // The history model's own work is real but small next to the dissipation.
+    assert!(last.history_work.abs() < 0.05 * last.work_intruder);
+    assert!(last.dissipated_contacts > 0.0 && last.dissipated_basal > 0.0);
+}

@@ -114,6 +114,23 @@ pub fn cmd_show(args: ShowArgs) -> Result<(), CliError> {
         "object {id}\n  kind {kind}\n  {} bytes (canonical encoding)",
         bytes.len()
     );
+    if kind == traverse::RUN_KIND {
+        let r: Run = store.get(&kind, &id)?;
+        println!(
+            "  packing {}\n  {} steps, {} series rows, {} stored states\n  summary {}",
+            r.packing,
+            r.steps,
+            r.series.len(),
+            r.snapshots.len(),
+            serde_json::to_string_pretty(&r.summary).expect("serialises")
+        );
+        if let Some(last) = r.series.last() {
+            println!(
+                "  last series row {}",
+                serde_json::to_string_pretty(last).expect("serialises")
+            );
+        }
+    }
     if kind == pack::PACKING_KIND {
         let p: Packing = store.get(&kind, &id)?;
         println!(

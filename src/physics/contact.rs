@@ -110,6 +110,15 @@ pub struct Coefficients {
     pub gamma_t: f64,
 }
 
+/// Elastic energy stored in a contact (J): the Hertz normal part (8/15) Y* √R* δ^{5/2} =
+/// (2/5) k_n δ², plus the tangential spring ½ k_t |ξ|² (PHYSICS.md §3.2).
+pub fn elastic_energy(law: &PairLaw, sqrt_r_eff: f64, delta: f64, xi: [f64; 2]) -> f64 {
+    let root = sqrt_r_eff * delta.sqrt();
+    let k_n = 4.0 / 3.0 * law.y_eff * root;
+    let k_t = 8.0 * law.g_eff * root;
+    0.4 * k_n * delta * delta + 0.5 * k_t * (xi[0] * xi[0] + xi[1] * xi[1])
+}
+
 /// Geometry and kinematics of one contact, in the frame of body i.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactInput {
@@ -139,6 +148,16 @@ pub struct ContactOutput {
     pub n_cross_ft: f64,
     /// Whether the Coulomb cap was active (sliding contact).
     pub sliding: bool,
+    /// Energy dissipated by this contact over the step (J): the normal dashpot
+    /// (F_n,el − F_n) v_n Δt, plus the tangential dashpot γ_t |v_tr|² Δt when sticking, or the
+    /// Coulomb slip μ|F_n| × (the history cut by the cap) when sliding.
+    pub dissipation: f64,
+    /// Energy the history model itself adds to the tangential spring this step (J): the
+    /// spring's stiffness k_t ∝ √δ changes under a fixed history, ½ Δk_t |ξ|², and the
+    /// projection onto the new tangent plane removes ½ k_t (ξ·n)². LIGGGHTS's "total"
+    /// tangential spring is not conservative; booking these terms lets the energy budget
+    /// close on what the model really does.
+    pub history_work: f64,
 }
 
 /// One Hertz–Mindlin evaluation (PHYSICS.md §3.2–3.4), updating the tangential history `xi` in
@@ -168,17 +187,21 @@ pub fn hertz_mindlin(law: &PairLaw, c: &ContactInput, xi: &mut [f64; 2], dt: f64
     let vtr_y = vy - v_n * ny - c.spin * ty;
 
     // 1. increment, 2. project onto the current tangent plane.
+    let xi2_old = xi[0] * xi[0] + xi[1] * xi[1];
     let mut sx = xi[0] + vtr_x * dt;
     let mut sy = xi[1] + vtr_y * dt;
     let sn = sx * nx + sy * ny;
     sx -= sn * nx;
     sy -= sn * ny;
+    // k_t ∝ √δ: Δk_t = k_t Δδ/(2δ) with Δδ = −v_n Δt.
+    let history_work = -0.25 * k_t * v_n * dt / c.delta * xi2_old - 0.5 * k_t * sn * sn;
     // 3. elastic trial force, 4./5. Coulomb cap or damped stick.
     let mut ftx = -k_t * sx;
     let mut fty = -k_t * sy;
     let cap = law.friction * f_n.abs();
     let trial2 = ftx * ftx + fty * fty;
     let sliding = trial2 > cap * cap;
+    let mut dissipation = (k_n * c.delta - f_n) * v_n * dt;
     if sliding {
         let trial = trial2.sqrt();
         if trial > 0.0 {
@@ -191,9 +214,11 @@ pub fn hertz_mindlin(law: &PairLaw, c: &ContactInput, xi: &mut [f64; 2], dt: f64
         }
         sx = -ftx / k_t;
         sy = -fty / k_t;
+        dissipation += cap * (trial - cap) / k_t;
     } else {
         ftx -= gamma_t * vtr_x;
         fty -= gamma_t * vtr_y;
+        dissipation += gamma_t * (vtr_x * vtr_x + vtr_y * vtr_y) * dt;
     }
     xi[0] = sx;
     xi[1] = sy;
@@ -202,5 +227,7 @@ pub fn hertz_mindlin(law: &PairLaw, c: &ContactInput, xi: &mut [f64; 2], dt: f64
         f_n,
         n_cross_ft: nx * fty - ny * ftx,
         sliding,
+        dissipation,
+        history_work,
     }
 }

@@ -115,6 +115,10 @@ struct PairOut {
     force: [f64; 2],
     torque_i: f64,
     torque_j: f64,
+    /// Energy the contact dissipated this step (J).
+    dissipation: f64,
+    /// Energy the history model added this step (J).
+    history_work: f64,
 }
 
 /// A grain listed near the intruder or a wall.
@@ -129,6 +133,10 @@ struct BodyContact {
     force: [f64; 2],
     /// Torque on the grain at the last evaluation (N m).
     torque: f64,
+    /// Energy dissipated this step (J).
+    dissipation: f64,
+    /// Energy the history model added this step (J).
+    history_work: f64,
 }
 
 /// The tangential history of one touching grain pair, as checkpointed.
@@ -249,6 +257,21 @@ impl WallMotion {
 /// Inward unit normals of the walls: left, right, bottom, top.
 pub const WALL_NORMALS: [[f64; 2]; 4] = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]];
 
+/// Energy flows of one step (J), for the budget W = ΔK + ΔU + D (issue: stability).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct StepEnergy {
+    /// Work of the kinematic bodies (intruder and moving walls) on the grains: Σ F·V Δt.
+    pub boundary_work: f64,
+    /// Dissipated in the contacts (dashpots and Coulomb slip).
+    pub contact_dissipation: f64,
+    /// Dissipated by basal friction (and viscous drag), including the kinetic energy removed
+    /// when a grain is stopped.
+    pub basal_dissipation: f64,
+    /// Energy added by the tangential history model (see
+    /// [`crate::physics::contact::ContactOutput::history_work`]).
+    pub history_work: f64,
+}
+
 /// The laws in force. The stage may change them between steps (the packing compresses with
 /// reduced friction and no basal friction, then relaxes with both).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -327,6 +350,9 @@ pub struct World {
     pub step: u64,
     /// Contact force on the intruder at the last step (N): −Σ F_ij over its contacts.
     pub intruder_force: [f64; 2],
+    /// The energy ledger of the last step.
+    pub step_energy: StepEnergy,
+    losses: Vec<[f64; 3]>,
 
     pairs: Vec<Pair>,
     pair_out: Vec<PairOut>,
@@ -378,6 +404,8 @@ impl World {
             skin,
             step: 0,
             intruder_force: [0.0; 2],
+            step_energy: StepEnergy::default(),
+            losses: Vec::new(),
             pairs: Vec::new(),
             pair_out: Vec::new(),
             spare_pairs: Vec::new(),
@@ -641,6 +669,8 @@ impl World {
                         xi,
                         force: [0.0; 2],
                         torque: 0.0,
+                        dissipation: 0.0,
+                        history_work: 0.0,
                     });
                 }
             }
@@ -670,6 +700,8 @@ impl World {
                             xi,
                             force: [0.0; 2],
                             torque: 0.0,
+                            dissipation: 0.0,
+                            history_work: 0.0,
                         });
                     }
                 }
@@ -738,6 +770,8 @@ impl World {
                 force: out.force,
                 torque_i: -c_i * out.n_cross_ft,
                 torque_j: -c_j * out.n_cross_ft,
+                dissipation: out.dissipation,
+                history_work: out.history_work,
             };
         };
         debug_assert_eq!(self.pair_out.len(), self.pairs.len());
@@ -759,6 +793,7 @@ impl World {
     fn body_forces(&mut self) {
         let dt = self.dt;
         self.intruder_force = [0.0; 2];
+        let mut work = 0.0;
         if let (Some(body), Some((pos, vel))) = (self.intruder, self.intruder_state()) {
             let law = self.laws.grain_intruder;
             let mut total = [0.0; 2];
@@ -796,8 +831,11 @@ impl World {
                 c.touching = true;
                 c.force = out.force;
                 c.torque = -c_i * out.n_cross_ft;
+                c.dissipation = out.dissipation;
+                c.history_work = out.history_work;
                 total[0] -= out.force[0];
                 total[1] -= out.force[1];
+                work += (out.force[0] * vel[0] + out.force[1] * vel[1]) * dt;
             }
             self.intruder_force = total;
         }
@@ -832,8 +870,12 @@ impl World {
                 c.touching = true;
                 c.force = out.force;
                 c.torque = -c_i * out.n_cross_ft;
+                c.dissipation = out.dissipation;
+                c.history_work = out.history_work;
+                work += (out.force[0] * vw[0] + out.force[1] * vw[1]) * dt;
             }
         }
+        self.step_energy.boundary_work = work;
     }
 
     /// The per-grain pass: the sum of the grain's contact forces in a fixed order (grain
@@ -850,82 +892,135 @@ impl World {
         let body_refs = &self.body_refs;
         let intruder_contacts = &self.intruder_contacts;
         let wall_contacts = &self.wall_contacts;
-        let finish = |g: usize, k: &mut Kin, p: &GrainProps, stuck: &mut bool| {
-            // `applied` is normalised to +0.0 when zero (see `model::grain_props`).
-            let mut f = p.applied;
-            let mut t = 0.0;
-            for &e in &inc[start[g] as usize..start[g + 1] as usize] {
-                let pair = &pairs[(e & !SECOND) as usize];
-                if e & SECOND == 0 {
-                    f[0] += pair.force[0];
-                    f[1] += pair.force[1];
-                    t += pair.torque_i;
-                } else {
-                    f[0] -= pair.force[0];
-                    f[1] -= pair.force[1];
-                    t += pair.torque_j;
+        let dt = self.dt;
+        let finish =
+            |g: usize, k: &mut Kin, p: &GrainProps, stuck: &mut bool, lost: &mut [f64; 3]| {
+                // `applied` is normalised to +0.0 when zero (see `model::grain_props`).
+                let mut f = p.applied;
+                let mut t = 0.0;
+                // Energy ledger: contact dissipation (each pair booked on its first grain) and
+                // basal + viscous losses of this grain.
+                let mut d_contact = 0.0;
+                let mut h_work = 0.0;
+                for &e in &inc[start[g] as usize..start[g + 1] as usize] {
+                    let pair = &pairs[(e & !SECOND) as usize];
+                    if e & SECOND == 0 {
+                        f[0] += pair.force[0];
+                        f[1] += pair.force[1];
+                        t += pair.torque_i;
+                        d_contact += pair.dissipation;
+                        h_work += pair.history_work;
+                    } else {
+                        f[0] -= pair.force[0];
+                        f[1] -= pair.force[1];
+                        t += pair.torque_j;
+                    }
                 }
-            }
-            for &b in &body_refs[body_start[g] as usize..body_start[g + 1] as usize] {
-                let c = if b & SECOND == 0 {
-                    &intruder_contacts[b as usize]
-                } else {
-                    &wall_contacts[(b & !SECOND) as usize]
-                };
-                if c.touching {
-                    f[0] += c.force[0];
-                    f[1] += c.force[1];
-                    t += c.torque;
+                for &b in &body_refs[body_start[g] as usize..body_start[g + 1] as usize] {
+                    let c = if b & SECOND == 0 {
+                        &intruder_contacts[b as usize]
+                    } else {
+                        &wall_contacts[(b & !SECOND) as usize]
+                    };
+                    if c.touching {
+                        f[0] += c.force[0];
+                        f[1] += c.force[1];
+                        t += c.torque;
+                        d_contact += c.dissipation;
+                        h_work += c.history_work;
+                    }
                 }
-            }
-            if viscous > 0.0 {
-                f[0] -= viscous * p.mass * k.v[0];
-                f[1] -= viscous * p.mass * k.v[1];
-            }
-            if let Some(b) = basal {
-                let grain = BasalGrain {
-                    static_force: p.basal.static_force * b.scale,
-                    dynamic_force: p.basal.dynamic_force * b.scale,
-                };
-                let out = basal_friction(b.variant, grain, b.v_threshold, k.v, f);
-                if out.zero_velocity {
-                    k.v = [0.0; 2];
+                // Non-contact forces, whose work over the step is booked below as F · v^n Δt
+                // (v^n = u + ½Δt F/m is the mean of the velocities before and after the step).
+                let mut f_loss = [0.0; 2];
+                let mut zeroed = 0.0;
+                if viscous > 0.0 {
+                    f_loss[0] -= viscous * p.mass * k.v[0];
+                    f_loss[1] -= viscous * p.mass * k.v[1];
+                    f[0] += f_loss[0];
+                    f[1] += f_loss[1];
                 }
-                f[0] += out.force[0];
-                f[1] += out.force[1];
-                *stuck = out.stuck;
-            }
-            k.f = f;
-            k.torque = t;
-            if kick {
-                k.v[0] += half * k.f[0] * p.inv_mass;
-                k.v[1] += half * k.f[1] * p.inv_mass;
-                k.omega += half * k.torque * p.inv_inertia;
-            }
-        };
+                if let Some(b) = basal {
+                    let grain = BasalGrain {
+                        static_force: p.basal.static_force * b.scale,
+                        dynamic_force: p.basal.dynamic_force * b.scale,
+                    };
+                    let out = basal_friction(b.variant, grain, b.v_threshold, k.v, f);
+                    if out.zero_velocity {
+                        zeroed = 0.5 * p.mass * (k.v[0] * k.v[0] + k.v[1] * k.v[1]);
+                        k.v = [0.0; 2];
+                    }
+                    f[0] += out.force[0];
+                    f[1] += out.force[1];
+                    f_loss[0] += out.force[0];
+                    f_loss[1] += out.force[1];
+                    *stuck = out.stuck;
+                }
+                k.f = f;
+                k.torque = t;
+                let v_mid = [
+                    k.v[0] + half * f[0] * p.inv_mass,
+                    k.v[1] + half * f[1] * p.inv_mass,
+                ];
+                *lost = [
+                    d_contact,
+                    zeroed - (f_loss[0] * v_mid[0] + f_loss[1] * v_mid[1]) * dt,
+                    h_work,
+                ];
+                if kick {
+                    k.v[0] += half * k.f[0] * p.inv_mass;
+                    k.v[1] += half * k.f[1] * p.inv_mass;
+                    k.omega += half * k.torque * p.inv_inertia;
+                }
+            };
         let chunk = self.split.grain_chunk;
+        self.losses.resize(self.kin.len(), [0.0; 3]);
         if self.parallel() {
             self.kin
                 .par_chunks_mut(chunk)
                 .zip(self.props.par_chunks(chunk))
                 .zip(self.stuck.par_chunks_mut(chunk))
+                .zip(self.losses.par_chunks_mut(chunk))
                 .enumerate()
-                .for_each(|(c, ((ks, ps), ss))| {
-                    for (o, ((k, p), s)) in ks.iter_mut().zip(ps).zip(ss.iter_mut()).enumerate() {
-                        finish(c * chunk + o, k, p, s);
+                .for_each(|(c, (((ks, ps), ss), ls))| {
+                    for (o, (((k, p), s), l)) in ks
+                        .iter_mut()
+                        .zip(ps)
+                        .zip(ss.iter_mut())
+                        .zip(ls.iter_mut())
+                        .enumerate()
+                    {
+                        finish(c * chunk + o, k, p, s, l);
                     }
                 });
         } else {
-            for (g, ((k, p), s)) in self
+            for (g, (((k, p), s), l)) in self
                 .kin
                 .iter_mut()
                 .zip(&self.props)
                 .zip(self.stuck.iter_mut())
+                .zip(self.losses.iter_mut())
                 .enumerate()
             {
-                finish(g, k, p, s);
+                finish(g, k, p, s, l);
             }
         }
+        // Fixed-chunk sums in grain order: the same bits on any thread count.
+        let mut total = [0.0; 3];
+        for part in self.losses.chunks(REDUCE_CHUNK) {
+            let mut sum = [0.0; 3];
+            for l in part {
+                for a in 0..3 {
+                    sum[a] += l[a];
+                }
+            }
+            for a in 0..3 {
+                total[a] += sum[a];
+            }
+        }
+        self.step_energy.contact_dissipation = total[0];
+        self.step_energy.basal_dissipation = total[1];
+        self.step_energy.history_work = total[2];
     }
 
     /// The complete dynamic state (a checkpoint's payload).
@@ -1110,6 +1205,44 @@ impl World {
             self.intruder_contacts.iter().filter(|c| c.touching).count(),
             self.wall_contacts.iter().filter(|c| c.touching).count(),
         )
+    }
+
+    /// Elastic energy stored in every touching contact (J), from the current positions and
+    /// histories ([`crate::physics::contact::elastic_energy`]).
+    pub fn elastic_energy(&self) -> f64 {
+        use crate::physics::contact::elastic_energy;
+        let mut u = 0.0;
+        for p in self.pairs.iter().filter(|p| p.touching) {
+            let (a, b) = (&self.kin[p.i as usize], &self.kin[p.j as usize]);
+            let r = ((a.x[0] - b.x[0]).powi(2) + (a.x[1] - b.x[1]).powi(2)).sqrt();
+            let delta = p.r_sum - r;
+            if delta > 0.0 {
+                u += elastic_energy(&self.laws.grain_grain, p.sqrt_r_eff, delta, p.xi);
+            }
+        }
+        if let (Some(body), Some((pos, _))) = (self.intruder, self.intruder_state()) {
+            for c in self.intruder_contacts.iter().filter(|c| c.touching) {
+                let k = &self.kin[c.grain as usize];
+                let rg = self.props[c.grain as usize].radius;
+                let r = ((k.x[0] - pos[0]).powi(2) + (k.x[1] - pos[1]).powi(2)).sqrt();
+                let delta = rg + body.radius - r;
+                if delta > 0.0 {
+                    let r_eff = rg * body.radius / (rg + body.radius);
+                    u += elastic_energy(&self.laws.grain_intruder, r_eff.sqrt(), delta, c.xi);
+                }
+            }
+        }
+        if let Some((h, _)) = self.wall_state() {
+            for c in self.wall_contacts.iter().filter(|c| c.touching) {
+                let k = &self.kin[c.grain as usize];
+                let rg = self.props[c.grain as usize].radius;
+                let delta = rg - wall_gaps(k.x, h)[c.wall as usize];
+                if delta > 0.0 {
+                    u += elastic_energy(&self.laws.grain_wall, rg.sqrt(), delta, c.xi);
+                }
+            }
+        }
+        u
     }
 
     /// Translational and rotational kinetic energy (J), summed in fixed chunks in grain order.

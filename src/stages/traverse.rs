@@ -69,6 +69,18 @@ pub struct SeriesRow {
     pub rotational_energy: f64,
     /// Largest overlap (m).
     pub max_overlap: f64,
+    /// Elastic energy in the contacts (J).
+    pub elastic_energy: f64,
+    /// Work done on the grains by the intruder since the start (J).
+    pub work_intruder: f64,
+    /// Energy dissipated in the contacts since the start (J).
+    pub dissipated_contacts: f64,
+    /// Energy dissipated by basal friction since the start (J).
+    pub dissipated_basal: f64,
+    /// Energy added by the tangential history model since the start (J).
+    pub history_work: f64,
+    /// The budget's residual W + H − D − Δ(K + U) (J); its ratio to W is the closure error.
+    pub energy_residual: f64,
 }
 
 /// Drag statistics accumulated every step (checkpointed, so a resume continues them).
@@ -92,6 +104,16 @@ pub struct DragStats {
     pub sum_fc: f64,
     /// Σ |F_total| over the run.
     pub sum_ft: f64,
+    /// Work by the intruder (J).
+    pub work: f64,
+    /// Contact dissipation (J).
+    pub dissipated_contacts: f64,
+    /// Basal dissipation (J).
+    pub dissipated_basal: f64,
+    /// History-model work (J).
+    pub history_work: f64,
+    /// K + U at step 0 (J).
+    pub energy0: f64,
     interval_steps: u64,
     interval_fc: f64,
     interval_ft: f64,
@@ -167,8 +189,8 @@ pub struct Run {
 }
 
 /// Version of the traverse algorithm, part of the stage key: bump it with any change that
-/// changes a run's bytes.
-pub const TRAVERSE_ALGORITHM: u32 = 1;
+/// changes a run's bytes (2: energy budget columns in the series).
+pub const TRAVERSE_ALGORITHM: u32 = 2;
 
 /// The scene as it enters a traverse key and artefact: performance-only knobs normalised.
 pub fn canonical_scene(scene: &Scene) -> Scene {
@@ -343,9 +365,18 @@ pub fn run(
             stats.interval_steps += 1;
             stats.interval_fc += fc_mag;
             stats.interval_ft += ft_mag;
+            let e = w.step_energy;
+            stats.work += e.boundary_work;
+            stats.dissipated_contacts += e.contact_dissipation;
+            stats.dissipated_basal += e.basal_dissipation;
+            stats.history_work += e.history_work;
             if n.is_multiple_of(cad.series) {
                 let (gg, gi, gw) = w.contact_counts();
                 let (ke, kr) = w.kinetic_energy();
+                let elastic = w.elastic_energy();
+                if n == 0 {
+                    stats.energy0 = ke + kr + elastic;
+                }
                 let k = stats.interval_steps as f64;
                 let row = SeriesRow {
                     step: n,
@@ -365,6 +396,15 @@ pub fn run(
                     kinetic_energy: ke,
                     rotational_energy: kr,
                     max_overlap: w.max_overlap(),
+                    elastic_energy: elastic,
+                    work_intruder: stats.work,
+                    dissipated_contacts: stats.dissipated_contacts,
+                    dissipated_basal: stats.dissipated_basal,
+                    history_work: stats.history_work,
+                    energy_residual: stats.work + stats.history_work
+                        - stats.dissipated_contacts
+                        - stats.dissipated_basal
+                        - (ke + kr + elastic - stats.energy0),
                 };
                 stats.interval_steps = 0;
                 stats.interval_fc = 0.0;
