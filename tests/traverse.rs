@@ -252,3 +252,81 @@ fn energy_budget_closes() {
     assert!(last.history_work.abs() < 0.05 * last.work_intruder);
     assert!(last.dissipated_contacts > 0.0 && last.dissipated_basal > 0.0);
 }
+
+/// A Δt far above the stability estimate (allowed by the documented override) is caught with
+/// an error that says what happened, what to change and which checkpoint is good; a run with
+/// a smaller Δt then continues from that checkpoint and finishes.
+#[test]
+fn unstable_dt_fails_well_and_a_smaller_dt_continues() {
+    let dir = util::temp_dir("tr-unstable");
+    let store = dir.join("s");
+    let s = store.to_str().unwrap();
+    let fast = [
+        "--set",
+        "integration.allow_unstable_dt=true",
+        "--set",
+        "traverse.series_interval=0.004",
+        "--set",
+        "traverse.snapshot_interval=0.004",
+        "--set",
+        "traverse.checkpoint_interval=0.004",
+    ];
+    let mut args = vec![
+        "traverse",
+        tiny_str(),
+        "--store",
+        s,
+        "--set",
+        "integration.dt=4e-4",
+    ];
+    args.extend(fast);
+    let out = util::run(&args, &[]);
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("unstable") && err.contains("integration.dt"),
+        "{err}"
+    );
+    let id = err
+        .split("--from ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .expect("the message names the checkpoint to continue from")
+        .to_string();
+    // The checkpoint it names reads back intact.
+    let st = Store::open(&store).unwrap();
+    st.read_raw(&id.parse().unwrap())
+        .expect("the last good checkpoint is valid");
+    let mut args = vec![
+        "traverse",
+        tiny_str(),
+        "--store",
+        s,
+        "--json",
+        "--from",
+        &id,
+        "--set",
+        "integration.dt=1e-5",
+    ];
+    args.extend(fast);
+    let out = util::run(&args, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = util::json(&out);
+    let run = load_run(&store, v["artifact"].as_str().unwrap());
+    let c = run.continued.expect("a continuation");
+    assert!(run.series.first().unwrap().t >= c.t0);
+    assert!(
+        (run.series.last().unwrap().x_intruder - 0.02).abs() < 1e-3,
+        "reached the end"
+    );
+    assert!(run.series.iter().all(|r| r.max_overlap < 0.5 * 0.004));
+}
+
+fn tiny_str() -> &'static str {
+    static T: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    T.get_or_init(tiny)
+}

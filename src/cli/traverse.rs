@@ -17,7 +17,9 @@ pub struct TraverseArgs {
     scene: SceneArgs,
     #[command(flatten)]
     store: StoreArgs,
-    /// Start from this packing artefact instead of the scene's own packing.
+    /// Start from this packing artefact instead of the scene's own packing, or continue from
+    /// this traverse checkpoint (for example with a smaller `integration.dt` after an
+    /// instability).
     #[arg(long)]
     from: Option<String>,
     /// Print one JSON object on stdout.
@@ -39,6 +41,15 @@ pub struct RunArgs {
 
 /// Drives a traverse with a progress bar on a terminal, plain lines otherwise.
 fn drive(store: &Store, scene: &Scene, packing: ObjectId) -> Result<TraverseOutcome, StageError> {
+    drive_from(store, scene, packing, None)
+}
+
+fn drive_from(
+    store: &Store,
+    scene: &Scene,
+    packing: ObjectId,
+    continued: Option<traverse::Continuation>,
+) -> Result<TraverseOutcome, StageError> {
     let cad = traverse::Cadence::of(scene);
     let dt = scene.integration.dt;
     let bar = std::io::stderr().is_terminal().then(|| {
@@ -79,7 +90,7 @@ fn drive(store: &Store, scene: &Scene, packing: ObjectId) -> Result<TraverseOutc
             }
         }
     };
-    let out = traverse::run(store, scene, packing, &mut report);
+    let out = traverse::run_from(store, scene, packing, continued, &mut report);
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -139,15 +150,24 @@ pub fn cmd_traverse(args: TraverseArgs) -> Result<(), CliError> {
     }
     let store = create_store(&args.store)?;
     let start = std::time::Instant::now();
-    let packing = match &args.from {
+    let (packing, continued) = match &args.from {
         Some(text) => {
             let id = store.resolve(text)?;
-            store.get::<pack::Packing>(pack::PACKING_KIND, &id)?;
-            id
+            let (kind, _) = store.read_raw(&id)?;
+            if kind == traverse::CHECKPOINT_KIND {
+                let (packing, c) = traverse::continuation_of(&store, &id)?;
+                (packing, Some(c))
+            } else {
+                store.get::<pack::Packing>(pack::PACKING_KIND, &id)?;
+                (id, None)
+            }
         }
-        None => pack::run(&store, &scene, &mut |_, _, _, _| {})?.artifact,
+        None => (
+            pack::run(&store, &scene, &mut |_, _, _, _| {})?.artifact,
+            None,
+        ),
     };
-    let out = drive(&store, &scene, packing)?;
+    let out = drive_from(&store, &scene, packing, continued)?;
     print(
         &out,
         args.json,

@@ -215,9 +215,17 @@ pub fn cell_half_widths(scene: &Scene) -> Option<[f64; 2]> {
 /// +x from where the packing left it, the walls are fixed, the scene's basal law acts, Δt is
 /// `integration.dt`, and the step counter restarts at 0.
 pub fn traverse_world(scene: &Scene, packing: &crate::stages::pack::Packing) -> World {
+    traverse_world_at(scene, packing, 0.0)
+}
+
+/// [`traverse_world`] with the clock started at `t0`: the intruder is where it is at t0
+/// (x0 + V0 t0, the same value the run that reached t0 computed) and the step counter is 0.
+/// A continuation restores its state on top.
+pub fn traverse_world_at(scene: &Scene, packing: &crate::stages::pack::Packing, t0: f64) -> World {
+    let v0 = scene.traverse.v0;
     let intruder = packing.intruder.map(|origin| IntruderMotion {
-        origin,
-        velocity: [scene.traverse.v0, 0.0],
+        origin: [origin[0] + v0 * t0, origin[1]],
+        velocity: [v0, 0.0],
     });
     let mut w = world(
         scene,

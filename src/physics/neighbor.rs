@@ -36,25 +36,45 @@ impl CellList {
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
         let mut r_max: f64 = 0.0;
         for (p, &r) in x.iter().zip(radius) {
+            // A blown-up run can hold NaN or infinite positions: they join no pair (every
+            // comparison with NaN is false) and must not size the grid.
+            if !(p[0].is_finite() && p[1].is_finite()) {
+                continue;
+            }
             for a in 0..2 {
                 lo[a] = lo[a].min(p[a]);
                 hi[a] = hi[a].max(p[a]);
             }
             r_max = r_max.max(r);
         }
+        if !(lo[0] <= hi[0] && lo[1] <= hi[1]) {
+            return;
+        }
         let mut size = 2.0 * r_max + skin;
-        let dims = |size: f64| -> [usize; 2] {
+        let cap = (MAX_CELLS_PER_GRAIN * n + 64) as f64;
+        let cells = |size: f64| -> [f64; 2] {
             [
-                ((hi[0] - lo[0]) / size).floor() as usize + 1,
-                ((hi[1] - lo[1]) / size).floor() as usize + 1,
+                ((hi[0] - lo[0]) / size).floor() + 1.0,
+                ((hi[1] - lo[1]) / size).floor() + 1.0,
             ]
         };
-        let mut d = dims(size);
-        while d[0].saturating_mul(d[1]) > MAX_CELLS_PER_GRAIN * n + 64 {
+        // Far-flung (or blown-up, astronomically distant) grains: coarser cells, never an
+        // enormous grid; at the limit one cell holds everything.
+        // (Written so that a NaN product also coarsens.)
+        while cells(size)[0] * cells(size)[1] > cap || (cells(size)[0] * cells(size)[1]).is_nan() {
             size *= 2.0;
-            d = dims(size);
+            if !size.is_finite() {
+                size = f64::MAX;
+                break;
+            }
         }
+        let c = cells(size);
+        let d = [
+            (c[0] as usize).clamp(1, cap as usize),
+            (c[1] as usize).clamp(1, cap as usize),
+        ];
         let ncell = d[0] * d[1];
+        // `as usize` saturates: NaN → 0, ±∞ → the edge cells.
         let cell_index = |p: &[f64; 2]| -> usize {
             let cx = (((p[0] - lo[0]) / size) as usize).min(d[0] - 1);
             let cy = (((p[1] - lo[1]) / size) as usize).min(d[1] - 1);

@@ -169,11 +169,23 @@ pub struct RunSummary {
     pub mean_fd_total_all: f64,
 }
 
+/// Where a continued traverse starts: a state of another run, at its time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Continuation {
+    /// The state object (kind `state`) it starts from.
+    pub state: ObjectId,
+    /// The simulated time of that state (s).
+    pub t0: f64,
+}
+
 /// A finished traverse: the artefact.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Run {
     /// The packing it started from.
     pub packing: ObjectId,
+    /// Set when the run continues another run's state (e.g. with a smaller Δt after an
+    /// instability); its series and snapshots then start at `t0`.
+    pub continued: Option<Continuation>,
     /// The scene as it determines the run (skin zeroed: it never changes a result).
     pub scene: Scene,
     /// Steps taken.
@@ -189,8 +201,8 @@ pub struct Run {
 }
 
 /// Version of the traverse algorithm, part of the stage key: bump it with any change that
-/// changes a run's bytes (2: energy budget columns in the series).
-pub const TRAVERSE_ALGORITHM: u32 = 2;
+/// changes a run's bytes (2: energy budget columns in the series; 3: `Run::continued`).
+pub const TRAVERSE_ALGORITHM: u32 = 3;
 
 /// The scene as it enters a traverse key and artefact: performance-only knobs normalised.
 pub fn canonical_scene(scene: &Scene) -> Scene {
@@ -232,6 +244,26 @@ impl Cadence {
     }
 }
 
+/// Records an instability and builds the error: what happened, when, what to change, and the
+/// checkpoint to continue from.
+fn unstable(
+    running: &Running,
+    what: &str,
+    last_good: (f64, ObjectId),
+) -> Result<StageError, StoreError> {
+    let msg = format!(
+        "unstable: {what}. integration.dt is too large for these contacts (or the scene is \
+         extreme). The last good checkpoint is {} at t = {:.5} s; continue from it with a \
+         smaller step: dragnet traverse SCENE --from {} --set integration.dt=<smaller>",
+        last_good.1, last_good.0, last_good.1
+    );
+    running.fail(&msg)?;
+    Ok(StageError::Failed {
+        stage: "traverse".into(),
+        message: msg,
+    })
+}
+
 /// Progress report: (step, total steps, intruder x, latest |F_D,total|).
 pub type Progress<'a> = &'a mut dyn FnMut(u64, u64, f64, f64);
 
@@ -266,7 +298,7 @@ pub fn world_at(store: &Store, run: &Run, r: &SnapshotRef) -> Result<World, Stor
     let packing: Packing = store.get(pack::PACKING_KIND, &run.packing)?;
     let mut scene = run.scene.clone();
     scene.integration.skin = crate::scene::Integration::DEFAULT_SKIN;
-    let mut w = model::traverse_world(&scene, &packing);
+    let mut w = model::traverse_world_at(&scene, &packing, run.continued.map_or(0.0, |c| c.t0));
     w.restore(&load_state(store, r)?);
     Ok(w)
 }
@@ -278,14 +310,72 @@ pub fn run(
     packing_id: ObjectId,
     progress: Progress<'_>,
 ) -> Result<TraverseOutcome, StageError> {
+    run_from(store, scene, packing_id, None, progress)
+}
+
+/// The checkpoint `id` of some traverse as a starting point: its state, time and packing
+/// (found through the journal: the key that wrote it, and that key's input).
+pub fn continuation_of(
+    store: &Store,
+    id: &ObjectId,
+) -> Result<(ObjectId, Continuation), StageError> {
+    let fail = |message: String| StageError::Failed {
+        stage: "traverse".into(),
+        message,
+    };
+    let cp: TraverseCheckpoint = store.get(CHECKPOINT_KIND, id)?;
+    let entries = store.journal().read()?;
+    let (key, t0) = entries
+        .iter()
+        .find_map(|e| match &e.event {
+            crate::store::Event::Checkpoint { key, object, t, .. } if *object == id.hex() => {
+                Some((key.clone(), *t))
+            }
+            _ => None,
+        })
+        .ok_or_else(|| fail(format!("checkpoint {id} is not in this store's journal")))?;
+    let packing = entries
+        .iter()
+        .find_map(|e| match &e.event {
+            crate::store::Event::StageStarted { key: k, inputs, .. } if *k == key => {
+                inputs.first().and_then(|s| s.parse().ok())
+            }
+            _ => None,
+        })
+        .ok_or_else(|| fail(format!("no traverse in the journal wrote checkpoint {id}")))?;
+    Ok((
+        packing,
+        Continuation {
+            state: cp.state,
+            t0,
+        },
+    ))
+}
+
+/// Runs a traverse from `packing_id`, or, with `continued`, from another run's state.
+pub fn run_from(
+    store: &Store,
+    scene: &Scene,
+    packing_id: ObjectId,
+    continued: Option<Continuation>,
+    progress: Progress<'_>,
+) -> Result<TraverseOutcome, StageError> {
     let fail = |message: String| StageError::Failed {
         stage: "traverse".into(),
         message,
     };
     let canon = canonical_scene(scene);
-    let params = canonical_params(&(TRAVERSE_ALGORITHM, &canon));
-    let key = stage_key("traverse", &params, &[packing_id]);
-    let running = match begin(store, "traverse", &params, &[packing_id])? {
+    let t0 = continued.map_or(0.0, |c| c.t0);
+    let mut inputs = vec![packing_id];
+    let params = match continued {
+        None => canonical_params(&(TRAVERSE_ALGORITHM, &canon)),
+        Some(c) => {
+            inputs.push(c.state);
+            canonical_params(&(TRAVERSE_ALGORITHM, &canon, c.t0))
+        }
+    };
+    let key = stage_key("traverse", &params, &inputs);
+    let running = match begin(store, "traverse", &params, &inputs)? {
         Begin::Cached(outputs) => {
             let id: ObjectId = outputs["artifact"].parse().map_err(fail)?;
             let run = store.get(RUN_KIND, &id)?;
@@ -302,10 +392,21 @@ pub fn run(
     if packing.intruder.is_none() {
         return Err(fail("the packing has no intruder to drive".into()));
     }
-    let cad = Cadence::of(scene);
-    let mut world = model::traverse_world(scene, &packing);
+    let mut cad = Cadence::of(scene);
+    let mut world = model::traverse_world_at(scene, &packing, t0);
+    if let Some(c) = continued {
+        let mut state: DynState = store.get(STATE_KIND, &c.state)?;
+        state.step = 0;
+        world.restore(&state);
+        let left = scene.traverse.distance - scene.traverse.v0 * t0;
+        cad.total = (left / (scene.traverse.v0 * scene.integration.dt))
+            .round()
+            .max(0.0) as u64;
+    }
+    let mut last_good = (t0, ObjectId([0; 32]));
     let (mut stats, mut chunks, mut snapshots, mut base) = match running.resume {
         Some(id) => {
+            last_good.1 = id;
             let cp: TraverseCheckpoint = store.get(CHECKPOINT_KIND, &id)?;
             let state: DynState = store.get(STATE_KIND, &cp.state)?;
             world.restore(&state);
@@ -317,7 +418,7 @@ pub fn run(
             let id = store.put(STATE_KIND, &state)?;
             let snaps = vec![SnapshotRef {
                 step: 0,
-                t: 0.0,
+                t: t0,
                 object: id,
                 full: true,
             }];
@@ -328,7 +429,8 @@ pub fn run(
                 series: Vec::new(),
                 snapshots: snaps.clone(),
             };
-            running.checkpoint("checkpoint", CHECKPOINT_KIND, 0, 0.0, &cp)?;
+            let cp_id = running.checkpoint("checkpoint", CHECKPOINT_KIND, 0, t0, &cp)?;
+            last_good = (t0, cp_id);
             (DragStats::default(), Vec::new(), snaps, (id, state))
         }
     };
@@ -380,7 +482,7 @@ pub fn run(
                 let k = stats.interval_steps as f64;
                 let row = SeriesRow {
                     step: n,
-                    t: w.time(),
+                    t: t0 + w.time(),
                     x_intruder: xi[0],
                     fc_x: fc[0],
                     fc_y: fc[1],
@@ -412,13 +514,23 @@ pub fn run(
                 if !w.is_finite() || !ke.is_finite() {
                     bad = Some(format!(
                         "non-finite state at step {n} (t = {:.5} s)",
-                        w.time()
+                        t0 + w.time()
                     ));
                 } else if row.max_overlap > overlap_limit {
                     bad = Some(format!(
                         "overlap {:.3e} m above half a small diameter at step {n} (t = {:.5} s)",
                         row.max_overlap,
-                        w.time()
+                        t0 + w.time()
+                    ));
+                } else if row.work_intruder > 1e-9
+                    && row.energy_residual.abs() > 0.1 * row.work_intruder
+                {
+                    bad = Some(format!(
+                        "energy from nowhere at step {n} (t = {:.5} s): the budget is off by \
+                         {:.3e} J of {:.3e} J of work",
+                        t0 + w.time(),
+                        row.energy_residual,
+                        row.work_intruder
                     ));
                 }
                 last_ft = ft_mag;
@@ -426,21 +538,20 @@ pub fn run(
             }
         });
         if let Some(what) = bad {
-            let msg = format!(
-                "unstable: {what}; integration.dt = {} s is too large for these contacts \
-                 (estimate {:.3e} s). The last good checkpoint is step {}: rerun with a smaller \
-                 integration.dt to start a new run, or inspect it with `dragnet show`",
-                scene.integration.dt,
-                crate::physics::stability::critical_dt(scene),
-                base.1.step
-            );
-            running.fail(&msg)?;
-            return Err(fail(msg));
+            return Err(unstable(&running, &what, last_good)?);
         }
         let m = world.step;
         let stop = interrupted();
         let regular = m.is_multiple_of(cad.checkpoint) || m == cad.total;
         if regular || stop {
+            if !world.is_finite() || world.max_overlap() > overlap_limit {
+                let what = format!(
+                    "state at step {m} (t = {:.5} s) is non-finite or overlapping by more \
+                     than half a small diameter",
+                    t0 + world.time()
+                );
+                return Err(unstable(&running, &what, last_good)?);
+            }
             let state = world.dyn_state();
             let id = store.put(STATE_KIND, &state)?;
             if !pending.is_empty() {
@@ -450,7 +561,7 @@ pub fn run(
             if regular {
                 snapshots.push(SnapshotRef {
                     step: m,
-                    t: world.time(),
+                    t: t0 + world.time(),
                     object: id,
                     full: true,
                 });
@@ -460,7 +571,7 @@ pub fn run(
                 let delta = snapshot::encode(&state, &base.1, base.0);
                 snapshots.push(SnapshotRef {
                     step: m,
-                    t: world.time(),
+                    t: t0 + world.time(),
                     object: store.put(SNAPSHOT_KIND, &delta)?,
                     full: false,
                 });
@@ -472,7 +583,9 @@ pub fn run(
                 series: chunks.clone(),
                 snapshots: snapshots.clone(),
             };
-            running.checkpoint("checkpoint", CHECKPOINT_KIND, m, world.time(), &cp)?;
+            let cp_id =
+                running.checkpoint("checkpoint", CHECKPOINT_KIND, m, t0 + world.time(), &cp)?;
+            last_good = (t0 + world.time(), cp_id);
             if stop && m < cad.total {
                 running.fail("interrupted by a signal; checkpoint written")?;
                 return Err(StageError::Interrupted {
@@ -486,7 +599,7 @@ pub fn run(
             let id = store.put(SNAPSHOT_KIND, &delta)?;
             snapshots.push(SnapshotRef {
                 step: m,
-                t: world.time(),
+                t: t0 + world.time(),
                 object: id,
                 full: false,
             });
@@ -496,23 +609,42 @@ pub fn run(
             progress(m, cad.total, xi[0], last_ft);
         }
     }
-    finish(
-        store, running, scene, packing_id, &world, stats, chunks, snapshots, base.0,
-    )
+    let pieces = Pieces {
+        packing_id,
+        continued,
+        stats,
+        chunks,
+        snapshots,
+        final_state: base.0,
+    };
+    finish(store, running, scene, &world, pieces)
 }
 
-#[allow(clippy::too_many_arguments)] // the pieces of the artefact, assembled once
-fn finish(
-    store: &Store,
-    running: Running,
-    scene: &Scene,
+/// What a finished traverse assembles into its artefact.
+struct Pieces {
     packing_id: ObjectId,
-    world: &World,
+    continued: Option<Continuation>,
     stats: DragStats,
     chunks: Vec<ObjectId>,
     snapshots: Vec<SnapshotRef>,
     final_state: ObjectId,
+}
+
+fn finish(
+    store: &Store,
+    running: Running,
+    scene: &Scene,
+    world: &World,
+    pieces: Pieces,
 ) -> Result<TraverseOutcome, StageError> {
+    let Pieces {
+        packing_id,
+        continued,
+        stats,
+        chunks,
+        snapshots,
+        final_state,
+    } = pieces;
     let mut series = Vec::new();
     for c in &chunks {
         let rows: Vec<SeriesRow> = store.get(SERIES_KIND, c)?;
@@ -549,6 +681,7 @@ fn finish(
     };
     let run = Run {
         packing: packing_id,
+        continued,
         scene: canonical_scene(scene),
         steps: world.step,
         series,
