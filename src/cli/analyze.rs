@@ -24,6 +24,10 @@ pub struct AnalyzeArgs {
     /// Directory for the Parquet tables (default `dragnet-out/<run id prefix>`).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Write VTK files (grains and contacts, `.vtp` + `.pvd`) of every N-th stored state into
+    /// `OUT/vtk`; 0 for none.
+    #[arg(long, default_value_t = 10)]
+    vtk_every: usize,
     #[command(flatten)]
     store: StoreArgs,
     /// Print one JSON object on stdout.
@@ -63,6 +67,10 @@ pub fn cmd_analyze(args: AnalyzeArgs) -> Result<(), CliError> {
     };
     let id = run_id(&args, &store)?;
     let out = analyze_and_write(&store, id, params, args.out.clone())?;
+    if args.vtk_every > 0 {
+        let run: Run = store.get(traverse::RUN_KIND, &id)?;
+        analyze::write_vtk(&store, &run, &out.1, args.vtk_every, params)?;
+    }
     report(&out, args.json);
     Ok(())
 }

@@ -5,6 +5,7 @@ mod analyze;
 mod bench;
 mod pack;
 mod store_cmds;
+mod sweep;
 mod traverse;
 
 use std::path::PathBuf;
@@ -64,6 +65,8 @@ enum Command {
     Run(traverse::RunArgs),
     /// Networks, fabric by region, chain reach, cavity and drag statistics of a run.
     Analyze(analyze::AnalyzeArgs),
+    /// Run a study: every point of a sweep file, sharing packings, resumable.
+    Sweep(sweep::SweepArgs),
     /// Print the journal.
     Log(store_cmds::LogArgs),
     /// Describe a stored object.
@@ -122,6 +125,7 @@ pub fn main() -> ExitCode {
         Command::Traverse(a) => traverse::cmd_traverse(a),
         Command::Run(a) => traverse::cmd_run(a),
         Command::Analyze(a) => analyze::cmd_analyze(a),
+        Command::Sweep(a) => sweep::cmd_sweep(a),
         Command::Log(a) => store_cmds::cmd_log(a),
         Command::Show(a) => store_cmds::cmd_show(a),
         Command::Verify(a) => store_cmds::cmd_verify(a),

@@ -9,6 +9,7 @@
 //! recorded at that step, bit for bit).
 
 pub mod table;
+pub mod vtk;
 
 use std::fs::File;
 use std::path::Path;

@@ -498,3 +498,48 @@ pub fn write_tables(
     fab.write_parquet(&dir.join("fabric.parquet"), source)?;
     Ok(())
 }
+
+/// Writes VTK series of every `every`-th stored state of `run` into `dir/vtk`: grains
+/// (`grains_NNNNN.vtp`) and contacts with their network labels (`contacts_NNNNN.vtp`), each
+/// with a `.pvd` collection for ParaView. Returns the number of frames written.
+pub fn write_vtk(
+    store: &Store,
+    run: &Run,
+    dir: &Path,
+    every: usize,
+    params: AnalyzeParams,
+) -> Result<usize, StageError> {
+    use crate::output::vtk;
+    let fail = |message: String| StageError::Failed {
+        stage: "analyze".into(),
+        message,
+    };
+    let out = dir.join("vtk");
+    std::fs::create_dir_all(&out).map_err(|e| fail(format!("{}: {e}", out.display())))?;
+    let packing: super::pack::Packing = store.get(super::pack::PACKING_KIND, &run.packing)?;
+    let mut grains_pvd = Vec::new();
+    let mut contacts_pvd = Vec::new();
+    for (k, snap) in run.snapshots.iter().enumerate().step_by(every.max(1)) {
+        let mut world = traverse::world_at(store, run, snap)?;
+        world.evaluate_forces();
+        let frame = frame_of(&world);
+        let (labels, _) = fabric::split(&frame, params.split);
+        let fields = crate::output::vtk::GrainFields {
+            velocity: world.kin.iter().map(|k| k.v).collect(),
+            force: world.kin.iter().map(|k| k.f).collect(),
+            stuck: world.stuck.clone(),
+            kind: packing.bodies.kind.clone(),
+        };
+        let g = format!("grains_{k:05}.vtp");
+        let c = format!("contacts_{k:05}.vtp");
+        let io = |e: std::io::Error| fail(format!("{}: {e}", out.display()));
+        vtk::write_grains(&frame, &fields, &out.join(&g)).map_err(io)?;
+        vtk::write_contacts(&frame, &labels, &out.join(&c)).map_err(io)?;
+        grains_pvd.push((snap.t, g));
+        contacts_pvd.push((snap.t, c));
+    }
+    let io = |e: std::io::Error| fail(format!("{}: {e}", out.display()));
+    vtk::write_pvd(&grains_pvd, &out.join("grains.pvd")).map_err(io)?;
+    vtk::write_pvd(&contacts_pvd, &out.join("contacts.pvd")).map_err(io)?;
+    Ok(grains_pvd.len())
+}

@@ -10,6 +10,7 @@ pub mod analyze;
 pub mod fingerprint;
 pub mod pack;
 pub mod snapshot;
+pub mod sweep;
 pub mod traverse;
 
 use std::collections::BTreeMap;

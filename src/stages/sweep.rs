@@ -1,0 +1,165 @@
+//! Sweeps: a study as a set of points (scene + overrides + seed), each run through pack →
+//! traverse → analyze. Points that share (φ, seed, …) share their packing through its stage
+//! key, so it is made once; every stage is cached and resumable, so a rerun after an
+//! interruption redoes nothing that finished.
+//!
+//! A sweep file (`pipeline/*.toml`):
+//!
+//! ```toml
+//! scene = "../data/scenes/paper.toml"   # relative to the sweep file
+//! seeds = [1]                            # every point is run once per seed
+//! set = ["traverse.distance=0.32"]       # overrides for every point
+//!
+//! [[group]]                              # one group = one cartesian product
+//! name = "speed"
+//! set = ["pack.phi=0.76"]
+//! vary = { "traverse.v0" = [1e-4, 2.7e-3, 1e-2] }
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::scene::{self, Scene, SceneError};
+
+/// A sweep file as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// Base scene, relative to the sweep file.
+    pub scene: String,
+    /// Seeds; every point runs once per seed (default `[1]`).
+    #[serde(default)]
+    pub seeds: Vec<u64>,
+    /// Overrides applied to every point.
+    #[serde(default)]
+    pub set: Vec<String>,
+    /// Groups of points.
+    pub group: Vec<Group>,
+}
+
+/// One cartesian product of values.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Group {
+    /// Name, used in point labels.
+    pub name: String,
+    /// Overrides for this group.
+    #[serde(default)]
+    pub set: Vec<String>,
+    /// Keys and their values; the group's points are every combination.
+    #[serde(default)]
+    pub vary: BTreeMap<String, Vec<toml::Value>>,
+}
+
+/// One point of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Point {
+    /// Label: group name, varied values and seed (stable, file-name safe).
+    pub label: String,
+    /// Group.
+    pub group: String,
+    /// The overrides that make this point, in order (base, group, varied, seed).
+    pub overrides: Vec<String>,
+    /// The varied keys and values of this point.
+    pub varied: BTreeMap<String, String>,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// A sweep: the base scene's path and its points, deduplicated, in file order.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// Base scene file.
+    pub scene: PathBuf,
+    /// Points.
+    pub points: Vec<Point>,
+}
+
+fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// Reads and expands a sweep file; every point's scene is validated, so a bad point fails the
+/// whole sweep before anything runs.
+pub fn load(path: &Path) -> Result<Sweep, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError::File {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    let file: SweepFile = toml::from_str(&text).map_err(|e| SceneError::Syntax {
+        origin: path.display().to_string(),
+        field: ".".into(),
+        reason: e.message().to_string(),
+    })?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let scene_path = base.join(&file.scene);
+    let seeds = if file.seeds.is_empty() {
+        vec![1]
+    } else {
+        file.seeds.clone()
+    };
+    let mut points: Vec<Point> = Vec::new();
+    for g in &file.group {
+        let keys: Vec<&String> = g.vary.keys().collect();
+        let mut combos: Vec<Vec<(String, String)>> = vec![Vec::new()];
+        for k in &keys {
+            let values = &g.vary[*k];
+            let mut next = Vec::new();
+            for c in &combos {
+                for v in values {
+                    let mut c2 = c.clone();
+                    c2.push(((*k).clone(), value_text(v)));
+                    next.push(c2);
+                }
+            }
+            combos = next;
+        }
+        for combo in combos {
+            for &seed in &seeds {
+                let mut overrides = file.set.clone();
+                overrides.extend(g.set.iter().cloned());
+                overrides.extend(combo.iter().map(|(k, v)| format!("{k}={v}")));
+                overrides.push(format!("seed={seed}"));
+                let tag: Vec<String> = combo
+                    .iter()
+                    .map(|(k, v)| {
+                        let short = k.rsplit('.').next().unwrap_or(k);
+                        format!("{short}{v}")
+                    })
+                    .collect();
+                let label = format!("{}-{}-s{seed}", g.name, tag.join("-")).replace(
+                    |c: char| !(c.is_ascii_alphanumeric() || "-_.".contains(c)),
+                    "_",
+                );
+                let point = Point {
+                    label,
+                    group: g.name.clone(),
+                    overrides,
+                    varied: combo.iter().cloned().collect(),
+                    seed,
+                };
+                scene::load(&scene_path, &point.overrides)?;
+                points.push(point);
+            }
+        }
+    }
+    // The same scene reached from two groups is one point.
+    let mut seen: Vec<Scene> = Vec::new();
+    let mut unique = Vec::new();
+    for p in points {
+        let s = scene::load(&scene_path, &p.overrides)?;
+        if !seen.contains(&s) {
+            seen.push(s);
+            unique.push(p);
+        }
+    }
+    Ok(Sweep {
+        scene: scene_path,
+        points: unique,
+    })
+}
