@@ -137,7 +137,7 @@ pub fn cmd_sweep(args: SweepArgs) -> Result<(), CliError> {
         eprintln!(
             "point {} failed: {}",
             sw.points[f.point].label,
-            f.result.as_ref().err().expect("failed")
+            f.result.as_ref().expect_err("failed")
         );
     }
     if dragnet::stages::interrupted() || outcomes.len() < sw.points.len() {
@@ -265,10 +265,10 @@ fn key_state(store: &Store, key: &str) -> Result<&'static str, CliError> {
         return Ok("done");
     }
     let lock = store.root().join("locks").join(format!("{key}.lock"));
-    if let Ok(f) = std::fs::OpenOptions::new().write(true).open(&lock) {
-        if f.try_lock().is_err() {
-            return Ok("running");
-        }
+    if let Ok(f) = std::fs::OpenOptions::new().write(true).open(&lock)
+        && f.try_lock().is_err()
+    {
+        return Ok("running");
     }
     Ok(if !st.failures.is_empty() {
         "failed"
