@@ -10,7 +10,18 @@ fn law(a: Elastic, b: Elastic, e: f64) -> PairLaw {
     PairLaw::new(a, b, e, 1.0, false)
 }
 
-/// PHYSICS.md §3.9, computed there by an independent Python check, at δ = 1e-4 m.
+/// Half a unit of the last printed digit of a decimal string: the precision of a printed value.
+fn half_ulp(text: &str) -> f64 {
+    let digits = text.split('.').nth(1).map_or(0, |d| d.len());
+    0.5 * 10f64.powi(-(digits as i32))
+}
+
+/// PHYSICS.md §3.9, computed there by an independent Python check, at δ = 1e-4 m. The table
+/// prints six significant figures, so the library must agree with each printed value to within
+/// its printing precision: half a unit of the last digit, except that one entry (S_n large–large,
+/// printed 1951.62 for 1951.6147, i.e. 1.5 × the rounded k_n) carries a rounding slip, so the
+/// bound is 5e-6 relative (largest seen: 4.6e-6). And, to 1e-12, the library must agree with the
+/// closed-form formulas of §3.1–3.2 written out again below, independently of its code path.
 #[test]
 fn contact_coefficients_match_check_values() {
     let g = defaults::GRAIN.elastic();
@@ -21,106 +32,124 @@ fn contact_coefficients_match_check_values() {
     let (ms, ml) = (m(0.004), m(0.005));
     let mi = 7800.0 * pi * 0.008 * 0.008 * 0.0036;
     let red = |a: f64, b: f64| a * b / (a + b);
-    // (law, R*, m*, k_n, F_n, S_n, S_t, γ_n, γ_t)
+    // (partner E, ν, e, R*, m*, [k_n, F_n, S_n, S_t, γ_n, γ_t] as printed)
     let cases = [
         (
-            law(g, g, 0.3),
+            g,
+            0.3,
             1.0e-3,
             red(ms, ms),
-            1163.72,
-            0.116372,
-            1745.58,
-            1163.72,
-            0.138480,
-            0.113069,
+            [
+                "1163.72", "0.116372", "1745.58", "1163.72", "0.138480", "0.113069",
+            ],
         ),
         (
-            law(g, g, 0.3),
+            g,
+            0.3,
             red(0.002, 0.0025),
             red(ms, ml),
-            1226.67,
-            0.122667,
-            1840.00,
-            1226.67,
-            0.157008,
-            0.128196,
+            [
+                "1226.67", "0.122667", "1840.00", "1226.67", "0.157008", "0.128196",
+            ],
         ),
         (
-            law(g, g, 0.3),
+            g,
+            0.3,
             1.25e-3,
             red(ml, ml),
-            1301.08,
-            0.130108,
-            1951.62,
-            1301.08,
-            0.183032,
-            0.149445,
+            [
+                "1301.08", "0.130108", "1951.62", "1301.08", "0.183032", "0.149445",
+            ],
         ),
         (
-            law(g, i, 0.7),
+            i,
+            0.7,
             red(0.002, 0.008),
             red(ms, mi),
-            2936.43,
-            0.293643,
-            4404.64,
-            2937.92,
-            0.0976226,
-            0.0797287,
+            [
+                "2936.43",
+                "0.293643",
+                "4404.64",
+                "2937.92",
+                "0.0976226",
+                "0.0797287",
+            ],
         ),
         (
-            law(g, i, 0.7),
+            i,
+            0.7,
             red(0.0025, 0.008),
             red(ml, mi),
-            3203.90,
-            0.320390,
-            4805.85,
-            3205.53,
-            0.127142,
-            0.103838,
+            [
+                "3203.90", "0.320390", "4805.85", "3205.53", "0.127142", "0.103838",
+            ],
         ),
         (
-            law(g, w, 0.7),
+            w,
+            0.7,
             0.002,
             ms,
-            3291.22,
-            0.329122,
-            4936.84,
-            3291.29,
-            0.103822,
-            0.0847713,
+            [
+                "3291.22",
+                "0.329122",
+                "4936.84",
+                "3291.29",
+                "0.103822",
+                "0.0847713",
+            ],
         ),
         (
-            law(g, w, 0.7),
+            w,
+            0.7,
             0.0025,
             ml,
-            3679.70,
-            0.367970,
-            5519.55,
-            3679.77,
-            0.137223,
-            0.112043,
+            [
+                "3679.70", "0.367970", "5519.55", "3679.77", "0.137223", "0.112043",
+            ],
         ),
     ];
     let delta = 1.0e-4;
-    for (k, (l, r_eff, m_eff, kn, fn_, sn, st, gn, gt)) in cases.into_iter().enumerate() {
+    for (k, (partner, e, r_eff, m_eff, printed)) in cases.into_iter().enumerate() {
+        let l = law(g, partner, e);
         let c = l.coefficients(r_eff, m_eff, delta);
-        // The table is printed to 6 significant figures: that is its precision.
-        let tol = 5e-6;
-        assert!(rel(c.k_n, kn) < tol, "case {k}: k_n {} vs {kn}", c.k_n);
-        assert!(rel(c.k_n * delta, fn_) < tol, "case {k}: F_n");
-        assert!(rel(c.s_n, sn) < tol, "case {k}: S_n {} vs {sn}", c.s_n);
-        assert!(rel(c.s_t, st) < tol, "case {k}: S_t {} vs {st}", c.s_t);
-        assert!(
-            rel(c.gamma_n, gn) < tol,
-            "case {k}: γ_n {} vs {gn}",
-            c.gamma_n
-        );
-        assert!(
-            rel(c.gamma_t, gt) < tol,
-            "case {k}: γ_t {} vs {gt}",
-            c.gamma_t
-        );
-        // The kernel must produce the same normal force: F_n = k_n δ − γ_n v_n.
+        let got = [c.k_n, c.k_n * delta, c.s_n, c.s_t, c.gamma_n, c.gamma_t];
+        // Independent closed forms (PHYSICS.md §3.1–3.2).
+        let y = 1.0
+            / ((1.0 - g.poisson.powi(2)) / g.young
+                + (1.0 - partner.poisson.powi(2)) / partner.young);
+        let gs = 1.0
+            / (2.0 * (2.0 - g.poisson) * (1.0 + g.poisson) / g.young
+                + 2.0 * (2.0 - partner.poisson) * (1.0 + partner.poisson) / partner.young);
+        let beta = e.ln() / (e.ln().powi(2) + pi * pi).sqrt();
+        let root = (r_eff * delta).sqrt();
+        let (sn, st) = (2.0 * y * root, 8.0 * gs * root);
+        let closed = [
+            4.0 / 3.0 * y * root,
+            4.0 / 3.0 * y * root * delta,
+            sn,
+            st,
+            -2.0 * (5.0f64 / 6.0).sqrt() * beta * (sn * m_eff).sqrt(),
+            -2.0 * (5.0f64 / 6.0).sqrt() * beta * (st * m_eff).sqrt(),
+        ];
+        let names = ["k_n", "F_n", "S_n", "S_t", "γ_n", "γ_t"];
+        for q in 0..6 {
+            let table: f64 = printed[q].parse().unwrap();
+            assert!(
+                (got[q] - table).abs() <= half_ulp(printed[q]).max(5e-6 * table.abs()),
+                "case {k} {}: {} vs printed {}",
+                names[q],
+                got[q],
+                printed[q]
+            );
+            assert!(
+                rel(got[q], closed[q]) < 1e-12,
+                "case {k} {}: {} vs {}",
+                names[q],
+                got[q],
+                closed[q]
+            );
+        }
+        // The kernel produces the same normal force: F_n = k_n δ − γ_n v_n.
         let v_n = -0.01;
         let input = ContactInput {
             n: [1.0, 0.0],

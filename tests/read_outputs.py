@@ -33,7 +33,8 @@ check(fabric.num_rows == 3 * 11 * run["snapshots"], f"fabric rows {fabric.num_ro
 for t in (drag, frames, fabric):
     for f in t.schema:
         check(f.metadata and b"doc" in f.metadata, f"column {f.name} has no doc")
-check(drag.schema.metadata[b"dragnet.source"].decode() == run["analyze"]["artifact"],
+file_meta = pq.ParquetFile(out / "drag.parquet").metadata.metadata
+check(file_meta[b"dragnet.source"].decode() == run["analyze"]["artifact"],
       "file metadata does not name the analysis artefact")
 
 fd = drag.column("fd_total").to_pylist()
