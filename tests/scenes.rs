@@ -134,38 +134,50 @@ fn bad_scenes_fail_cleanly() {
     assert!(s.is_ok());
 }
 
-/// The densest target packs too: φ = 0.83 on the tiny scene settles with small overlaps.
+/// Every target from 0.76 to 0.83 packs on the tiny scene: φ reached (within the one-grain
+/// granularity of a 300-grain cell), settled, overlaps small; the densest well connected. (Z is
+/// not monotonic in φ at this size: 1.56 at 0.78, 1.35 at 0.79 in one run.)
 #[test]
-fn densest_packing_reaches_its_target() {
-    let dir = util::temp_dir("phi083");
+fn every_target_phi_packs() {
+    let dir = util::temp_dir("phis");
     let tiny = util::root().join("data/scenes/tiny.toml");
-    let out = util::run(
-        &[
-            "pack",
-            tiny.to_str().unwrap(),
-            "--set",
-            "pack.phi=0.83",
-            "--json",
-            "--store",
-            dir.join("s").to_str().unwrap(),
-        ],
-        &[],
-    );
+    let mut last_z = 0.0;
+    for phi in [0.76, 0.77, 0.78, 0.79, 0.80, 0.81, 0.82, 0.83] {
+        let set = format!("pack.phi={phi}");
+        let store = dir.join("s");
+        let out = util::run(
+            &[
+                "pack",
+                tiny.to_str().unwrap(),
+                "--set",
+                &set,
+                "--json",
+                "--store",
+                store.to_str().unwrap(),
+            ],
+            &[],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v = util::json(&out);
+        let got = v["phi"].as_f64().unwrap();
+        assert!((got - phi).abs() < 2e-3, "φ = {phi}: {got}");
+        assert_eq!(v["settled"], true, "φ = {phi}: {v}");
+        // Overlaps stay below 5 % of a small diameter (a 0.6 N contact force makes 7.5 %,
+        // PHYSICS.md §3.9): compressed, not crushed. Measured: 2.2 % at 0.83 here, 0.6 % at
+        // full size.
+        assert!(
+            v["max_overlap"].as_f64().unwrap() < 0.05 * 0.004,
+            "φ = {phi}: {v}"
+        );
+        last_z = v["z_grains"].as_f64().unwrap();
+    }
     assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v = util::json(&out);
-    let phi = v["phi"].as_f64().unwrap();
-    assert!((phi - 0.83).abs() < 2e-3, "φ = {phi}");
-    assert_eq!(v["settled"], true);
-    // Overlaps stay below 5 % of a small diameter (a 0.6 N contact force makes 7.5 %,
-    // PHYSICS.md §3.9): compressed, not crushed. Measured: 2.2 % here, 0.6 % at full size.
-    assert!(v["max_overlap"].as_f64().unwrap() < 0.05 * 0.004, "{v}");
-    assert!(
-        v["z_grains"].as_f64().unwrap() > 2.5,
-        "a φ = 0.83 packing is well connected: {v}"
+        last_z > 2.5,
+        "a φ = 0.83 packing is well connected: Z = {last_z}"
     );
 }
 
