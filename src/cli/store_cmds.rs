@@ -198,6 +198,10 @@ pub enum Format {
     Csv,
     /// Apache Parquet, zstd.
     Parquet,
+    /// A LIGGGHTS/LAMMPS `read_data` file (atom_style granular: id type diameter density x y z;
+    /// types 1 small, 2 large, 3 the intruder; density ρh, the areal density that 2D LIGGGHTS
+    /// multiplies by πr² to get the disk's mass). Packings only.
+    Liggghts,
 }
 
 /// Arguments of `export`.
@@ -220,6 +224,9 @@ pub fn cmd_export(args: ExportArgs) -> Result<(), CliError> {
     let store = Store::open(&args.store.store)?;
     let id = store.resolve(&args.id)?;
     let (kind, _) = store.read_raw(&id)?;
+    if let Format::Liggghts = args.format {
+        return export_liggghts(&store, &id, &kind, args.out);
+    }
     let table = match kind.as_str() {
         pack::PACKING_KIND => {
             let p: Packing = store.get(&kind, &id)?;
@@ -245,6 +252,7 @@ pub fn cmd_export(args: ExportArgs) -> Result<(), CliError> {
     let ext = match args.format {
         Format::Csv => "csv",
         Format::Parquet => "parquet",
+        Format::Liggghts => unreachable!("handled above"),
     };
     let out = args
         .out
@@ -256,6 +264,7 @@ pub fn cmd_export(args: ExportArgs) -> Result<(), CliError> {
         Format::Parquet => table
             .write_parquet(&out, &id.hex())
             .map_err(CliError::Other)?,
+        Format::Liggghts => unreachable!("handled above"),
     }
     println!("{} rows → {}", table.len(), out.display());
     Ok(())
@@ -280,4 +289,67 @@ fn find_run_of(store: &Store, id: &ObjectId) -> Result<(Run, SnapshotRef), CliEr
     Err(CliError::Usage(format!(
         "no finished traverse in this store lists state {id}; export needs its run for the bodies"
     )))
+}
+
+/// Writes a packing as a LIGGGHTS data file, with the paper's densities and thicknesses.
+fn export_liggghts(
+    store: &Store,
+    id: &ObjectId,
+    kind: &str,
+    out: Option<PathBuf>,
+) -> Result<(), CliError> {
+    use std::fmt::Write as _;
+    if kind != pack::PACKING_KIND {
+        return Err(CliError::Usage(format!(
+            "object {id} is a `{kind}`; --format liggghts takes a `{}`",
+            pack::PACKING_KIND
+        )));
+    }
+    let p: Packing = store.get(kind, id)?;
+    let defaults = dragnet::scene::defaults::GRAIN;
+    let steel = dragnet::scene::defaults::INTRUDER;
+    let (hx, hy) = p.walls.map_or((0.2, 0.2), |w| (w[0], w[1]));
+    let n = p.bodies.len();
+    let mut s = String::new();
+    let _ = writeln!(s, "dragnet packing {id}\n");
+    let _ = writeln!(
+        s,
+        "{} atoms\n4 atom types\n",
+        n + usize::from(p.intruder.is_some())
+    );
+    let _ = writeln!(
+        s,
+        "{:.6} {:.6} xlo xhi\n{:.6} {:.6} ylo yhi\n-0.0025 0.0025 zlo zhi\n\nAtoms\n",
+        -hx, hx, -hy, hy
+    );
+    for g in 0..n {
+        let typ = if p.bodies.kind[g] == dragnet::physics::model::kind::LARGE {
+            2
+        } else {
+            1
+        };
+        let _ = writeln!(
+            s,
+            "{} {typ} {:?} {:?} {:?} {:?} 0.0",
+            g + 1,
+            2.0 * p.bodies.radius[g],
+            defaults.density * p.bodies.thickness[g],
+            p.state.x[g],
+            p.state.y[g]
+        );
+    }
+    if let Some(xi) = p.intruder {
+        let _ = writeln!(
+            s,
+            "{} 3 0.016 {:?} {:?} {:?} 0.0",
+            n + 1,
+            steel.density * 0.0036,
+            xi[0],
+            xi[1]
+        );
+    }
+    let out = out.unwrap_or_else(|| PathBuf::from(format!("{}.data", &id.hex()[..12])));
+    std::fs::write(&out, s).map_err(|e| CliError::Other(format!("{}: {e}", out.display())))?;
+    println!("{n} grains → {}", out.display());
+    Ok(())
 }

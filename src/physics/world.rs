@@ -353,6 +353,7 @@ pub struct World {
     /// The energy ledger of the last step.
     pub step_energy: StepEnergy,
     losses: Vec<[f64; 3]>,
+    partials: Vec<[f64; 3]>,
 
     pairs: Vec<Pair>,
     pair_out: Vec<PairOut>,
@@ -406,6 +407,7 @@ impl World {
             intruder_force: [0.0; 2],
             step_energy: StepEnergy::default(),
             losses: Vec::new(),
+            partials: Vec::new(),
             pairs: Vec::new(),
             pair_out: Vec::new(),
             spare_pairs: Vec::new(),
@@ -1005,17 +1007,37 @@ impl World {
                 finish(g, k, p, s, l);
             }
         }
-        // Fixed-chunk sums in grain order: the same bits on any thread count.
-        let mut total = [0.0; 3];
-        for part in self.losses.chunks(REDUCE_CHUNK) {
+        // Fixed-chunk sums in grain order, the partials combined in order: the same bits on
+        // any thread count.
+        let block = |part: &[[f64; 3]]| {
             let mut sum = [0.0; 3];
             for l in part {
                 for a in 0..3 {
                     sum[a] += l[a];
                 }
             }
+            sum
+        };
+        self.partials
+            .resize(self.losses.len().div_ceil(REDUCE_CHUNK), [0.0; 3]);
+        if self.parallel() {
+            self.losses
+                .par_chunks(REDUCE_CHUNK)
+                .zip(self.partials.par_iter_mut())
+                .for_each(|(part, out)| *out = block(part));
+        } else {
+            for (part, out) in self
+                .losses
+                .chunks(REDUCE_CHUNK)
+                .zip(self.partials.iter_mut())
+            {
+                *out = block(part);
+            }
+        }
+        let mut total = [0.0; 3];
+        for p in &self.partials {
             for a in 0..3 {
-                total[a] += sum[a];
+                total[a] += p[a];
             }
         }
         self.step_energy.contact_dissipation = total[0];
