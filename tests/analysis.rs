@@ -394,3 +394,59 @@ fn analysis_is_reproducible_and_matches_the_live_run() {
     }
     assert!(compared >= 30, "compared {compared} frames");
 }
+
+/// `validate` lists every target of PHYSICS.md §8 that a run or a sweep can check, with a
+/// result for each (pass, miss or not measured), and writes the Markdown it prints.
+#[test]
+fn validate_prints_the_target_table() {
+    let dir = util::temp_dir("validate");
+    let store = dir.join("s");
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let out = util::run(
+        &[
+            "run",
+            tiny.to_str().unwrap(),
+            "--json",
+            "--store",
+            store.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let run_id = util::json(&out)["traverse"]["artifact"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let md = dir.join("v.md");
+    let out = util::run(
+        &[
+            "validate",
+            &run_id,
+            "--out",
+            md.to_str().unwrap(),
+            "--store",
+            store.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&md).unwrap();
+    assert_eq!(text, String::from_utf8_lossy(&out.stdout));
+    for t in [7, 8, 9, 10, 11, 12, 13, 14, 15, 17, 19, 20, 21, 24, 25, 26] {
+        assert!(
+            text.contains(&format!("\n| {t} |")),
+            "target {t} missing:\n{text}"
+        );
+    }
+    let rows = text
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| #"))
+        .count();
+    let results = text.matches("| pass |").count()
+        + text.matches("| **miss** |").count()
+        + text.matches("| not measured |").count();
+    assert_eq!(rows, results, "every row has a result");
+}

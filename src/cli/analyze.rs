@@ -120,3 +120,38 @@ fn report(out: &(AnalyzeOutcome, PathBuf), json: bool) {
         println!("{}", serde_json::to_string_pretty(&v).expect("serialises"));
     }
 }
+
+/// Arguments of `validate`.
+#[derive(Args, Debug)]
+pub struct ValidateArgs {
+    /// A run artefact id (or unique prefix).
+    run: String,
+    /// Markdown file to write (default `dragnet-out/<run id prefix>/validate.md`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    store: StoreArgs,
+}
+
+/// Runs `validate`: analyses the run (cached) and prints the paper's targets beside it.
+pub fn cmd_validate(args: ValidateArgs) -> Result<(), CliError> {
+    let store = Store::open(&args.store.store)?;
+    let id = store.resolve(&args.run)?;
+    let run: Run = store.get(traverse::RUN_KIND, &id)?;
+    let a = analyze::run(&store, id, AnalyzeParams::default())?;
+    let checks = dragnet::stages::validate::checks(&run, &a.analysis);
+    let md = dragnet::stages::validate::markdown(&id.hex(), &checks);
+    let out = args.out.unwrap_or_else(|| {
+        PathBuf::from("dragnet-out")
+            .join(&id.hex()[..12])
+            .join("validate.md")
+    });
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Other(format!("{}: {e}", dir.display())))?;
+    }
+    std::fs::write(&out, &md).map_err(|e| CliError::Other(format!("{}: {e}", out.display())))?;
+    print!("{md}");
+    eprintln!("written to {}", out.display());
+    Ok(())
+}

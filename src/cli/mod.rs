@@ -65,6 +65,8 @@ enum Command {
     Run(traverse::RunArgs),
     /// Networks, fabric by region, chain reach, cavity and drag statistics of a run.
     Analyze(analyze::AnalyzeArgs),
+    /// The paper's targets beside a run's values, as a Markdown table.
+    Validate(analyze::ValidateArgs),
     /// Run a study: every point of a sweep file, sharing packings, resumable.
     Sweep(sweep::SweepArgs),
     /// Print the journal.
@@ -125,6 +127,7 @@ pub fn main() -> ExitCode {
         Command::Traverse(a) => traverse::cmd_traverse(a),
         Command::Run(a) => traverse::cmd_run(a),
         Command::Analyze(a) => analyze::cmd_analyze(a),
+        Command::Validate(a) => analyze::cmd_validate(a),
         Command::Sweep(a) => sweep::cmd_sweep(a),
         Command::Log(a) => store_cmds::cmd_log(a),
         Command::Show(a) => store_cmds::cmd_show(a),

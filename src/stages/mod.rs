@@ -12,6 +12,7 @@ pub mod pack;
 pub mod snapshot;
 pub mod sweep;
 pub mod traverse;
+pub mod validate;
 
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
