@@ -87,3 +87,13 @@ pvd = (vdir / "grains.pvd").read_text()
 check(pvd.count("<DataSet") == len(grains), "pvd entries")
 print(f"ok: {drag.num_rows} drag rows, {frames.num_rows} frames, {fabric.num_rows} fabric rows, "
       f"{len(grains)} VTK frames of {n_grains} grains")
+
+figs = out / "figures"
+names = ["fig1c_network", "fig2a_drag", "fig3a_rho", "fig3b_z", "fig4a_rho", "fig4b_z",
+         "fig5_rho_regions", "fig6_z_regions"]
+for n in names:
+    png = (figs / f"{n}.png").read_bytes()
+    check(png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000, f"{n}.png is not a real PNG")
+    svg = (figs / f"{n}.svg").read_text()
+    check(svg.lstrip().startswith("<svg") and "</svg>" in svg, f"{n}.svg is not SVG")
+print(f"ok: {len(names)} figures as PNG and SVG")

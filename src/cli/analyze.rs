@@ -28,6 +28,9 @@ pub struct AnalyzeArgs {
     /// `OUT/vtk`; 0 for none.
     #[arg(long, default_value_t = 10)]
     vtk_every: usize,
+    /// Skip the PNG/SVG figures.
+    #[arg(long)]
+    no_figures: bool,
     #[command(flatten)]
     store: StoreArgs,
     /// Print one JSON object on stdout.
@@ -67,9 +70,12 @@ pub fn cmd_analyze(args: AnalyzeArgs) -> Result<(), CliError> {
     };
     let id = run_id(&args, &store)?;
     let out = analyze_and_write(&store, id, params, args.out.clone())?;
+    let run: Run = store.get(traverse::RUN_KIND, &id)?;
     if args.vtk_every > 0 {
-        let run: Run = store.get(traverse::RUN_KIND, &id)?;
         analyze::write_vtk(&store, &run, &out.1, args.vtk_every, params)?;
+    }
+    if !args.no_figures {
+        analyze::write_figures(&store, &run, &out.0.analysis, &out.1)?;
     }
     report(&out, args.json);
     Ok(())

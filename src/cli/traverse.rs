@@ -211,6 +211,7 @@ pub fn cmd_run(args: RunArgs) -> Result<(), CliError> {
         dragnet::stages::analyze::AnalyzeParams::default(),
         None,
     )?;
+    dragnet::stages::analyze::write_figures(&store, &out.run, &analysis.analysis, &dir)?;
     let summary = super::analyze::summary_json(&analysis, &dir);
     let extra = serde_json::json!({
         "stage": "run",

@@ -8,6 +8,7 @@
 //! the force the grain exerts on the intruder; summed in row order they are the drag the run
 //! recorded at that step, bit for bit).
 
+pub mod figures;
 pub mod table;
 pub mod vtk;
 

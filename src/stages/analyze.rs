@@ -543,3 +543,140 @@ pub fn write_vtk(
     vtk::write_pvd(&contacts_pvd, &out.join("contacts.pvd")).map_err(io)?;
     Ok(grains_pvd.len())
 }
+
+/// Writes the single-run figures into `dir/figures` (PNG and SVG each): Fig. 2(a) F_D(t),
+/// Fig. 3 ρ(t), Z(t) of all contacts, Fig. 4 the same for the bearing and dissipative
+/// networks, Figs. 5 and 6 by region, Fig. 1(c) the force network at the stored state closest
+/// to the paper's t = 53.54 s (or to the middle of the ROI window for other runs).
+pub fn write_figures(
+    store: &Store,
+    run: &Run,
+    analysis: &Analysis,
+    dir: &Path,
+) -> Result<Vec<String>, StageError> {
+    use crate::output::figures::{self, Line};
+    let fail = |message: String| StageError::Failed {
+        stage: "analyze".into(),
+        message,
+    };
+    let out = dir.join("figures");
+    std::fs::create_dir_all(&out).map_err(|e| fail(format!("{}: {e}", out.display())))?;
+    let mut written = Vec::new();
+    let mut chart =
+        |name: &str, title: &str, y: &str, lines: Vec<Line>| -> Result<(), StageError> {
+            figures::line_chart(&out.join(name), title, "t (s)", y, &lines).map_err(&fail)?;
+            written.push(name.to_string());
+            Ok(())
+        };
+    let s = &run.series;
+    chart(
+        "fig2a_drag",
+        "Fig. 2(a): drag on the intruder",
+        "F_D (N)",
+        vec![
+            Line {
+                label: "F_D total".into(),
+                points: s.iter().map(|r| (r.t, r.ft)).collect(),
+            },
+            Line {
+                label: "F_D contact".into(),
+                points: s.iter().map(|r| (r.t, r.fc)).collect(),
+            },
+        ],
+    )?;
+    let series = |net: u8, region: u8, z: bool| -> Vec<(f64, f64)> {
+        analysis
+            .fabric
+            .iter()
+            .filter(|r| r.network == net && r.region == region)
+            .map(|r| (r.t, if z { r.fabric.z } else { r.fabric.rho }))
+            .collect()
+    };
+    chart(
+        "fig3a_rho",
+        "Fig. 3(a): contact anisotropy, whole system",
+        "rho",
+        vec![Line {
+            label: "all".into(),
+            points: series(0, 0, false),
+        }],
+    )?;
+    chart(
+        "fig3b_z",
+        "Fig. 3(b): contacts per particle, whole system",
+        "Z",
+        vec![Line {
+            label: "all".into(),
+            points: series(0, 0, true),
+        }],
+    )?;
+    for (name, title, z) in [
+        (
+            "fig4a_rho",
+            "Fig. 4(a): anisotropy of the two networks",
+            false,
+        ),
+        (
+            "fig4b_z",
+            "Fig. 4(b): contacts per particle of the two networks",
+            true,
+        ),
+    ] {
+        chart(
+            name,
+            title,
+            if z { "Z" } else { "rho" },
+            vec![
+                Line {
+                    label: "bearing".into(),
+                    points: series(1, 0, z),
+                },
+                Line {
+                    label: "dissipative".into(),
+                    points: series(2, 0, z),
+                },
+            ],
+        )?;
+    }
+    const NAMES: [&str; 9] = ["I", "II", "III", "IV", "V", "VI", "VII", "VIII", "IX"];
+    for (name, title, z) in [
+        (
+            "fig5_rho_regions",
+            "Fig. 5: contact anisotropy by region",
+            false,
+        ),
+        (
+            "fig6_z_regions",
+            "Fig. 6: contacts per particle by region",
+            true,
+        ),
+    ] {
+        let lines = (0..9)
+            .map(|k| Line {
+                label: NAMES[k].into(),
+                points: series(0, k as u8 + 2, z),
+            })
+            .collect();
+        chart(name, title, if z { "Z" } else { "rho" }, lines)?;
+    }
+    let target_t = if (run.summary.roi_window[0]..=run.summary.roi_window[1]).contains(&53.54) {
+        53.54
+    } else {
+        0.5 * (run.summary.roi_window[0] + run.summary.roi_window[1])
+    };
+    if let Some(snap) = run
+        .snapshots
+        .iter()
+        .min_by(|a, b| (a.t - target_t).abs().total_cmp(&(b.t - target_t).abs()))
+    {
+        let mut world = traverse::world_at(store, run, snap)?;
+        world.evaluate_forces();
+        let frame = frame_of(&world);
+        let (labels, threshold) = fabric::split(&frame, SplitMeasure::Total);
+        let half = run.scene.cell.map_or(0.1, |c| 0.25 * c.lx.min(c.ly));
+        figures::network(&out.join("fig1c_network"), &frame, &labels, threshold, half)
+            .map_err(&fail)?;
+        written.push("fig1c_network".into());
+    }
+    Ok(written)
+}

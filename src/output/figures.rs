@@ -1,0 +1,248 @@
+//! The paper's single-run figures as PNG and SVG (plotters with an embedded DejaVu Sans, so no
+//! system fonts are needed): F_D(t) (Fig. 2a), ρ(t) and Z(t) of the whole system (Fig. 3), of
+//! the bearing and dissipative networks (Fig. 4), by region (Figs. 5, 6), and the force network
+//! around the intruder (Fig. 1c).
+
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::analysis::fabric::{Body, Frame, Network};
+
+static FONT: &[u8] = include_bytes!("../../data/fonts/DejaVuSans.ttf");
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// A named line.
+pub struct Line {
+    /// Legend label.
+    pub label: String,
+    /// (x, y) points; non-finite y are skipped.
+    pub points: Vec<(f64, f64)>,
+}
+
+const COLOURS: [RGBColor; 9] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(23, 190, 207),
+];
+
+fn draw_lines<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    lines: &[Line],
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let pts = lines
+        .iter()
+        .flat_map(|l| l.points.iter())
+        .filter(|p| p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    // No finite points, or a flat line: a unit range keeps the axes drawable.
+    if x0.partial_cmp(&x1) != Some(std::cmp::Ordering::Less) {
+        (x0, x1) = if x0.is_finite() {
+            (x0, x0 + 1.0)
+        } else {
+            (0.0, 1.0)
+        };
+    }
+    if y0.partial_cmp(&y1) != Some(std::cmp::Ordering::Less) {
+        (y0, y1) = if y0.is_finite() {
+            (y0, y0 + 1.0)
+        } else {
+            (0.0, 1.0)
+        };
+    }
+    let pad = 0.05 * (y1 - y0);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (k, l) in lines.iter().enumerate() {
+        let c = COLOURS[k % COLOURS.len()];
+        chart
+            .draw_series(LineSeries::new(
+                l.points.iter().copied().filter(|p| p.1.is_finite()),
+                c.stroke_width(2),
+            ))
+            .map_err(|e| e.to_string())?
+            .label(l.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+    }
+    if lines.len() > 1 {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Writes `stem.png` and `stem.svg` with a line chart.
+pub fn line_chart(
+    stem: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    lines: &[Line],
+) -> Result<(), String> {
+    register_font();
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    draw_lines(
+        BitMapBackend::new(&png, (900, 540)).into_drawing_area(),
+        title,
+        x_label,
+        y_label,
+        lines,
+    )?;
+    draw_lines(
+        SVGBackend::new(&svg, (900, 540)).into_drawing_area(),
+        title,
+        x_label,
+        y_label,
+        lines,
+    )
+}
+
+fn draw_network<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    frame: &Frame,
+    labels: &[Network],
+    threshold: f64,
+    half: f64,
+) -> Result<(), String> {
+    root.fill(&RGBColor(20, 20, 30))
+        .map_err(|e| e.to_string())?;
+    let (cx, cy) = (frame.intruder[0], frame.intruder[1]);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "force network, t = {:.2} s (bearing: bright, dissipative: dark)",
+                frame.t
+            ),
+            ("sans-serif", 18).into_font().color(&WHITE),
+        )
+        .margin(8)
+        .build_cartesian_2d((cx - half)..(cx + half), (cy - half)..(cy + half))
+        .map_err(|e| e.to_string())?;
+    let (w, _) = root.dim_in_pixel();
+    let px_per_m = f64::from(w) / (2.0 * half);
+    let inside = |p: [f64; 2], r: f64| (p[0] - cx).abs() < half + r && (p[1] - cy).abs() < half + r;
+    chart
+        .draw_series(
+            frame
+                .x
+                .iter()
+                .zip(&frame.radius)
+                .filter(|(p, r)| inside(**p, **r))
+                .map(|(p, r)| {
+                    Circle::new(
+                        (p[0], p[1]),
+                        ((r * px_per_m) as i32).max(1),
+                        RGBColor(70, 70, 90).stroke_width(1),
+                    )
+                }),
+        )
+        .map_err(|e| e.to_string())?;
+    chart
+        .draw_series(std::iter::once(Circle::new(
+            (cx, cy),
+            (frame.intruder_radius * px_per_m) as i32,
+            RGBColor(200, 200, 200).filled(),
+        )))
+        .map_err(|e| e.to_string())?;
+    let scale = if threshold > 0.0 {
+        1.0 / threshold
+    } else {
+        1.0
+    };
+    let segments = frame.contacts.iter().zip(labels).filter_map(|(c, l)| {
+        let a = frame.x[c.i as usize];
+        let b = match c.partner {
+            Body::Grain(j) => frame.x[j as usize],
+            Body::Intruder => frame.intruder,
+            Body::Wall(_) => return None,
+        };
+        if !inside(a, 0.0) && !inside(b, 0.0) {
+            return None;
+        }
+        let width = ((c.magnitude() * scale).sqrt() * 2.0).clamp(1.0, 8.0) as u32;
+        let colour = match l {
+            Network::Bearing => RGBColor(255, 220, 90),
+            _ => RGBColor(190, 60, 40),
+        };
+        Some(PathElement::new(
+            vec![(a[0], a[1]), (b[0], b[1])],
+            colour.stroke_width(width),
+        ))
+    });
+    chart.draw_series(segments).map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Writes `stem.png` and `stem.svg`: the contact network in a square of half-side `half`
+/// around the intruder, line width growing with |F|/f̄.
+pub fn network(
+    stem: &Path,
+    frame: &Frame,
+    labels: &[Network],
+    threshold: f64,
+    half: f64,
+) -> Result<(), String> {
+    register_font();
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    draw_network(
+        BitMapBackend::new(&png, (1000, 1040)).into_drawing_area(),
+        frame,
+        labels,
+        threshold,
+        half,
+    )?;
+    draw_network(
+        SVGBackend::new(&svg, (1000, 1040)).into_drawing_area(),
+        frame,
+        labels,
+        threshold,
+        half,
+    )
+}
