@@ -450,3 +450,161 @@ fn validate_prints_the_target_table() {
         + text.matches("| not measured |").count();
     assert_eq!(rows, results, "every row has a result");
 }
+
+/// Chain selection on a constructed network: a 20-grain transverse chain (with a weaker side
+/// branch at its 5th grain), a 16-grain parallel chain and a 5-grain stub grow from the
+/// intruder among weak contacts. With the paper's 15-grain minimum the first two are found,
+/// in full, classified, and the greedy growth follows the stronger branch; a chain is absent
+/// as soon as one of its links stops bearing; displacements are in mean diameters.
+#[test]
+fn chain_selection_presence_and_creep() {
+    use dragnet::analysis::chains::{self, Orientation};
+    let ri = 0.008;
+    let a = 2.0 * R;
+    let mut x: Vec<[f64; 2]> = Vec::new();
+    let mut contacts = Vec::new();
+    let mk = |i: usize, j: Body, f: f64| FrameContact {
+        i: i as u32,
+        partner: j,
+        n: [0.0, 1.0],
+        force: [0.0, f],
+    };
+    let mut line = |x: &mut Vec<[f64; 2]>,
+                    contacts: &mut Vec<FrameContact>,
+                    dir: [f64; 2],
+                    len: usize,
+                    f: f64| {
+        let start = x.len();
+        for k in 0..len {
+            let d = ri + R + k as f64 * a;
+            x.push([d * dir[0], d * dir[1]]);
+            contacts.push(if k == 0 {
+                mk(start, Body::Intruder, f)
+            } else {
+                mk(start + k, Body::Grain((start + k - 1) as u32), f)
+            });
+        }
+        start
+    };
+    let t0 = line(&mut x, &mut contacts, [0.0, 1.0], 20, 2.0);
+    let p0 = line(&mut x, &mut contacts, [1.0, 0.0], 16, 2.0);
+    line(&mut x, &mut contacts, [0.0, -1.0], 5, 2.0);
+    // A side branch off the 5th transverse grain, bearing but weaker, leading farther away.
+    let side = x.len();
+    x.push([a, ri + R + 4.0 * a + 0.5 * a]);
+    contacts.push(mk(side, Body::Grain((t0 + 4) as u32), 1.5));
+    // Weak contacts elsewhere pull the mean force down.
+    for k in 0..40 {
+        let g = x.len();
+        x.push([-0.1 - k as f64 * a, -0.1]);
+        x.push([-0.1 - k as f64 * a, -0.1 + a]);
+        contacts.push(mk(g + 1, Body::Grain(g as u32), 0.01));
+    }
+    let n = x.len();
+    let f = Frame {
+        t: 0.0,
+        x,
+        radius: vec![R; n],
+        intruder: [0.0, 0.0],
+        intruder_radius: ri,
+        contacts,
+    };
+    let (labels, _) = fabric::split(&f, SplitMeasure::Total);
+    let found = chains::select(&f, &labels, 15);
+    assert_eq!(found.len(), 2, "{found:?}");
+    let tr = found
+        .iter()
+        .find(|c| c.orientation == Orientation::Transverse)
+        .expect("transverse");
+    let pa = found
+        .iter()
+        .find(|c| c.orientation == Orientation::Parallel)
+        .expect("parallel");
+    assert_eq!(
+        tr.grains,
+        (t0..t0 + 20).map(|g| g as u32).collect::<Vec<_>>()
+    );
+    assert_eq!(
+        pa.grains,
+        (p0..p0 + 16).map(|g| g as u32).collect::<Vec<_>>()
+    );
+    let links = chains::bearing_links(&f, &labels);
+    assert!(chains::present(&links, tr) && chains::present(&links, pa));
+    // Break one link of the transverse chain.
+    let mut broken = labels.clone();
+    let k = f
+        .contacts
+        .iter()
+        .position(|c| c.i == (t0 + 10) as u32)
+        .unwrap();
+    broken[k] = Network::Dissipative;
+    let links = chains::bearing_links(&f, &broken);
+    assert!(!chains::present(&links, tr) && chains::present(&links, pa));
+    // Creep: grain 1 moved by 0.02 d_g, the rest at rest.
+    let before: Vec<[f64; 2]> = tr.grains.iter().map(|&g| f.x[g as usize]).collect();
+    let mut later = f.clone();
+    later.x[t0][1] += 0.02 * 4.5e-3;
+    let ds = chains::displacements(tr, &before, &later, 4.5e-3);
+    assert!((ds[0] - 0.02).abs() < 1e-12 && ds[1..].iter().all(|&d| d == 0.0));
+}
+
+/// Replaying a stored run from one of its snapshots reproduces the next stored snapshot bit for
+/// bit (the replay is the run), and chain tracking on that replay is deterministic.
+#[test]
+fn replay_reproduces_the_run_and_tracks_chains() {
+    let dir = util::temp_dir("replay");
+    let store = dir.join("s");
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let out = util::run(
+        &[
+            "run",
+            tiny.to_str().unwrap(),
+            "--json",
+            "--store",
+            store.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let run_id = util::json(&out)["traverse"]["artifact"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let st = dragnet::store::Store::open(&store).unwrap();
+    let run: dragnet::stages::traverse::Run = st
+        .get(
+            dragnet::stages::traverse::RUN_KIND,
+            &run_id.parse().unwrap(),
+        )
+        .unwrap();
+    let (a, b) = (&run.snapshots[20], &run.snapshots[21]);
+    let mut w = dragnet::stages::traverse::world_at(&st, &run, a).unwrap();
+    for _ in a.step..b.step {
+        w.step();
+    }
+    let stored = dragnet::stages::traverse::load_state(&st, b).unwrap();
+    assert!(
+        w.dyn_state() == stored,
+        "replay diverged from the stored run"
+    );
+
+    let track = |k: usize| {
+        dragnet::stages::analyze::track_chains(&st, &run, &run.snapshots[k], 5, 100, 20_000)
+            .unwrap()
+    };
+    let t1 = track(20);
+    assert!(!t1.is_empty(), "no chain of ≥ 5 grains from the intruder");
+    assert_eq!(t1, track(20), "chain tracking is not deterministic");
+    for t in &t1 {
+        assert!(t.times.windows(2).all(|w| w[1] > w[0]));
+        assert!(t.t_break >= t.t_select);
+        assert!(
+            t.displacement
+                .iter()
+                .flatten()
+                .all(|d| *d >= 0.0 && d.is_finite())
+        );
+        if t.broke {
+            assert!(t.t_break < *t.times.last().unwrap());
+        }
+    }
+}

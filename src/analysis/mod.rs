@@ -2,6 +2,7 @@
 //! `analyze` stage ([`crate::stages::analyze`]) builds frames from a run's snapshots by
 //! re-evaluating their forces exactly as the run did.
 
+pub mod chains;
 pub mod drag;
 pub mod fabric;
 pub mod reach;

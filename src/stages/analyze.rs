@@ -680,3 +680,101 @@ pub fn write_figures(
     }
     Ok(written)
 }
+
+/// One tracked chain: selected at a stored state, followed by replaying the run from that
+/// state at a fine cadence until the chain breaks (PHYSICS.md §7.9, Figs. 7–9).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChainTrack {
+    /// Selection time t_f (s).
+    pub t_select: f64,
+    /// Orientation.
+    pub orientation: crate::analysis::chains::Orientation,
+    /// Grains in path order.
+    pub grains: Vec<u32>,
+    /// Last sampled time at which the chain was present, t_b (s).
+    pub t_break: f64,
+    /// Whether it broke before the replay window ended.
+    pub broke: bool,
+    /// Sample times (s).
+    pub times: Vec<f64>,
+    /// ΔS_k/d_g for each grain at each sample.
+    pub displacement: Vec<Vec<f64>>,
+    /// |F_D,total| at each sample (N).
+    pub drag: Vec<f64>,
+}
+
+/// Selects the chains of at least `min_len` grains at stored state `snap` and follows them by
+/// replaying the run every `every` steps for at most `max_steps` steps, deterministically
+/// (the replay is the run itself: same state, same laws).
+pub fn track_chains(
+    store: &Store,
+    run: &Run,
+    snap: &traverse::SnapshotRef,
+    min_len: usize,
+    every: u64,
+    max_steps: u64,
+) -> Result<Vec<ChainTrack>, StageError> {
+    use crate::analysis::chains;
+    let d_g = 0.5 * (run.scene.grains.small_diameter + run.scene.grains.large_diameter);
+    let mut world = traverse::world_at(store, run, snap)?;
+    let basal = world.laws.basal.map_or(0.0, |b| b.intruder_force);
+    // Select on the forces of the stored state itself (a scratch copy evaluates them).
+    let mut probe = world.clone();
+    probe.evaluate_forces();
+    let frame0 = frame_of(&probe);
+    let (labels0, _) = fabric::split(&frame0, SplitMeasure::Total);
+    let selected = chains::select(&frame0, &labels0, min_len);
+    let start: Vec<Vec<[f64; 2]>> = selected
+        .iter()
+        .map(|c| c.grains.iter().map(|&g| frame0.x[g as usize]).collect())
+        .collect();
+    let t0 = snap.t;
+    let mut tracks: Vec<ChainTrack> = selected
+        .iter()
+        .map(|c| ChainTrack {
+            t_select: t0,
+            orientation: c.orientation,
+            grains: c.grains.clone(),
+            t_break: t0,
+            broke: false,
+            times: Vec::new(),
+            displacement: Vec::new(),
+            drag: Vec::new(),
+        })
+        .collect();
+    let offset = t0 - world.time();
+    for _ in 0..max_steps {
+        if tracks.iter().all(|t| t.broke) {
+            break;
+        }
+        world.step_observed(&mut |w| {
+            if !(w.step - snap.step).is_multiple_of(every) {
+                return;
+            }
+            let frame = frame_of(w);
+            let (labels, _) = fabric::split(&frame, SplitMeasure::Total);
+            let links = chains::bearing_links(&frame, &labels);
+            let fd = {
+                let f = w.intruder_force;
+                ((f[0] - basal).powi(2) + f[1] * f[1]).sqrt()
+            };
+            for ((track, chain), p0) in tracks.iter_mut().zip(&selected).zip(&start) {
+                if track.broke {
+                    continue;
+                }
+                let t = offset + w.time();
+                if chains::present(&links, chain) {
+                    track.t_break = t;
+                } else {
+                    track.broke = true;
+                }
+                track.times.push(t);
+                track
+                    .displacement
+                    .push(chains::displacements(chain, p0, &frame, d_g));
+                track.drag.push(fd);
+            }
+        });
+    }
+    Ok(tracks)
+}
