@@ -469,11 +469,11 @@ fn chain_selection_presence_and_creep() {
         n: [0.0, 1.0],
         force: [0.0, f],
     };
-    let mut line = |x: &mut Vec<[f64; 2]>,
-                    contacts: &mut Vec<FrameContact>,
-                    dir: [f64; 2],
-                    len: usize,
-                    f: f64| {
+    let line = |x: &mut Vec<[f64; 2]>,
+                contacts: &mut Vec<FrameContact>,
+                dir: [f64; 2],
+                len: usize,
+                f: f64| {
         let start = x.len();
         for k in 0..len {
             let d = ri + R + k as f64 * a;
