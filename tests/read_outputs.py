@@ -97,3 +97,11 @@ for n in names:
     svg = (figs / f"{n}.svg").read_text()
     check(svg.lstrip().startswith("<svg") and "</svg>" in svg, f"{n}.svg is not SVG")
 print(f"ok: {len(names)} figures as PNG and SVG")
+
+chains = pq.read_table(out / "chains.parquet")
+creep = pq.read_table(out / "chain_creep.parquet")
+for col in ["chain", "t_select", "orientation", "length", "t_break", "broke", "creep_duration"]:
+    check(col in chains.column_names, f"chains.parquet lacks {col}")
+check(set(creep.column("chain").to_pylist()) <= set(range(chains.num_rows)), "creep rows name unknown chains")
+check(all(n >= 15 for n in chains.column("length").to_pylist()), "a chain shorter than 15 grains")
+print(f"ok: {chains.num_rows} tracked chains, {creep.num_rows} creep rows")

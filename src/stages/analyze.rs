@@ -20,8 +20,8 @@ use crate::store::{ObjectId, Store};
 /// Object kind of an analysis.
 pub const ANALYSIS_KIND: &str = "analysis";
 
-/// Version of the analysis, part of its key.
-pub const ANALYZE_ALGORITHM: u32 = 1;
+/// Version of the analysis, part of its key (2: chain tracking).
+pub const ANALYZE_ALGORITHM: u32 = 2;
 
 /// Analysis parameters (PHYSICS.md §9 items 10–13).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -32,6 +32,15 @@ pub struct AnalyzeParams {
     pub probes: [f64; 2],
     /// Raster pixel of the cavity (m).
     pub pixel: f64,
+    /// Stored states, spread evenly over the ROI window, at which chains are selected and
+    /// followed (0: no chain analysis).
+    pub chain_frames: u32,
+    /// Shortest chain kept (grains; the paper's example has 23, PHYSICS.md §7.9 keeps ≥ 15).
+    pub chain_min: u32,
+    /// Replay cadence of chain tracking (s; 2 ms in PHYSICS.md §7.9).
+    pub chain_cadence: f64,
+    /// Longest replay per selection (s).
+    pub chain_window: f64,
 }
 
 impl Default for AnalyzeParams {
@@ -40,6 +49,10 @@ impl Default for AnalyzeParams {
             split: SplitMeasure::Total,
             probes: [1.0e-3, 2.0e-3],
             pixel: 0.25e-3,
+            chain_frames: 11,
+            chain_min: 15,
+            chain_cadence: 2e-3,
+            chain_window: 1.0,
         }
     }
 }
@@ -116,6 +129,8 @@ pub struct Analysis {
     pub reach: [f64; 2],
     /// ⟨cavity area⟩ over the ROI window with each probe (m²).
     pub cavity_area: [f64; 2],
+    /// Tracked chains (Figs. 7–9).
+    pub chains: Vec<ChainTrack>,
 }
 
 /// What [`run`] returns.
@@ -298,9 +313,51 @@ pub fn analyze(
             window.iter().map(|f| f.cavity_small[0]).sum::<f64>() / k,
             window.iter().map(|f| f.cavity_large[0]).sum::<f64>() / k,
         ],
+        chains: chain_tracks(store, run, &params)?,
         frames,
         fabric: rows,
     })
+}
+
+/// Chains selected at `params.chain_frames` stored states spread over the ROI window and
+/// followed by replay.
+fn chain_tracks(
+    store: &Store,
+    run: &Run,
+    params: &AnalyzeParams,
+) -> Result<Vec<ChainTrack>, StageError> {
+    if params.chain_frames == 0 {
+        return Ok(Vec::new());
+    }
+    let [t_in, t_out] = run.summary.roi_window;
+    let inside: Vec<&traverse::SnapshotRef> = run
+        .snapshots
+        .iter()
+        .filter(|s| s.t >= t_in && s.t <= t_out && s.step < run.steps)
+        .collect();
+    if inside.is_empty() {
+        return Ok(Vec::new());
+    }
+    let dt = run.scene.integration.dt;
+    let every = ((params.chain_cadence / dt).round() as u64).max(1);
+    let max_steps = (params.chain_window / dt).round() as u64;
+    let k = params.chain_frames as usize;
+    let mut picked: Vec<usize> = (0..k)
+        .map(|i| (2 * i + 1) * inside.len() / (2 * k))
+        .collect();
+    picked.dedup();
+    let mut out = Vec::new();
+    for i in picked {
+        out.extend(track_chains(
+            store,
+            run,
+            inside[i],
+            params.chain_min as usize,
+            every,
+            max_steps,
+        )?);
+    }
+    Ok(out)
 }
 
 /// The ROI fraction used (re-exported for reports).
@@ -496,7 +553,7 @@ pub fn write_tables(
         h(|r| r.fabric.angle),
     );
     fab.write_parquet(&dir.join("fabric.parquet"), source)?;
-    Ok(())
+    write_chain_tables(run, analysis, dir, source)
 }
 
 /// Writes VTK series of every `every`-th stored state of `run` into `dir/vtk`: grains
@@ -678,6 +735,7 @@ pub fn write_figures(
             .map_err(&fail)?;
         written.push("fig1c_network".into());
     }
+    written.extend(write_chain_figures(analysis, dir).map_err(&fail)?);
     Ok(written)
 }
 
@@ -777,4 +835,250 @@ pub fn track_chains(
         });
     }
     Ok(tracks)
+}
+
+/// ΔS_k at the sample closest to t_f + `fraction` × (t_b − t_f).
+fn creep_at(track: &ChainTrack, fraction: f64) -> Option<&Vec<f64>> {
+    let target = track.t_select + fraction * (track.t_break - track.t_select);
+    track
+        .times
+        .iter()
+        .zip(&track.displacement)
+        .filter(|(t, _)| **t <= track.t_break + 1e-12)
+        .min_by(|a, b| (a.0 - target).abs().total_cmp(&(b.0 - target).abs()))
+        .map(|(_, d)| d)
+}
+
+/// Creep onset: the first sample at which grain 1 has moved 0.01 d_g (PHYSICS.md §7.9 step 7).
+fn creep_onset(track: &ChainTrack) -> Option<f64> {
+    track
+        .times
+        .iter()
+        .zip(&track.displacement)
+        .find(|(_, d)| d.first().is_some_and(|&d1| d1 > 0.01))
+        .map(|(t, _)| *t)
+}
+
+const FRACTIONS: [f64; 4] = [0.25, 0.5, 0.75, 1.0];
+
+/// Creep duration t_b − t_on, or NaN when the chain broke before its first grain crept.
+fn creep(track: &ChainTrack, onset: f64) -> f64 {
+    if onset <= track.t_break {
+        track.t_break - onset
+    } else {
+        f64::NAN
+    }
+}
+
+fn orientation_name(o: crate::analysis::chains::Orientation) -> &'static str {
+    match o {
+        crate::analysis::chains::Orientation::Parallel => "parallel",
+        crate::analysis::chains::Orientation::Transverse => "transverse",
+        crate::analysis::chains::Orientation::Oblique => "oblique",
+    }
+}
+
+/// Writes `chains.parquet` (one row per tracked chain) and `chain_creep.parquet` (ΔS_k/d_g of
+/// every grain of every chain at 25, 50, 75 and 100 % of its life).
+pub fn write_chain_tables(
+    run: &Run,
+    analysis: &Analysis,
+    dir: &Path,
+    source: &str,
+) -> Result<(), String> {
+    let c = &analysis.chains;
+    let t_c = 0.5 * (run.scene.grains.small_diameter + run.scene.grains.large_diameter)
+        / run.scene.traverse.v0;
+    let onset: Vec<f64> = c
+        .iter()
+        .map(|t| creep_onset(t).unwrap_or(f64::NAN))
+        .collect();
+    let mut t = Table::default();
+    t.push(
+        "chain",
+        "chain index",
+        Column::U32((0..c.len() as u32).collect()),
+    )
+    .push(
+        "t_select",
+        "selection time t_f (s)",
+        Column::F64(c.iter().map(|t| t.t_select).collect()),
+    )
+    .push(
+        "orientation",
+        "parallel, transverse or oblique",
+        Column::Str(
+            c.iter()
+                .map(|t| orientation_name(t.orientation).into())
+                .collect(),
+        ),
+    )
+    .push(
+        "length",
+        "grains in the chain",
+        Column::U32(c.iter().map(|t| t.grains.len() as u32).collect()),
+    )
+    .push(
+        "t_break",
+        "last time the chain was present, t_b (s)",
+        Column::F64(c.iter().map(|t| t.t_break).collect()),
+    )
+    .push(
+        "broke",
+        "1 if it broke within the replay window",
+        Column::U32(c.iter().map(|t| t.broke as u32).collect()),
+    )
+    .push(
+        "t_onset",
+        "first time grain 1 moved 0.01 d_g (s; NaN if never)",
+        Column::F64(onset.clone()),
+    )
+    .push(
+        "creep_duration",
+        "t_b - t_onset (s); NaN if it broke before grain 1 crept",
+        Column::F64(c.iter().zip(&onset).map(|(t, o)| creep(t, *o)).collect()),
+    )
+    .push(
+        "creep_over_tc",
+        "creep duration over t_c = d_g/V0",
+        Column::F64(
+            c.iter()
+                .zip(&onset)
+                .map(|(t, o)| creep(t, *o) / t_c)
+                .collect(),
+        ),
+    );
+    t.write_parquet(&dir.join("chains.parquet"), source)?;
+    let (mut chain, mut k, mut frac, mut ds) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (i, track) in c.iter().enumerate() {
+        for f in FRACTIONS {
+            if let Some(d) = creep_at(track, f) {
+                for (g, v) in d.iter().enumerate() {
+                    chain.push(i as u32);
+                    k.push(g as u32 + 1);
+                    frac.push(f);
+                    ds.push(*v);
+                }
+            }
+        }
+    }
+    let mut t = Table::default();
+    t.push("chain", "chain index (chains.parquet)", Column::U32(chain))
+        .push("k", "grain label, 1 touches the intruder", Column::U32(k))
+        .push(
+            "fraction",
+            "fraction of the chain's life",
+            Column::F64(frac),
+        )
+        .push(
+            "ds",
+            "displacement since selection over d_g",
+            Column::F64(ds),
+        );
+    t.write_parquet(&dir.join("chain_creep.parquet"), source)
+}
+
+/// Figs. 8 and 9: creep along the longest transverse and parallel chains at four instants of
+/// their lives, F_D around their lives, and the mean over all transverse chains.
+pub fn write_chain_figures(analysis: &Analysis, dir: &Path) -> Result<Vec<String>, String> {
+    use crate::analysis::chains::Orientation;
+    use crate::output::figures::{self, Line};
+    let out = dir.join("figures");
+    let mut written = Vec::new();
+    let longest = |o: Orientation| {
+        analysis
+            .chains
+            .iter()
+            .filter(|c| c.orientation == o && c.broke)
+            .max_by_key(|c| c.grains.len())
+    };
+    for (o, tag) in [
+        (Orientation::Transverse, "transverse"),
+        (Orientation::Parallel, "parallel"),
+    ] {
+        let Some(c) = longest(o) else { continue };
+        let lines = FRACTIONS
+            .iter()
+            .filter_map(|&f| {
+                creep_at(c, f).map(|d| Line {
+                    label: format!("{:.0} % of life", 100.0 * f),
+                    points: d
+                        .iter()
+                        .enumerate()
+                        .map(|(k, v)| (k as f64 + 1.0, *v))
+                        .collect(),
+                })
+            })
+            .collect::<Vec<_>>();
+        let name = format!("fig8_creep_{tag}");
+        figures::line_chart(
+            &out.join(&name),
+            &format!("Fig. 8: creep along a {tag} chain"),
+            "grain k",
+            "ΔS_k / d_g",
+            &lines,
+        )?;
+        written.push(name);
+        let name = format!("fig8_drag_{tag}");
+        figures::line_chart(
+            &out.join(&name),
+            &format!(
+                "Fig. 8: F_D while the {tag} chain lives (breaks at {:.3} s)",
+                c.t_break
+            ),
+            "t (s)",
+            "F_D (N)",
+            &[Line {
+                label: "F_D".into(),
+                points: c
+                    .times
+                    .iter()
+                    .copied()
+                    .zip(c.drag.iter().copied())
+                    .collect(),
+            }],
+        )?;
+        written.push(name);
+    }
+    let transverse: Vec<&ChainTrack> = analysis
+        .chains
+        .iter()
+        .filter(|c| c.orientation == Orientation::Transverse && c.broke)
+        .collect();
+    if !transverse.is_empty() {
+        let n = transverse.iter().map(|c| c.grains.len()).min().unwrap_or(0);
+        let lines = FRACTIONS
+            .iter()
+            .map(|&f| {
+                let mean: Vec<(f64, f64)> = (0..n)
+                    .map(|k| {
+                        let v: Vec<f64> = transverse
+                            .iter()
+                            .filter_map(|c| creep_at(c, f).map(|d| d[k]))
+                            .collect();
+                        (
+                            k as f64 + 1.0,
+                            v.iter().sum::<f64>() / v.len().max(1) as f64,
+                        )
+                    })
+                    .collect();
+                Line {
+                    label: format!("{:.0} % of life", 100.0 * f),
+                    points: mean,
+                }
+            })
+            .collect::<Vec<_>>();
+        figures::line_chart(
+            &out.join("fig9_creep_ensemble"),
+            &format!(
+                "Fig. 9: mean creep over {} transverse chains",
+                transverse.len()
+            ),
+            "grain k",
+            "ΔS_k / d_g",
+            &lines,
+        )?;
+        written.push("fig9_creep_ensemble".into());
+    }
+    Ok(written)
 }
