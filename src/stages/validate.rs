@@ -191,26 +191,103 @@ pub fn checks(run: &Run, a: &Analysis) -> Vec<Check> {
             None,
         );
     }
-    for (t, q, p) in [
-        (
+    // Chains (§IV B 3): transverse chains that broke within their replay window.
+    let transverse: Vec<&super::analyze::ChainTrack> = a
+        .chains
+        .iter()
+        .filter(|c| c.orientation == crate::analysis::chains::Orientation::Transverse && c.broke)
+        .collect();
+    let at_break = |c: &super::analyze::ChainTrack| -> Option<Vec<f64>> {
+        c.times
+            .iter()
+            .zip(&c.displacement)
+            .filter(|(t, _)| **t <= c.t_break + 1e-12)
+            .last()
+            .map(|(_, d)| d.clone())
+    };
+    // The first grain label from which no grain moved 0.01 d_g.
+    let still_from = |d: &[f64]| d.iter().rposition(|&v| v >= 0.01).map_or(1, |k| k + 2);
+    if let Some(c) = transverse.iter().max_by_key(|c| c.grains.len()) {
+        let d = at_break(c).unwrap_or_default();
+        let k = still_from(&d);
+        push(
             19,
-            "example chains (transverse, parallel)",
-            "grains ≥ 14 (19) do not move",
-        ),
-        (
+            "longest transverse chain: first grain from which none moved 0.01 d_g by the break",
+            "grains ≥ 14 do not move (a 23-grain example)",
+            format!(
+                "grain {k} of {} (selected at t = {:.2} s)",
+                c.grains.len(),
+                c.t_select
+            ),
+            "k ≤ 20",
+            Some(k <= 20),
+        );
+    } else {
+        push(
+            19,
+            "example transverse chain",
+            "grains ≥ 14 do not move",
+            "no transverse chain of ≥ 15 grains broke in the replay windows".into(),
+            "needs a transverse chain",
+            None,
+        );
+    }
+    if transverse.is_empty() {
+        push(
             20,
             "ensemble of transverse chains",
             "no creep from the 15th grain on",
-        ),
-        (21, "creep duration Δt/t_c", "≈ 0.06–0.1"),
-    ] {
-        push(
-            t,
-            q,
-            p,
             "—".into(),
-            "chain tracking is not implemented yet",
+            "needs transverse chains",
             None,
+        );
+        push(
+            21,
+            "creep duration Δt/t_c",
+            "≈ 0.06–0.1",
+            "—".into(),
+            "needs transverse chains",
+            None,
+        );
+    } else {
+        let worst = transverse
+            .iter()
+            .filter_map(|c| at_break(c))
+            .map(|d| d.iter().skip(14).cloned().fold(0.0, f64::max))
+            .fold(0.0, f64::max);
+        push(
+            20,
+            &format!(
+                "{} transverse chains: largest ΔS_k/d_g for k ≥ 15 at the break",
+                transverse.len()
+            ),
+            "no creep from the 15th grain on (11 chains)",
+            format!("{worst:.4}"),
+            "< 0.01",
+            Some(worst < 0.01),
+        );
+        let t_c =
+            0.5 * (scene.grains.small_diameter + scene.grains.large_diameter) / scene.traverse.v0;
+        let ratios: Vec<f64> = transverse
+            .iter()
+            .filter_map(|c| {
+                let on = c
+                    .times
+                    .iter()
+                    .zip(&c.displacement)
+                    .find(|(_, d)| d.first().is_some_and(|&v| v > 0.01))?
+                    .0;
+                (*on <= c.t_break).then(|| (c.t_break - on) / t_c)
+            })
+            .collect();
+        let m = mean(ratios.iter().copied());
+        push(
+            21,
+            "creep duration Δt/t_c (transverse chains)",
+            "≈ 0.06–0.1",
+            format!("{m:.3} over {} chains", ratios.len()),
+            "between 0.02 and 0.3",
+            (!ratios.is_empty()).then_some((0.02..=0.3).contains(&m)),
         );
     }
     out.sort_by_key(|c| c.target);
