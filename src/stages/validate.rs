@@ -201,8 +201,7 @@ pub fn checks(run: &Run, a: &Analysis) -> Vec<Check> {
         c.times
             .iter()
             .zip(&c.displacement)
-            .filter(|(t, _)| **t <= c.t_break + 1e-12)
-            .last()
+            .rfind(|(t, _)| **t <= c.t_break + 1e-12)
             .map(|(_, d)| d.clone())
     };
     // The first grain label from which no grain moved 0.01 d_g.
