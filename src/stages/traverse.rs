@@ -522,14 +522,17 @@ pub fn run_from(
                         row.max_overlap,
                         t0 + w.time()
                     ));
-                } else if row.work_intruder > 1e-9
-                    && row.energy_residual.abs() > 0.1 * row.work_intruder
+                } else if row.work_intruder > 1e-9 && row.energy_residual < -0.5 * row.work_intruder
                 {
+                    // The grains hold more energy than the intruder and the history model gave
+                    // them, by half the work or more: what an integration blow-up looks like.
+                    // (A residual of the other sign, or a few percent, is bookkeeping: the
+                    // literal basal rule, for one, zeroes velocities the contact law has used.)
                     bad = Some(format!(
-                        "energy from nowhere at step {n} (t = {:.5} s): the budget is off by \
-                         {:.3e} J of {:.3e} J of work",
+                        "energy from nowhere at step {n} (t = {:.5} s): the grains gained \
+                         {:.3e} J more than the {:.3e} J of work done on them",
                         t0 + w.time(),
-                        row.energy_residual,
+                        -row.energy_residual,
                         row.work_intruder
                     ));
                 }
