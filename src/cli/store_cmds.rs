@@ -5,7 +5,6 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 
 use super::{CliError, StoreArgs};
-use dragnet::output::GrainTable;
 use dragnet::stages::pack::{self, Packing};
 use dragnet::stages::snapshot;
 use dragnet::stages::traverse::{self, Run, SnapshotRef};
@@ -230,15 +229,16 @@ pub fn cmd_export(args: ExportArgs) -> Result<(), CliError> {
     let table = match kind.as_str() {
         pack::PACKING_KIND => {
             let p: Packing = store.get(&kind, &id)?;
-            GrainTable::new(&p.bodies, &p.state)
+            dragnet::output::grain_table(&p.bodies, &p.state)
         }
         snapshot::STATE_KIND | snapshot::SNAPSHOT_KIND => {
             let (run, snap) = find_run_of(&store, &id)?;
             let packing: Packing = store.get(pack::PACKING_KIND, &run.packing)?;
             let mut world = traverse::world_at(&store, &run, &snap)?;
-            let table = GrainTable::new(&packing.bodies, &world.dyn_state());
+            let mut table = dragnet::output::grain_table(&packing.bodies, &world.dyn_state());
             world.evaluate_forces();
-            table.with_forces(&world)
+            dragnet::output::add_forces(&mut table, &world);
+            table
         }
         other => {
             return Err(CliError::Usage(format!(
@@ -266,7 +266,7 @@ pub fn cmd_export(args: ExportArgs) -> Result<(), CliError> {
             .map_err(CliError::Other)?,
         Format::Liggghts => unreachable!("handled above"),
     }
-    println!("{} rows → {}", table.len(), out.display());
+    println!("{} rows → {}", table.rows(), out.display());
     Ok(())
 }
 
