@@ -106,6 +106,7 @@ pub fn summary_json(out: &AnalyzeOutcome, dir: &std::path::Path) -> serde_json::
         "artifact": out.artifact.hex(),
         "cached": out.cached,
         "tables": dir.display().to_string(),
+        "window": a.window,
         "fd_contact": { "mean": a.drag_contact.mean, "block_se": a.drag_contact.block_se, "naive_se": a.drag_contact.naive_se, "peak_to_mean": a.drag_contact.peak_to_mean },
         "fd_total": { "mean": a.drag_total.mean, "block_se": a.drag_total.block_se, "naive_se": a.drag_total.naive_se, "peak_to_mean": a.drag_total.peak_to_mean },
         "roi": {

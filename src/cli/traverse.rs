@@ -119,6 +119,20 @@ fn print(out: &TraverseOutcome, json: bool, extra: serde_json::Value, wall: f64)
             o.extend(e.clone());
         }
         println!("{v}");
+    } else if s.roi_steps == 0 {
+        println!(
+            "traverse {} {}\n  artifact {}\n  {} steps, {} series rows, {} stored states\n  \
+             the intruder never entered the ROI; whole run: ⟨F_D,contact⟩ = {:.4} N, \
+             ⟨F_D,total⟩ = {:.4} N",
+            if out.cached { "cached" } else { "done" },
+            out.key,
+            out.artifact,
+            out.run.steps,
+            out.run.series.len(),
+            out.run.snapshots.len(),
+            s.mean_fd_contact_all,
+            s.mean_fd_total_all,
+        );
     } else {
         println!(
             "traverse {} {}\n  artifact {}\n  {} steps, {} series rows, {} stored states\n  \

@@ -20,8 +20,8 @@ use crate::store::{ObjectId, Store};
 /// Object kind of an analysis.
 pub const ANALYSIS_KIND: &str = "analysis";
 
-/// Version of the analysis, part of its key (2: chain tracking).
-pub const ANALYZE_ALGORITHM: u32 = 2;
+/// Version of the analysis, part of its key (2: chain tracking; 3: the averaging window).
+pub const ANALYZE_ALGORITHM: u32 = 3;
 
 /// Analysis parameters (PHYSICS.md §9 items 10–13).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -123,7 +123,10 @@ pub struct Analysis {
     pub frames: Vec<FrameRow>,
     /// Fabric rows.
     pub fabric: Vec<FabricRow>,
-    /// ROI-window averages for all, bearing, dissipative (spatial ROI).
+    /// The time window of every average (s): the ROI window (the intruder centre inside the
+    /// ROI, PHYSICS.md §7.2), or the whole run when the run never reaches it.
+    pub window: [f64; 2],
+    /// Window averages for all, bearing, dissipative (spatial ROI).
     pub roi_average: [NetworkAverage; 3],
     /// ⟨L⟩ over the ROI window (m) and its standard deviation.
     pub reach: [f64; 2],
@@ -197,7 +200,7 @@ pub fn analyze(
     let cell = run.scene.cell.expect("validated");
     let walls = cell.walls.then_some([0.5 * cell.lx, 0.5 * cell.ly]);
     let regions = fabric::regions(cell.lx, cell.ly);
-    let [t_in, t_out] = run.summary.roi_window;
+    let [t_in, t_out] = averaging_window(run);
     let in_window = |t: f64| t >= t_in && t <= t_out;
 
     let pick = |f: fn(&traverse::SeriesRow) -> f64| -> Vec<f64> {
@@ -305,6 +308,7 @@ pub fn analyze(
     Ok(Analysis {
         run: run_id,
         params,
+        window: [t_in, t_out],
         drag_contact,
         drag_total,
         roi_average,
@@ -319,6 +323,19 @@ pub fn analyze(
     })
 }
 
+/// The averaging window: the part of the ROI window the run covers, or the whole run if it
+/// never enters the ROI (a shortened traverse).
+pub fn averaging_window(run: &Run) -> [f64; 2] {
+    let [t_in, t_out] = run.summary.roi_window;
+    let start = run.series.first().map_or(0.0, |r| r.t);
+    let end = run.series.last().map_or(0.0, |r| r.t);
+    if t_in < end {
+        [t_in.max(start), t_out.min(end)]
+    } else {
+        [start, end]
+    }
+}
+
 /// Chains selected at `params.chain_frames` stored states spread over the ROI window and
 /// followed by replay.
 fn chain_tracks(
@@ -326,10 +343,13 @@ fn chain_tracks(
     run: &Run,
     params: &AnalyzeParams,
 ) -> Result<Vec<ChainTrack>, StageError> {
-    if params.chain_frames == 0 {
+    // Chains are a steady-state measurement (the paper's are in the ROI window): a run that
+    // never reaches the ROI has none to follow.
+    let end = run.series.last().map_or(0.0, |r| r.t);
+    if params.chain_frames == 0 || run.summary.roi_window[0] >= end {
         return Ok(Vec::new());
     }
-    let [t_in, t_out] = run.summary.roi_window;
+    let [t_in, t_out] = averaging_window(run);
     let inside: Vec<&traverse::SnapshotRef> = run
         .snapshots
         .iter()
