@@ -8,7 +8,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::traverse::{self, ROI_FRACTION, Run};
+use super::traverse::{self, Run};
 use super::{Begin, StageError, begin, canonical_params, stage_key};
 use crate::analysis::drag::{MeanError, mean_error};
 use crate::analysis::fabric::{self, Network, SplitMeasure};
@@ -379,9 +379,6 @@ fn chain_tracks(
     }
     Ok(out)
 }
-
-/// The ROI fraction used (re-exported for reports).
-pub const ROI: f64 = ROI_FRACTION;
 
 /// Writes the analysis tables (`drag.parquet`, `frames.parquet`, `fabric.parquet`) to `dir`.
 pub fn write_tables(
