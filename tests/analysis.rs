@@ -288,22 +288,7 @@ fn analysis_is_reproducible_and_matches_the_live_run() {
     for k in 0..2 {
         let store = dir.join(format!("s{k}"));
         let out_dir = dir.join(format!("out{k}"));
-        let out = util::run(
-            &[
-                "run",
-                tiny.to_str().unwrap(),
-                "--json",
-                "--store",
-                store.to_str().unwrap(),
-            ],
-            &[],
-        );
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let v = util::json(&out);
+        let v = util::run_tiny(&store);
         let run_id = v["traverse"]["artifact"].as_str().unwrap().to_string();
         let out = util::run(
             &[
@@ -401,18 +386,7 @@ fn analysis_is_reproducible_and_matches_the_live_run() {
 fn validate_prints_the_target_table() {
     let dir = util::temp_dir("validate");
     let store = dir.join("s");
-    let tiny = util::root().join("data/scenes/tiny.toml");
-    let out = util::run(
-        &[
-            "run",
-            tiny.to_str().unwrap(),
-            "--json",
-            "--store",
-            store.to_str().unwrap(),
-        ],
-        &[],
-    );
-    let run_id = util::json(&out)["traverse"]["artifact"]
+    let run_id = util::run_tiny(&store)["traverse"]["artifact"]
         .as_str()
         .unwrap()
         .to_string();
@@ -554,18 +528,7 @@ fn chain_selection_presence_and_creep() {
 fn replay_reproduces_the_run_and_tracks_chains() {
     let dir = util::temp_dir("replay");
     let store = dir.join("s");
-    let tiny = util::root().join("data/scenes/tiny.toml");
-    let out = util::run(
-        &[
-            "run",
-            tiny.to_str().unwrap(),
-            "--json",
-            "--store",
-            store.to_str().unwrap(),
-        ],
-        &[],
-    );
-    let run_id = util::json(&out)["traverse"]["artifact"]
+    let run_id = util::run_tiny(&store)["traverse"]["artifact"]
         .as_str()
         .unwrap()
         .to_string();

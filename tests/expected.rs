@@ -21,23 +21,7 @@ struct Expected {
 fn ci_scene_artefacts_match_expected_hashes() {
     let dir = util::temp_dir("expected");
     let store = dir.join("s");
-    let tiny = util::root().join("data/scenes/tiny.toml");
-    let out = util::run(
-        &[
-            "run",
-            tiny.to_str().unwrap(),
-            "--json",
-            "--store",
-            store.to_str().unwrap(),
-        ],
-        &[],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v = util::json(&out);
+    let v = util::run_tiny(&store);
     let st = Store::open(&store).unwrap();
     let mut got: BTreeMap<String, Expected> = BTreeMap::new();
     for stage in ["pack", "traverse", "analyze"] {

@@ -83,3 +83,24 @@ pub fn json(out: &Output) -> serde_json::Value {
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
+
+/// `dragnet run` on the tiny scene into `store`, asserting success; its `--json` object.
+pub fn run_tiny(store: &Path) -> serde_json::Value {
+    let tiny = root().join("data/scenes/tiny.toml");
+    let out = run(
+        &[
+            "run",
+            tiny.to_str().unwrap(),
+            "--json",
+            "--store",
+            store.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    json(&out)
+}
