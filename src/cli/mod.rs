@@ -123,11 +123,12 @@ pub fn create_store(args: &StoreArgs) -> Result<Store, CliError> {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Pack(a) => pack::cmd_pack(a),
-        Command::Traverse(a) => traverse::cmd_traverse(a),
-        Command::Run(a) => traverse::cmd_run(a),
-        Command::Analyze(a) => analyze::cmd_analyze(a),
+        Command::Pack(a) => in_pool(|| pack::cmd_pack(a)),
+        Command::Traverse(a) => in_pool(|| traverse::cmd_traverse(a)),
+        Command::Run(a) => in_pool(|| traverse::cmd_run(a)),
+        Command::Analyze(a) => in_pool(|| analyze::cmd_analyze(a)),
         Command::Validate(a) => analyze::cmd_validate(a),
+        // `sweep` and `bench` build a pool per job or per thread count themselves.
         Command::Sweep(a) => sweep::cmd_sweep(a),
         Command::Log(a) => store_cmds::cmd_log(a),
         Command::Show(a) => store_cmds::cmd_show(a),
@@ -141,6 +142,20 @@ pub fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code())
         }
+    }
+}
+
+/// Runs a stage command on a worker of a rayon pool (`RAYON_NUM_THREADS` threads, default one
+/// per core) instead of the main thread. From the main thread every parallel section of the
+/// step is a cross-thread hand-off: on 2 cores the sleeping and waking main thread cost the
+/// paper's traverse 45 ns per particle-step instead of the 29 ns `bench` measures (which
+/// already ran inside a pool). Results are the same bits either way.
+fn in_pool(command: impl FnOnce() -> Result<(), CliError> + Send) -> Result<(), CliError> {
+    match rayon::ThreadPoolBuilder::new().build() {
+        Ok(pool) => pool.install(command),
+        Err(e) => Err(CliError::Other(format!(
+            "cannot start the thread pool: {e}"
+        ))),
     }
 }
 
