@@ -137,3 +137,164 @@ fn two_sweeps_on_one_store_share_the_work() {
         std::fs::read(dir.join("out1/study.csv")).unwrap()
     );
 }
+
+/// A sweep file in `dir` over the tiny scene with the given groups (TOML).
+fn sweep_file(dir: &std::path::Path, name: &str, groups: &str) -> std::path::PathBuf {
+    let path = dir.join(name);
+    let scene = util::root().join("data/scenes/tiny.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "scene = {:?}\nseeds = [1]\n{groups}",
+            scene.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    path
+}
+
+fn is_png(path: &std::path::Path) -> bool {
+    std::fs::read(path).is_ok_and(|b| b.starts_with(b"\x89PNG\r\n\x1a\n") && b.len() > 2000)
+}
+
+#[test]
+fn a_one_key_group_gets_its_cross_run_figures_and_the_study_validation() {
+    let dir = util::temp_dir("sweep-study");
+    let file = sweep_file(
+        &dir,
+        "basal.toml",
+        "[[group]]\nname = \"basal\"\nvary = { \"basal.scale\" = [1.0, 0.001] }\n",
+    );
+    let out = dir.join("out");
+    let o = util::run(
+        &[
+            "sweep",
+            file.to_str().unwrap(),
+            "--store",
+            dir.join("s").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for stem in ["basal-drag", "basal-reach", "basal-cavity"] {
+        assert!(is_png(&out.join(format!("{stem}.png"))), "{stem}.png");
+        let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
+        assert!(svg.contains("<svg"), "{stem}.svg");
+    }
+    let agg = std::fs::read_to_string(out.join("aggregate.csv")).unwrap();
+    assert_eq!(agg.lines().count(), 3, "header + 2 points:\n{agg}");
+    let md = std::fs::read_to_string(out.join("validate.md")).unwrap();
+    let row = |t: &str| {
+        md.lines()
+            .find(|l| l.starts_with(&format!("| {t} |")))
+            .unwrap_or_else(|| panic!("row {t} in\n{md}"))
+            .to_string()
+    };
+    // The basal group measures targets 24–26; there is no V0 or φ group.
+    for t in ["24", "25", "26"] {
+        assert!(!row(t).contains("not measured"), "{}", row(t));
+    }
+    for t in ["7", "9", "10"] {
+        assert!(row(t).contains("not measured"), "{}", row(t));
+    }
+    // What the study printed is what it wrote.
+    assert!(String::from_utf8_lossy(&o.stdout).contains(&row("25")));
+}
+
+#[test]
+fn tradeoff_compares_cheaper_variants_with_the_reference() {
+    let dir = util::temp_dir("tradeoff");
+    let out = dir.join("out");
+    let trade = util::root().join("pipeline/tradeoff-tiny.toml");
+    let o = util::run(
+        &[
+            "tradeoff",
+            trade.to_str().unwrap(),
+            "--store",
+            dir.join("s").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("trade.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let get = |group: &str, name: &str| -> f64 {
+        rows.iter()
+            .find(|r| r[col("group")] == group)
+            .unwrap_or_else(|| panic!("{group} in\n{csv}"))[col(name)]
+        .parse()
+        .unwrap()
+    };
+    assert_eq!(rows.len(), 4, "reference + 3 variants:\n{csv}");
+    assert_eq!(get("reference", "seeds"), 2.0);
+    // Steps = distance / (V0 Δt): twice V0 or twice Δt is half the grain-steps.
+    assert!((get("dt", "cost_steps") - 0.5).abs() < 1e-4);
+    assert!((get("speed", "cost_steps") - 0.5).abs() < 1e-4);
+    // A coarser snapshot cadence re-analyses the same runs: same traverse, and a drag that
+    // comes from the every-step series, so not a bit of difference in ⟨F_D⟩.
+    assert_eq!(get("cadence", "cost_steps"), 1.0);
+    assert_eq!(get("cadence", "fd_total_rel_error"), 0.0);
+    assert!(get("cadence", "z_all_rel_error").is_finite());
+    // Two seeds: a seed-to-seed standard error for every quantity of every row.
+    for g in ["reference", "dt", "speed", "cadence"] {
+        assert!(get(g, "fd_total_se") > 0.0, "{g}");
+        assert!(get(g, "z_all_se") > 0.0, "{g}");
+    }
+    let md = std::fs::read_to_string(out.join("trade.md")).unwrap();
+    assert!(md.contains("| dt integration.dt="), "{md}");
+    assert!(md.contains("| cadence analyze.snapshot_stride=2 |"), "{md}");
+    assert!(
+        md.contains("Cheapest variant") || md.contains("No variant"),
+        "{md}"
+    );
+    assert!(is_png(&out.join("pareto.png")));
+    assert!(out.join("trade.parquet").is_file());
+
+    // A trade file without a reference is refused before anything is made.
+    let bad = sweep_file(
+        &dir,
+        "noref.toml",
+        "[[group]]\nname = \"dt\"\nvary = { \"integration.dt\" = [2e-5] }\n",
+    );
+    let o = util::run(
+        &[
+            "tradeoff",
+            bad.to_str().unwrap(),
+            "--store",
+            dir.join("s2").to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("reference"));
+    assert!(
+        !dir.join("s2").exists(),
+        "a refused trade file made a store"
+    );
+    // So is an unknown analysis key, naming it.
+    let bad = sweep_file(
+        &dir,
+        "badkey.toml",
+        "[[group]]\nname = \"reference\"\nset = [\"analyze.snapshot_strde=2\"]\n",
+    );
+    let o = util::run(
+        &[
+            "tradeoff",
+            bad.to_str().unwrap(),
+            "--store",
+            dir.join("s3").to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("analyze.snapshot_strde"), "{err}");
+    assert!(!dir.join("s3").exists());
+}

@@ -18,9 +18,8 @@ pub struct AnalyzeArgs {
     /// Scene overrides when TARGET is a scene.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     overrides: Vec<String>,
-    /// Force measure of the bearing/dissipative split.
-    #[arg(long, value_parser = ["total", "normal"], default_value = "total")]
-    split: String,
+    #[command(flatten)]
+    analysis: AnalysisOptions,
     /// Directory for the Parquet tables (default `dragnet-out/<run id prefix>`).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -38,6 +37,38 @@ pub struct AnalyzeArgs {
     json: bool,
 }
 
+/// Analysis parameters that can be set on the command line (each is part of the analysis
+/// key, so a changed value reruns the analysis alone).
+#[derive(Args, Debug, Clone)]
+pub struct AnalysisOptions {
+    /// Force measure of the bearing/dissipative split.
+    #[arg(long, value_parser = ["total", "normal"], default_value = "total")]
+    split: String,
+    /// Stored states at which bearing chains are selected and followed by replay (0: no chain
+    /// analysis; each selection replays up to 1 s of simulated time).
+    #[arg(long, default_value_t = AnalyzeParams::default().chain_frames)]
+    chain_frames: u32,
+    /// Analyse every K-th stored state only (1: all).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    snapshot_stride: u32,
+}
+
+impl AnalysisOptions {
+    /// The parameters these options give.
+    pub fn params(&self) -> AnalyzeParams {
+        AnalyzeParams {
+            split: if self.split == "normal" {
+                SplitMeasure::Normal
+            } else {
+                SplitMeasure::Total
+            },
+            chain_frames: self.chain_frames,
+            snapshot_stride: self.snapshot_stride,
+            ..AnalyzeParams::default()
+        }
+    }
+}
+
 /// Resolves TARGET to a run id, running pack and traverse for a scene.
 fn run_id(args: &AnalyzeArgs, store: &Store) -> Result<ObjectId, CliError> {
     let path = PathBuf::from(&args.target);
@@ -52,14 +83,7 @@ fn run_id(args: &AnalyzeArgs, store: &Store) -> Result<ObjectId, CliError> {
 
 /// Runs `analyze` and writes its tables.
 pub fn cmd_analyze(args: AnalyzeArgs) -> Result<(), CliError> {
-    let params = AnalyzeParams {
-        split: if args.split == "normal" {
-            SplitMeasure::Normal
-        } else {
-            SplitMeasure::Total
-        },
-        ..AnalyzeParams::default()
-    };
+    let params = args.analysis.params();
     let is_scene = PathBuf::from(&args.target).is_file();
     let store = if is_scene {
         // Validate before anything is written.
@@ -137,6 +161,8 @@ pub struct ValidateArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     #[command(flatten)]
+    analysis: AnalysisOptions,
+    #[command(flatten)]
     store: StoreArgs,
 }
 
@@ -145,7 +171,7 @@ pub fn cmd_validate(args: ValidateArgs) -> Result<(), CliError> {
     let store = Store::open(&args.store.store)?;
     let id = store.resolve(&args.run)?;
     let run: Run = store.get(traverse::RUN_KIND, &id)?;
-    let a = analyze::run(&store, id, AnalyzeParams::default())?;
+    let a = analyze::run(&store, id, args.analysis.params())?;
     let checks = dragnet::stages::validate::checks(&run, &a.analysis);
     let md = dragnet::stages::validate::markdown(&id.hex(), &checks);
     let out = args.out.unwrap_or_else(|| {

@@ -6,6 +6,7 @@ mod bench;
 mod pack;
 mod store_cmds;
 mod sweep;
+mod tradeoff;
 mod traverse;
 
 use std::path::PathBuf;
@@ -69,6 +70,8 @@ enum Command {
     Validate(analyze::ValidateArgs),
     /// Run a study: every point of a sweep file, sharing packings, resumable.
     Sweep(sweep::SweepArgs),
+    /// Speed–accuracy study: cheaper variants of a reference, errors with error bars, cost.
+    Tradeoff(tradeoff::TradeoffArgs),
     /// Print the journal.
     Log(store_cmds::LogArgs),
     /// Describe a stored object.
@@ -130,6 +133,7 @@ pub fn main() -> ExitCode {
         Command::Validate(a) => analyze::cmd_validate(a),
         // `sweep` and `bench` build a pool per job or per thread count themselves.
         Command::Sweep(a) => sweep::cmd_sweep(a),
+        Command::Tradeoff(a) => tradeoff::cmd_tradeoff(a),
         Command::Log(a) => store_cmds::cmd_log(a),
         Command::Show(a) => store_cmds::cmd_show(a),
         Command::Verify(a) => store_cmds::cmd_verify(a),

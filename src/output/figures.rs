@@ -246,3 +246,150 @@ pub fn network(
         half,
     )
 }
+
+/// A named series of points with error bars: (x, y, ±err); a NaN err draws no bar.
+pub struct ErrorSeries {
+    /// Legend label.
+    pub label: String,
+    /// Points.
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+/// Data range of the finite values, widened to a unit range when flat or empty.
+fn finite_range(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for x in v.filter(|x| x.is_finite()) {
+        lo = lo.min(x);
+        hi = hi.max(x);
+    }
+    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
+        return if lo.is_finite() {
+            (lo - 0.5, lo + 0.5)
+        } else {
+            (0.0, 1.0)
+        };
+    }
+    (lo, hi)
+}
+
+/// Tick label of an axis drawn in log10 space: the value itself.
+fn log_tick(v: &f64) -> String {
+    let x = 10f64.powf(*v);
+    if (1e-3..1e4).contains(&x.abs()) {
+        format!("{}", (x * 1e4).round() / 1e4)
+    } else {
+        format!("{x:.0e}")
+    }
+}
+
+fn draw_points<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    labels: (&str, &str),
+    series: &[ErrorSeries],
+    log_x: bool,
+    annotations: &[(f64, f64, String)],
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let tx = |x: f64| if log_x { x.log10() } else { x };
+    let all = || series.iter().flat_map(|s| s.points.iter());
+    let (x0, x1) = finite_range(all().map(|p| tx(p.0)));
+    let (y0, y1) = finite_range(all().flat_map(|p| {
+        let e = if p.2.is_finite() { p.2 } else { 0.0 };
+        [p.1 - e, p.1 + e]
+    }));
+    let (px, py) = (0.06 * (x1 - x0), 0.08 * (y1 - y0));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(14)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
+        .map_err(|e| e.to_string())?;
+    let plain = |v: &f64| format!("{}", (v * 1e4).round() / 1e4);
+    chart
+        .configure_mesh()
+        .x_desc(labels.0)
+        .y_desc(labels.1)
+        .x_label_formatter(if log_x { &log_tick } else { &plain })
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (k, s) in series.iter().enumerate() {
+        let c = COLOURS[k % COLOURS.len()];
+        let pts: Vec<(f64, f64, f64)> = s
+            .points
+            .iter()
+            .filter(|p| p.0.is_finite() && p.1.is_finite() && (!log_x || p.0 > 0.0))
+            .map(|p| (tx(p.0), p.1, p.2))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(
+                pts.iter().map(|p| (p.0, p.1)),
+                c.stroke_width(1),
+            ))
+            .map_err(|e| e.to_string())?
+            .label(s.label.clone())
+            .legend(move |(x, y)| Circle::new((x + 9, y), 4, c.filled()));
+        chart
+            .draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 4, c.filled())))
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(
+                pts.iter()
+                    .filter(|p| p.2.is_finite() && p.2 > 0.0)
+                    .map(|p| {
+                        ErrorBar::new_vertical(p.0, p.1 - p.2, p.1, p.1 + p.2, c.stroke_width(1), 8)
+                    }),
+            )
+            .map_err(|e| e.to_string())?;
+    }
+    chart
+        .draw_series(
+            annotations.iter().map(|(x, y, t)| {
+                Text::new(t.clone(), (tx(*x), *y), ("sans-serif", 12).into_font())
+            }),
+        )
+        .map_err(|e| e.to_string())?;
+    if series.len() > 1 {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Writes `stem.png` and `stem.svg`: points with error bars against x (log-scaled if `log_x`,
+/// the ticks still showing x), with optional text annotations at (x, y).
+pub fn points_chart(
+    stem: &Path,
+    title: &str,
+    labels: (&str, &str),
+    series: &[ErrorSeries],
+    log_x: bool,
+    annotations: &[(f64, f64, String)],
+) -> Result<(), String> {
+    register_font();
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    draw_points(
+        BitMapBackend::new(&png, (900, 560)).into_drawing_area(),
+        title,
+        labels,
+        series,
+        log_x,
+        annotations,
+    )?;
+    draw_points(
+        SVGBackend::new(&svg, (900, 560)).into_drawing_area(),
+        title,
+        labels,
+        series,
+        log_x,
+        annotations,
+    )
+}

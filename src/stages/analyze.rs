@@ -41,6 +41,9 @@ pub struct AnalyzeParams {
     pub chain_cadence: f64,
     /// Longest replay per selection (s).
     pub chain_window: f64,
+    /// Analyse every k-th stored state only (1: all): the effect of a coarser snapshot cadence,
+    /// measured without re-simulating (the speed–accuracy study).
+    pub snapshot_stride: u32,
 }
 
 impl Default for AnalyzeParams {
@@ -53,6 +56,7 @@ impl Default for AnalyzeParams {
             chain_min: 15,
             chain_cadence: 2e-3,
             chain_window: 1.0,
+            snapshot_stride: 1,
         }
     }
 }
@@ -217,7 +221,8 @@ pub fn analyze(
     let mut rows = Vec::new();
     let mut world = traverse::world_at(store, run, &run.snapshots[0])?;
     let mut base: Option<(ObjectId, crate::physics::world::DynState)> = None;
-    for snap in &run.snapshots {
+    let stride = params.snapshot_stride.max(1) as usize;
+    for snap in run.snapshots.iter().step_by(stride) {
         let state = if snap.full {
             let s: crate::physics::world::DynState =
                 store.get(super::snapshot::STATE_KIND, &snap.object)?;

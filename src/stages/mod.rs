@@ -10,6 +10,7 @@ pub mod analyze;
 pub mod fingerprint;
 pub mod pack;
 pub mod snapshot;
+pub mod study;
 pub mod sweep;
 pub mod traverse;
 pub mod validate;
@@ -59,6 +60,8 @@ pub struct StageStatus {
     pub starts: usize,
     /// Failures and interruptions recorded.
     pub failures: Vec<String>,
+    /// Wall time of the finishing process's share of the work (s), if finished.
+    pub wall_s: Option<f64>,
 }
 
 /// Folds the journal for `key`.
@@ -85,7 +88,12 @@ pub fn status(store: &Store, key: &str) -> Result<StageStatus, StoreError> {
                     }
                 }
             }
-            Event::StageFinished { outputs, .. } => s.finished = Some(outputs),
+            Event::StageFinished {
+                outputs, wall_s, ..
+            } => {
+                s.finished = Some(outputs);
+                s.wall_s = Some(wall_s);
+            }
             Event::StageFailed { error, .. } => s.failures.push(error),
         }
     }

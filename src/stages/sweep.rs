@@ -15,6 +15,10 @@
 //! set = ["pack.phi=0.76"]
 //! vary = { "traverse.v0" = [1e-4, 2.7e-3, 1e-2] }
 //! ```
+//!
+//! Keys under `analyze.` set analysis parameters instead of scene values
+//! (`analyze.snapshot_stride`, `analyze.chain_frames`; see [`analyze_params`]), so that a study
+//! can vary how a run is analysed without re-simulating it.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -22,6 +26,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::scene::{self, Scene, SceneError};
+use crate::stages::analyze::AnalyzeParams;
 
 /// A sweep file as written.
 #[derive(Debug, Clone, Deserialize)]
@@ -60,8 +65,10 @@ pub struct Point {
     pub label: String,
     /// Group.
     pub group: String,
-    /// The overrides that make this point, in order (base, group, varied, seed).
+    /// The scene overrides that make this point, in order (base, group, varied, seed).
     pub overrides: Vec<String>,
+    /// The `analyze.*` overrides of this point, in order.
+    pub analyze: Vec<String>,
     /// The varied keys and values of this point.
     pub varied: BTreeMap<String, String>,
     /// Seed.
@@ -121,10 +128,12 @@ pub fn load(path: &Path) -> Result<Sweep, SceneError> {
         }
         for combo in combos {
             for &seed in &seeds {
-                let mut overrides = file.set.clone();
-                overrides.extend(g.set.iter().cloned());
-                overrides.extend(combo.iter().map(|(k, v)| format!("{k}={v}")));
-                overrides.push(format!("seed={seed}"));
+                let mut all = file.set.clone();
+                all.extend(g.set.iter().cloned());
+                all.extend(combo.iter().map(|(k, v)| format!("{k}={v}")));
+                all.push(format!("seed={seed}"));
+                let (analyze, overrides): (Vec<String>, Vec<String>) =
+                    all.into_iter().partition(|o| o.starts_with("analyze."));
                 let tag: Vec<String> = combo
                     .iter()
                     .map(|(k, v)| {
@@ -140,19 +149,21 @@ pub fn load(path: &Path) -> Result<Sweep, SceneError> {
                     label,
                     group: g.name.clone(),
                     overrides,
+                    analyze,
                     varied: combo.iter().cloned().collect(),
                     seed,
                 };
                 scene::load(&scene_path, &point.overrides)?;
+                analyze_params(&point)?;
                 points.push(point);
             }
         }
     }
-    // The same scene reached from two groups is one point.
-    let mut seen: Vec<Scene> = Vec::new();
+    // The same scene (analysed the same way) reached from two groups is one point.
+    let mut seen: Vec<(Scene, AnalyzeParams)> = Vec::new();
     let mut unique = Vec::new();
     for p in points {
-        let s = scene::load(&scene_path, &p.overrides)?;
+        let s = (scene::load(&scene_path, &p.overrides)?, analyze_params(&p)?);
         if !seen.contains(&s) {
             seen.push(s);
             unique.push(p);
@@ -162,4 +173,38 @@ pub fn load(path: &Path) -> Result<Sweep, SceneError> {
         scene: scene_path,
         points: unique,
     })
+}
+
+/// The analysis parameters of a point: the defaults with its `analyze.*` overrides applied.
+/// Known keys: `analyze.snapshot_stride` (analyse every k-th stored state, k ≥ 1: a coarser
+/// snapshot cadence without re-simulating) and `analyze.chain_frames` (0 turns the chain
+/// analysis off).
+pub fn analyze_params(p: &Point) -> Result<AnalyzeParams, SceneError> {
+    let mut a = AnalyzeParams::default();
+    for o in &p.analyze {
+        let (k, v) = o.split_once('=').unwrap_or((o.as_str(), ""));
+        let bad = |allowed: &str| SceneError::Invalid {
+            field: k.to_string(),
+            value: v.to_string(),
+            allowed: allowed.to_string(),
+        };
+        match k {
+            "analyze.snapshot_stride" => {
+                a.snapshot_stride = v
+                    .parse::<u32>()
+                    .ok()
+                    .filter(|&s| s >= 1)
+                    .ok_or_else(|| bad("an integer ≥ 1"))?;
+            }
+            "analyze.chain_frames" => {
+                a.chain_frames = v.parse::<u32>().map_err(|_| bad("an integer ≥ 0"))?;
+            }
+            _ => {
+                return Err(bad(
+                    "a known analysis key: analyze.snapshot_stride, analyze.chain_frames",
+                ));
+            }
+        }
+    }
+    Ok(a)
 }

@@ -295,9 +295,20 @@ pub fn checks(run: &Run, a: &Analysis) -> Vec<Check> {
 
 /// The checks as a Markdown table.
 pub fn markdown(run_id: &str, checks: &[Check]) -> String {
+    markdown_titled(
+        &format!(
+            "Validation of run `{}` against the paper (PHYSICS.md §8)",
+            &run_id[..12.min(run_id.len())]
+        ),
+        "this run",
+        checks,
+    )
+}
+
+/// The checks as a Markdown table under a `# title`, `ours` heading the measured column.
+pub fn markdown_titled(title: &str, ours: &str, checks: &[Check]) -> String {
     let mut s = format!(
-        "# Validation of run `{}` against the paper (PHYSICS.md §8)\n\n| # | quantity | paper | this run | criterion | result |\n|---|---|---|---|---|---|\n",
-        &run_id[..12.min(run_id.len())]
+        "# {title}\n\n| # | quantity | paper | {ours} | criterion | result |\n|---|---|---|---|---|---|\n"
     );
     for c in checks {
         let r = match c.pass {
