@@ -1,26 +1,57 @@
-//! The time-step stability estimate for the Hertz contacts of a scene (PHYSICS.md §5.3).
+//! The time-step stability estimate for the Hertz contacts of a scene (PHYSICS.md §5.3, made
+//! conservative for grains in many contacts; DECISIONS.md D15).
 //!
 //! For a damped linear oscillator of frequency ω and damping ratio ζ, velocity Verlet is stable
-//! for Δt < (2/ω)(√(1 + ζ²) − ζ). A Hertz contact stiffens with overlap, so the estimate is taken
-//! at a large reference overlap, [`REFERENCE_OVERLAP`] × the smallest grain diameter (about 0.6 N
-//! on a small–small contact). Both the normal mode (ω² = S_n/m*) and the tangential–rotational mode
-//! of disks (effective inertia m*/3, ω² = 3 S_t/m*) are checked, for every class of contact the
-//! scene has (grain–grain, grain–intruder, grain–wall); the smallest bound wins.
+//! for Δt < (2/ω)(√(1 + ζ²) − ζ). PHYSICS.md §5.3 takes ω from one contact between two bodies
+//! (ω_n² = S_n/m*, and the tangential–rotational ω_t² = 3 S_t/m*). A grain in a dense packing
+//! is held by several contacts at once, and its fastest modes are collective:
+//!
+//! - normal: a grain between Z neighbours that move the other way, contacts spread evenly
+//!   (Σ cos² = Z/2, relative displacement 2x): ω_n² = Z S_n/m;
+//! - rotational ("gears"): a grain and its Z neighbours rotating the same way, so every contact
+//!   slips by 2rθ: ½ m r² θ̈ = −2 Z S_t r² θ, ω_t² = 4 Z S_t/m;
+//!
+//! with Z = [`COORDINATION_MAX`] = 6 (hexagonal order, the most a disk holds in contact with
+//! like disks) and the stiffness at [`REFERENCE_OVERLAP`] × the smallest diameter. For
+//! grain–grain contacts at Z = 6 that is √3 (normal) and 2 (rotational) times the frequencies
+//! of §5.3. Measured on the tiny scene (paper materials): stable at Δt = 4.0e-5 s, blown up
+//! (energy from nowhere, t = 0.95 s) at 5.2e-5 s, where the single-contact estimate was
+//! 1.05e-4 s and this one is 4.4e-5 s. Every class of contact the scene has (grain–grain,
+//! grain–intruder, grain–wall) is checked; the smallest bound wins.
 
 use crate::physics::contact::PairLaw;
-use crate::scene::{GrainSource, IntruderMass, Scene};
+use crate::scene::{GrainSource, Scene};
 
-/// Overlap at which the stiffness is evaluated, as a fraction of the smallest grain diameter.
-pub const REFERENCE_OVERLAP: f64 = 0.05;
+/// Overlap at which the stiffness is evaluated, as a fraction of the smallest grain diameter
+/// (10 %: an intruder pushing a dense packing reaches it; S ∝ √δ, so ω ∝ δ^¼).
+pub const REFERENCE_OVERLAP: f64 = 0.10;
 
-/// Stability bound of one contact class with effective radius `r_eff` and mass `m_eff`.
+/// Contacts of a grain in the collective modes (see the module docs).
+pub const COORDINATION_MAX: f64 = 6.0;
+
+/// Stability bound of one isolated contact with effective radius `r_eff` and mass `m_eff`
+/// (PHYSICS.md §5.3; two-body collisions, not dense packings).
 pub fn contact_dt_bound(law: &PairLaw, r_eff: f64, m_eff: f64, delta: f64) -> f64 {
     let c = law.coefficients(r_eff, m_eff, delta);
     let omega_n = (c.s_n / m_eff).sqrt();
     let omega_t = (3.0 * c.s_t / m_eff).sqrt();
+    2.0 / omega_n.max(omega_t) * damping_factor(law)
+}
+
+/// √(1 + ζ²) − ζ with ζ = √(5/6)|β| of the law.
+fn damping_factor(law: &PairLaw) -> f64 {
     let zeta = 0.5 * law.damping_prefactor;
-    let factor = (1.0 + zeta * zeta).sqrt() - zeta;
-    2.0 / omega_n.max(omega_t) * factor
+    (1.0 + zeta * zeta).sqrt() - zeta
+}
+
+/// Stability bound of a grain of mass `m` held by [`COORDINATION_MAX`] contacts of this class
+/// with effective radius `r_eff` (the collective normal and rotational modes of the module
+/// docs).
+pub fn packed_dt_bound(law: &PairLaw, r_eff: f64, m: f64, delta: f64) -> f64 {
+    let c = law.coefficients(r_eff, m, delta);
+    let omega_n = (COORDINATION_MAX * c.s_n / m).sqrt();
+    let omega_t = (4.0 * COORDINATION_MAX * c.s_t / m).sqrt();
+    2.0 / omega_n.max(omega_t) * damping_factor(law)
 }
 
 /// The largest stable Δt estimated for `scene` (s).
@@ -45,7 +76,7 @@ pub fn critical_dt(scene: &Scene) -> f64 {
         c.grain_grain.friction,
         false,
     );
-    let mut bound = contact_dt_bound(&gg, 0.5 * r, 0.5 * m, delta);
+    let mut bound = packed_dt_bound(&gg, 0.5 * r, m, delta);
     if scene.cell.is_some_and(|c| c.walls) {
         let wm = scene.wall_material.elastic();
         let gw = PairLaw::new(
@@ -55,7 +86,7 @@ pub fn critical_dt(scene: &Scene) -> f64 {
             c.grain_wall.friction,
             false,
         );
-        bound = bound.min(contact_dt_bound(&gw, r, m, delta));
+        bound = bound.min(packed_dt_bound(&gw, r, m, delta));
     }
     if let Some(intr) = scene.intruder {
         let im = scene.intruder_material.elastic();
@@ -67,12 +98,9 @@ pub fn critical_dt(scene: &Scene) -> f64 {
             false,
         );
         let ri = 0.5 * intr.diameter;
-        let mi = intr.mass_kg(&scene.intruder_material);
-        let m_eff = match intr.mass {
-            IntruderMass::Reduced => m * mi / (m + mi),
-            IntruderMass::Infinite => m,
-        };
-        bound = bound.min(contact_dt_bound(&gi, r * ri / (r + ri), m_eff, delta));
+        // The grain's mass, not the reduced one: the intruder is kinematic (PHYSICS.md §3.5),
+        // and the collective modes involve the grain's inertia only.
+        bound = bound.min(packed_dt_bound(&gi, r * ri / (r + ri), m, delta));
     }
     bound
 }

@@ -915,7 +915,7 @@ fn check_consistency(scene: &Scene) -> Result<(), SceneError> {
                     dt,
                     format!(
                         "above the stability estimate {limit:.3e} s for these contacts \
-                         (PHYSICS.md §5.3); use a smaller step, or set \
+                         (PHYSICS.md §5.3, DECISIONS.md D15); use a smaller step, or set \
                          integration.allow_unstable_dt = true to run at your own risk"
                     ),
                 ));
