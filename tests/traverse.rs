@@ -330,3 +330,92 @@ fn tiny_str() -> &'static str {
     static T: std::sync::OnceLock<String> = std::sync::OnceLock::new();
     T.get_or_init(tiny)
 }
+
+/// A traverse that differs from one already in the store only by its distance takes over that
+/// run's newest shared checkpoint (the two are the same computation up to the shorter
+/// distance), in either direction, and ends with the artefact it makes from scratch.
+#[test]
+fn traverses_of_different_lengths_share_their_common_prefix() {
+    let dir = util::temp_dir("tr-prefix");
+    let traverse = |store: &std::path::Path, distance: &str| -> (String, String) {
+        let out = util::run(
+            &[
+                "traverse",
+                &tiny(),
+                "--json",
+                "--store",
+                store.to_str().unwrap(),
+                "--set",
+                &format!("traverse.distance={distance}"),
+            ],
+            &[],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v = util::json(&out);
+        (
+            v["artifact"].as_str().unwrap().to_string(),
+            v["key"].as_str().unwrap().to_string(),
+        )
+    };
+    let first_checkpoint = |store: &std::path::Path, key: &str| -> u64 {
+        let st = Store::open(store).unwrap();
+        st.journal()
+            .read()
+            .unwrap()
+            .into_iter()
+            .find_map(|e| match e.event {
+                dragnet::store::Event::Checkpoint {
+                    key: k,
+                    label,
+                    step,
+                    ..
+                } if k == key && label == "checkpoint" => Some(step),
+                _ => None,
+            })
+            .unwrap()
+    };
+    // From scratch, each in its own store: 40 mm (200 000 steps) and 25 mm (125 000).
+    let (long, _) = traverse(&dir.join("a"), "0.04");
+    let (short, _) = traverse(&dir.join("b"), "0.025");
+    assert_ne!(long, short);
+    // The short one after the long one: it starts at the long run's checkpoint at step
+    // 120 000 (checkpoints every 20 000 steps) and needs 5 000 steps of its own.
+    let (id, key) = traverse(&dir.join("a"), "0.025");
+    assert_eq!(id, short);
+    assert_eq!(first_checkpoint(&dir.join("a"), &key), 120_000);
+    // The long one after the short one: the short run's last checkpoint (step 125 000, its
+    // end, not a regular step of the long run) is not shared; the one at 120 000 is.
+    let (id, key) = traverse(&dir.join("b"), "0.04");
+    assert_eq!(id, long);
+    assert_eq!(first_checkpoint(&dir.join("b"), &key), 120_000);
+    // A run interrupted early takes the newer of its own and a sibling's checkpoints.
+    let c = dir.join("c");
+    let packed = util::run(&["pack", &tiny(), "--store", c.to_str().unwrap()], &[]);
+    assert!(packed.status.success());
+    let mut child = Command::new(util::bin())
+        .args(["traverse", &tiny(), "--store", c.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let (short_c, _) = traverse(&c, "0.025");
+    assert_eq!(short_c, short);
+    let (id, key) = traverse(&c, "0.04");
+    assert_eq!(id, long);
+    let st = Store::open(&c).unwrap();
+    let adopted = st.journal().read().unwrap().into_iter().any(|e| {
+        matches!(e.event, dragnet::store::Event::Checkpoint { key: ref k, step, .. }
+            if *k == key && step == 120_000)
+    });
+    assert!(
+        adopted,
+        "the resumed 40 mm run did not take the 25 mm run's checkpoint"
+    );
+}

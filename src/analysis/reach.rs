@@ -103,11 +103,66 @@ pub struct Cavity {
     pub width: f64,
 }
 
+/// The cavity as a raster: `void[iy * nx + ix]` for the pixel centred at
+/// (x0 + (ix + ½) pixel, y0 + (iy + ½) pixel), the intruder's own disk excluded.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CavityMask {
+    /// Lower-left corner of the window (m).
+    pub origin: [f64; 2],
+    /// Pixel side (m).
+    pub pixel: f64,
+    /// Pixels along x.
+    pub nx: usize,
+    /// Pixels along y.
+    pub ny: usize,
+    /// Cavity pixels.
+    pub void: Vec<bool>,
+}
+
 /// The cavity by the probe method (PHYSICS.md §7.8): pixels where a disk of radius r_o fits
 /// between the grains, connected (8-neighbours) to the rear half of the intruder, then dilated
 /// by r_o to restore the void (the morphological opening of the free space). The intruder
 /// moves along +x, so "behind" is −x. `walls` are the cell half-widths, if any.
 pub fn cavity(frame: &Frame, walls: Option<[f64; 2]>, p: &CavityParams) -> Cavity {
+    cavity_of(frame, &cavity_mask(frame, walls, p))
+}
+
+/// Area, length and width of a cavity raster.
+pub fn cavity_of(frame: &Frame, m: &CavityMask) -> Cavity {
+    let xi = frame.intruder;
+    let ri = frame.intruder_radius;
+    let (mut count, mut xmin, mut ylo, mut yhi) =
+        (0usize, f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for iy in 0..m.ny {
+        for ix in 0..m.nx {
+            if !m.void[iy * m.nx + ix] {
+                continue;
+            }
+            let q = [
+                m.origin[0] + (ix as f64 + 0.5) * m.pixel,
+                m.origin[1] + (iy as f64 + 0.5) * m.pixel,
+            ];
+            count += 1;
+            xmin = xmin.min(q[0]);
+            ylo = ylo.min(q[1]);
+            yhi = yhi.max(q[1]);
+        }
+    }
+    let area = count as f64 * m.pixel * m.pixel;
+    Cavity {
+        area,
+        area_ratio: area / (std::f64::consts::PI * ri * ri),
+        length: if count > 0 {
+            (xi[0] - ri - xmin + 0.5 * m.pixel).max(0.0)
+        } else {
+            0.0
+        },
+        width: if count > 0 { yhi - ylo + m.pixel } else { 0.0 },
+    }
+}
+
+/// The cavity raster of [`cavity`].
+pub fn cavity_mask(frame: &Frame, walls: Option<[f64; 2]>, p: &CavityParams) -> CavityMask {
     let xi = frame.intruder;
     let ri = frame.intruder_radius;
     let mut x0 = xi[0] - p.behind;
@@ -214,33 +269,20 @@ pub fn cavity(frame: &Frame, walls: Option<[f64; 2]>, p: &CavityParams) -> Cavit
             }
         }
     }
-    let (mut count, mut xmin, mut ylo, mut yhi) =
-        (0usize, f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    // The intruder's own disk is not cavity.
     for iy in 0..ny {
         for ix in 0..nx {
-            let k = iy * nx + ix;
-            if !void[k] {
-                continue;
-            }
             let q = centre(ix, iy);
             if (q[0] - xi[0]).powi(2) + (q[1] - xi[1]).powi(2) < ri * ri {
-                continue;
+                void[iy * nx + ix] = false;
             }
-            count += 1;
-            xmin = xmin.min(q[0]);
-            ylo = ylo.min(q[1]);
-            yhi = yhi.max(q[1]);
         }
     }
-    let area = count as f64 * p.pixel * p.pixel;
-    Cavity {
-        area,
-        area_ratio: area / (std::f64::consts::PI * ri * ri),
-        length: if count > 0 {
-            (xi[0] - ri - xmin + 0.5 * p.pixel).max(0.0)
-        } else {
-            0.0
-        },
-        width: if count > 0 { yhi - ylo + p.pixel } else { 0.0 },
+    CavityMask {
+        origin: [x0, y0],
+        pixel: p.pixel,
+        nx,
+        ny,
+        void,
     }
 }

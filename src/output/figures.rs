@@ -393,3 +393,100 @@ pub fn points_chart(
         annotations,
     )
 }
+
+fn draw_cavity<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    frame: &Frame,
+    mask: &crate::analysis::reach::CavityMask,
+    title: &str,
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (cx, cy) = (frame.intruder[0], frame.intruder[1]);
+    // The cavity window (behind the intruder) plus a little in front of it.
+    let x0 = mask.origin[0];
+    let x1 = cx + 4.0 * frame.intruder_radius;
+    let half_y = 0.5 * (x1 - x0);
+    let (y0, y1) = (cy - half_y, cy + half_y);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 18))
+        .margin(8)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x0 * 1e3..x1 * 1e3, y0 * 1e3..y1 * 1e3)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x (mm)")
+        .y_desc("y (mm)")
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let p = mask.pixel * 1e3;
+    chart
+        .draw_series((0..mask.ny).flat_map(|iy| {
+            (0..mask.nx).filter_map(move |ix| {
+                mask.void[iy * mask.nx + ix].then(|| {
+                    let a = (
+                        mask.origin[0] * 1e3 + ix as f64 * p,
+                        mask.origin[1] * 1e3 + iy as f64 * p,
+                    );
+                    Rectangle::new([a, (a.0 + p, a.1 + p)], RGBColor(90, 160, 230).filled())
+                })
+            })
+        }))
+        .map_err(|e| e.to_string())?;
+    let (w, _) = root.dim_in_pixel();
+    let px_per_m = f64::from(w) / (x1 - x0);
+    chart
+        .draw_series(
+            frame
+                .x
+                .iter()
+                .zip(&frame.radius)
+                .filter(|(q, r)| {
+                    q[0] + **r > x0 && q[0] - **r < x1 && q[1] + **r > y0 && q[1] - **r < y1
+                })
+                .map(|(q, r)| {
+                    Circle::new(
+                        (q[0] * 1e3, q[1] * 1e3),
+                        ((r * px_per_m) as i32).max(1),
+                        RGBColor(60, 60, 60).stroke_width(1),
+                    )
+                }),
+        )
+        .map_err(|e| e.to_string())?;
+    chart
+        .draw_series(std::iter::once(Circle::new(
+            (cx * 1e3, cy * 1e3),
+            (frame.intruder_radius * px_per_m) as i32,
+            RGBColor(150, 150, 150).filled(),
+        )))
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Writes `stem.png` and `stem.svg`: the grains behind the intruder with the cavity of
+/// `mask` shaded (Fig. 1d's view of one run).
+pub fn cavity(
+    stem: &Path,
+    frame: &Frame,
+    mask: &crate::analysis::reach::CavityMask,
+    title: &str,
+) -> Result<(), String> {
+    register_font();
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    draw_cavity(
+        BitMapBackend::new(&png, (1000, 880)).into_drawing_area(),
+        frame,
+        mask,
+        title,
+    )?;
+    draw_cavity(
+        SVGBackend::new(&svg, (1000, 880)).into_drawing_area(),
+        frame,
+        mask,
+        title,
+    )
+}

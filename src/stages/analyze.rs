@@ -756,6 +756,29 @@ pub fn write_figures(
         figures::network(&out.join("fig1c_network"), &frame, &labels, threshold, half)
             .map_err(&fail)?;
         written.push("fig1c_network".into());
+        let cell = run.scene.cell.expect("validated");
+        let walls = cell.walls.then_some([0.5 * cell.lx, 0.5 * cell.ly]);
+        let params = CavityParams {
+            probe: analysis.params.probes[0],
+            pixel: analysis.params.pixel,
+            ..CavityParams::default()
+        };
+        let mask = reach::cavity_mask(&frame, walls, &params);
+        let c = reach::cavity_of(&frame, &mask);
+        figures::cavity(
+            &out.join("fig1d_cavity"),
+            &frame,
+            &mask,
+            &format!(
+                "cavity behind the intruder, t = {:.2} s, {:.1} mm probe: area {:.0} mm², length {:.1} mm",
+                frame.t,
+                params.probe * 1e3,
+                c.area * 1e6,
+                c.length * 1e3
+            ),
+        )
+        .map_err(&fail)?;
+        written.push("fig1d_cavity".into());
     }
     written.extend(write_chain_figures(analysis, dir).map_err(&fail)?);
     Ok(written)

@@ -19,7 +19,7 @@ use super::{Begin, Running, StageError, begin, canonical_params, interrupted, st
 use crate::physics::model;
 use crate::physics::world::{DynState, World};
 use crate::scene::Scene;
-use crate::store::{ObjectId, Store, StoreError};
+use crate::store::{Event, ObjectId, Store, StoreError};
 
 /// Object kind of a finished run.
 pub const RUN_KIND: &str = "run";
@@ -352,6 +352,90 @@ pub fn continuation_of(
     ))
 }
 
+/// The newest checkpoint of another traverse of the same scene and packing that differs only
+/// in `traverse.distance`, at a step this run also passes through, if it is newer than this
+/// run's own newest: re-recorded under this run's key. `None` if there is no such checkpoint.
+///
+/// Up to the shorter distance the two runs are the same computation, step for step (the
+/// distance only sets where the run stops), so their checkpoints are interchangeable: a
+/// traverse over the first 120 mm finishes from where a full 320 mm run in flight has got to,
+/// and ends with the very artefact it would have made from scratch (`tests/traverse.rs`). The
+/// one checkpoint that is not shared is a shorter run's last, at its final step, which is a
+/// regular checkpoint there only (unless the step is one anyway).
+fn adopt_prefix(
+    store: &Store,
+    running: &Running,
+    params: &serde_json::Value,
+    inputs: &[ObjectId],
+    cad: &Cadence,
+) -> Result<Option<ObjectId>, StageError> {
+    let without_distance = |p: &serde_json::Value| -> Option<(serde_json::Value, f64, f64, f64)> {
+        let mut p = p.clone();
+        let scene = p.get_mut(1)?;
+        let distance = scene.get("traverse")?.get("distance")?.as_f64()?;
+        let v0 = scene.get("traverse")?.get("v0")?.as_f64()?;
+        let dt = scene.get("integration")?.get("dt")?.as_f64()?;
+        scene["traverse"]["distance"] = serde_json::Value::Null;
+        Some((p, distance, v0, dt))
+    };
+    let Some((mine, ..)) = without_distance(params) else {
+        return Ok(None);
+    };
+    let inputs: Vec<String> = inputs.iter().map(|i| i.hex()).collect();
+    let mut best: Option<(u64, f64, ObjectId)> = None;
+    let mut seen: Vec<String> = Vec::new();
+    for e in store.journal().read()? {
+        let Event::StageStarted {
+            key,
+            stage,
+            inputs: their_inputs,
+            params: theirs,
+            ..
+        } = e.event
+        else {
+            continue;
+        };
+        if stage != "traverse"
+            || key == running.key
+            || their_inputs != inputs
+            || seen.contains(&key)
+        {
+            continue;
+        }
+        seen.push(key.clone());
+        let Some((theirs, distance, v0, dt)) = without_distance(&theirs) else {
+            continue;
+        };
+        if theirs != mine {
+            continue;
+        }
+        let their_total = (distance / (v0 * dt)).round() as u64;
+        for (step, id) in super::status(store, &key)?.checkpoints {
+            let shared =
+                step <= cad.total && (step < their_total || step.is_multiple_of(cad.checkpoint));
+            if shared && best.is_none_or(|b| step > b.0) && store.read_raw(&id).is_ok() {
+                best = Some((step, step as f64 * dt, id));
+            }
+        }
+    }
+    let Some((step, t, id)) = best else {
+        return Ok(None);
+    };
+    let own = super::status(store, &running.key)?
+        .checkpoints
+        .iter()
+        .filter(|(_, c)| Some(*c) == running.resume)
+        .map(|(s, _)| *s)
+        .max();
+    if own.is_some_and(|own| own >= step) {
+        return Ok(None);
+    }
+    let cp: TraverseCheckpoint = store.get(CHECKPOINT_KIND, &id)?;
+    let same = running.checkpoint("checkpoint", CHECKPOINT_KIND, step, t, &cp)?;
+    debug_assert_eq!(same, id);
+    Ok(Some(id))
+}
+
 /// Runs a traverse from `packing_id`, or, with `continued`, from another run's state.
 pub fn run_from(
     store: &Store,
@@ -404,7 +488,12 @@ pub fn run_from(
             .max(0.0) as u64;
     }
     let mut last_good = (t0, ObjectId([0; 32]));
-    let (mut stats, mut chunks, mut snapshots, mut base) = match running.resume {
+    let resume = if continued.is_none() {
+        adopt_prefix(store, &running, &params, &inputs, &cad)?.or(running.resume)
+    } else {
+        running.resume
+    };
+    let (mut stats, mut chunks, mut snapshots, mut base) = match resume {
         Some(id) => {
             last_good.1 = id;
             let cp: TraverseCheckpoint = store.get(CHECKPOINT_KIND, &id)?;
