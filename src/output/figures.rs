@@ -402,16 +402,31 @@ fn draw_cavity<DB: DrawingBackend>(
 ) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (cx, cy) = (frame.intruder[0], frame.intruder[1]);
+    let (title_area, area) = root.split_vertically(36);
+    title_area
+        .draw(&Text::new(
+            title.to_string(),
+            (10, 8),
+            ("sans-serif", 18).into_font(),
+        ))
+        .map_err(|e| e.to_string())?;
+    // Equal scales on both axes, so that grains are circles of their true size: the y range
+    // follows from the plotting area's aspect.
+    let (margin, x_labels, y_labels) = (10u32, 36u32, 56u32);
+    let (w, h) = area.dim_in_pixel();
+    let (pw, ph) = (
+        f64::from(w - y_labels - 2 * margin),
+        f64::from(h - x_labels - 2 * margin),
+    );
     // The cavity window (behind the intruder) plus a little in front of it.
     let x0 = mask.origin[0];
     let x1 = cx + 4.0 * frame.intruder_radius;
-    let half_y = 0.5 * (x1 - x0);
+    let half_y = 0.5 * (x1 - x0) * ph / pw;
     let (y0, y1) = (cy - half_y, cy + half_y);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 18))
-        .margin(8)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
+    let mut chart = ChartBuilder::on(&area)
+        .margin(margin)
+        .x_label_area_size(x_labels)
+        .y_label_area_size(y_labels)
         .build_cartesian_2d(x0 * 1e3..x1 * 1e3, y0 * 1e3..y1 * 1e3)
         .map_err(|e| e.to_string())?;
     chart
@@ -436,8 +451,7 @@ fn draw_cavity<DB: DrawingBackend>(
             })
         }))
         .map_err(|e| e.to_string())?;
-    let (w, _) = root.dim_in_pixel();
-    let px_per_m = f64::from(w) / (x1 - x0);
+    let px_per_m = pw / (x1 - x0);
     chart
         .draw_series(
             frame
