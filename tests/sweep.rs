@@ -163,7 +163,8 @@ fn a_one_key_group_gets_its_cross_run_figures_and_the_study_validation() {
     let file = sweep_file(
         &dir,
         "basal.toml",
-        "[[group]]\nname = \"basal\"\nvary = { \"basal.scale\" = [1.0, 0.001] }\n",
+        "[[group]]\nname = \"basal\"\nvary = { \"basal.scale\" = [1.0, 0.001] }\n\
+         [[group]]\nname = \"speed\"\nvary = { \"traverse.v0\" = [0.02, 0.04] }\n",
     );
     let out = dir.join("out");
     let o = util::run(
@@ -178,13 +179,31 @@ fn a_one_key_group_gets_its_cross_run_figures_and_the_study_validation() {
         &[],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for stem in ["basal-drag", "basal-reach", "basal-cavity"] {
+    // The tiny scene's own point (basal 100 %, V0 = 20 mm/s) is in both groups: run once,
+    // tabled and drawn in both.
+    for stem in [
+        "basal-drag",
+        "basal-reach",
+        "basal-cavity",
+        "speed-drag",
+        "speed-reach",
+        "speed-cavity",
+    ] {
         assert!(is_png(&out.join(format!("{stem}.png"))), "{stem}.png");
         let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
         assert!(svg.contains("<svg"), "{stem}.svg");
     }
     let agg = std::fs::read_to_string(out.join("aggregate.csv")).unwrap();
-    assert_eq!(agg.lines().count(), 3, "header + 2 points:\n{agg}");
+    assert_eq!(agg.lines().count(), 5, "header + 2 × 2 points:\n{agg}");
+    let st = Store::open(&dir.join("s")).unwrap();
+    let traverses = st
+        .journal()
+        .read()
+        .unwrap()
+        .iter()
+        .filter(|e| matches!(&e.event, Event::StageFinished { stage, .. } if stage == "traverse"))
+        .count();
+    assert_eq!(traverses, 3, "the shared point ran twice");
     let md = std::fs::read_to_string(out.join("validate.md")).unwrap();
     let row = |t: &str| {
         md.lines()
@@ -192,11 +211,11 @@ fn a_one_key_group_gets_its_cross_run_figures_and_the_study_validation() {
             .unwrap_or_else(|| panic!("row {t} in\n{md}"))
             .to_string()
     };
-    // The basal group measures targets 24–26; there is no V0 or φ group.
-    for t in ["24", "25", "26"] {
+    // The basal group measures targets 24–26, the speed group 7; there is no φ group.
+    for t in ["7", "24", "25", "26"] {
         assert!(!row(t).contains("not measured"), "{}", row(t));
     }
-    for t in ["7", "9", "10"] {
+    for t in ["9", "10"] {
         assert!(row(t).contains("not measured"), "{}", row(t));
     }
     // What the study printed is what it wrote.

@@ -201,7 +201,7 @@ pub fn cmd_sweep(args: SweepArgs) -> Result<(), CliError> {
         .clone()
         .unwrap_or_else(|| default_out("sweep", &args.file));
     let rows = results(&store, &sw, &outcomes)?;
-    let report = write_study(&rows, &sw.scene.display().to_string(), &dir)?;
+    let report = write_study(&rows, &sw.scene_text, &dir)?;
     println!("{report}");
     println!(
         "sweep {}: {} points done, {} failed; study tables, figures and validate.md in {}",
@@ -217,16 +217,26 @@ pub fn cmd_sweep(args: SweepArgs) -> Result<(), CliError> {
     }
 }
 
-/// The headline results of every finished point.
+/// The wall time of a stage that ran in one go from its start; `None` if it was resumed or
+/// took over another run's checkpoint (its recorded time is then only a share of the work).
+fn single_run_wall(store: &Store, key: &str) -> Result<Option<f64>, CliError> {
+    let st = status(store, key)?;
+    let from_start = st.checkpoints.first().is_none_or(|(step, _)| *step == 0);
+    Ok(st.wall_s.filter(|_| st.starts == 1 && from_start))
+}
+
+/// The headline results of every point of the file (a point run for two groups appears in
+/// both), in file order.
 pub(super) fn results(
     store: &Store,
     sw: &sweep::Sweep,
     outcomes: &[Outcome],
 ) -> Result<Vec<PointResult>, CliError> {
     let mut rows = Vec::new();
-    for o in outcomes {
-        let Ok(ids) = &o.result else { continue };
-        let p = &sw.points[o.point];
+    for (p, k) in &sw.members {
+        let Some(Ok(ids)) = outcomes.iter().find(|o| o.point == *k).map(|o| &o.result) else {
+            continue;
+        };
         let scene = dragnet::scene::load(&sw.scene, &p.overrides)?;
         let a: analyze::Analysis = store.get(analyze::ANALYSIS_KIND, &ids.analysis)?;
         let run: traverse::Run = store.get(traverse::RUN_KIND, &ids.run)?;
@@ -263,8 +273,8 @@ pub(super) fn results(
             particle_steps: run.steps as f64 * grains,
             stability: study::Stability::of(&run.series),
             wall_s: [
-                status(store, &ids.traverse_key)?.wall_s,
-                status(store, &ids.analyze_key)?.wall_s,
+                single_run_wall(store, &ids.traverse_key)?,
+                single_run_wall(store, &ids.analyze_key)?,
             ],
         });
     }

@@ -57,7 +57,7 @@ pub fn cmd_tradeoff(args: TradeoffArgs) -> Result<(), CliError> {
         .clone()
         .unwrap_or_else(|| default_out("trade", &args.file));
     let rows = results(&store, &sw, &outcomes)?;
-    write_study(&rows, &sw.scene.display().to_string(), &dir)?;
+    write_study(&rows, &sw.scene_text, &dir)?;
     let Some((reference, trade)) = study::trade(&rows, REFERENCE) else {
         return Err(CliError::Other(format!(
             "{}: the \"{REFERENCE}\" group must be one point (seeds aside); vary nothing in it",
@@ -136,10 +136,7 @@ fn markdown(r: &Aggregate, trade: &[TradeRow], tol: f64, file: &std::path::Path)
         let cell = |name: &str, absolute: bool| {
             let m = study::metric(name);
             let (x, se) = if absolute {
-                (
-                    t.rel_error[m] * r.mean[m],
-                    t.rel_error_se[m] * r.mean[m].abs(),
-                )
+                (t.abs_error[m], t.abs_error_se[m])
             } else {
                 (t.rel_error[m], t.rel_error_se[m])
             };

@@ -14,10 +14,16 @@
 //! with Z = [`COORDINATION_MAX`] = 6 (hexagonal order, the most a disk holds in contact with
 //! like disks) and the stiffness at [`REFERENCE_OVERLAP`] × the smallest diameter. For
 //! grain–grain contacts at Z = 6 that is √3 (normal) and 2 (rotational) times the frequencies
-//! of §5.3. Measured on the tiny scene (paper materials): stable at Δt = 4.0e-5 s, blown up
-//! (energy from nowhere, t = 0.95 s) at 5.2e-5 s, where the single-contact estimate was
-//! 1.05e-4 s and this one is 4.4e-5 s. Every class of contact the scene has (grain–grain,
-//! grain–intruder, grain–wall) is checked; the smallest bound wins.
+//! of §5.3. Two simplifications, both on the safe side or measured: the same collective
+//! factors are applied to the grain–wall and grain–intruder classes (as if all Z contacts had
+//! that stiffness, although a grain touches at most two walls, which neither move nor turn:
+//! this class, twice as stiff as grain–grain, is the one that binds), and the damping factor
+//! is the single contact's. For the paper's materials the grain–grain bound alone is
+//! 4.4×10⁻⁵ s and the scene's (grain–wall) 3.26×10⁻⁵ s. Measured on the tiny scene: stable at
+//! Δt = 4.0×10⁻⁵ s, blown up (energy from nowhere, t = 0.95 s) at 5.2×10⁻⁵ s, where the
+//! single-contact estimate was 1.05×10⁻⁴ s; softening the walls or the intruder made 5.2×10⁻⁵ s
+//! stable. So the estimate is an argued, measured heuristic, not a bound. Every class of
+//! contact the scene has is checked; the smallest bound wins.
 
 use crate::physics::contact::PairLaw;
 use crate::scene::{GrainSource, Scene};

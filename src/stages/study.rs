@@ -50,7 +50,8 @@ pub struct PointResult {
 /// What a run says about its own stability (the extremes study).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Stability {
-    /// Energy-budget residual at the end over the work done, W − (ΔK + ΔU + D) / W.
+    /// Energy-budget residual at the end over the work done, (W + H − D − ΔE)/W (H: the
+    /// history model's own work, D: dissipation, E: kinetic + elastic energy).
     pub residual_end: f64,
     /// Largest |residual| / W over the samples where W is at least 5 % of its final value.
     pub residual_max: f64,
@@ -450,6 +451,10 @@ pub struct TradeRow {
     pub rel_error: [f64; METRICS.len()],
     /// Its standard error, √(se_v² + se_ref²)/|ref|; NaN where either has none.
     pub rel_error_se: [f64; METRICS.len()],
+    /// The error in the metric's own unit, variant − reference, and its standard error.
+    pub abs_error: [f64; METRICS.len()],
+    /// Standard error of `abs_error`.
+    pub abs_error_se: [f64; METRICS.len()],
     /// Cost relative to the reference in grain-steps.
     pub cost_steps: f64,
     /// Cost relative to the reference in traverse wall time, where both were recorded.
@@ -492,6 +497,8 @@ pub fn trade(rows: &[PointResult], reference: &str) -> Option<(Aggregate, Vec<Tr
                 .collect();
             let mut rel_error = [f64::NAN; METRICS.len()];
             let mut rel_error_se = [f64::NAN; METRICS.len()];
+            let mut abs_error = [f64::NAN; METRICS.len()];
+            let mut abs_error_se = [f64::NAN; METRICS.len()];
             for m in 0..METRICS.len() {
                 if pairs.len() >= 2 {
                     let d: Vec<f64> = pairs
@@ -501,11 +508,14 @@ pub fn trade(rows: &[PointResult], reference: &str) -> Option<(Aggregate, Vec<Tr
                     let base =
                         pairs.iter().map(|(_, q)| q.values[m]).sum::<f64>() / pairs.len() as f64;
                     let (md, sd) = mean_se(&d);
+                    (abs_error[m], abs_error_se[m]) = (md, sd);
                     rel_error[m] = md / base;
                     rel_error_se[m] = sd / base.abs();
                 } else {
-                    rel_error[m] = (a.mean[m] - r.mean[m]) / r.mean[m];
-                    rel_error_se[m] = (a.se[m].powi(2) + r.se[m].powi(2)).sqrt() / r.mean[m].abs();
+                    abs_error[m] = a.mean[m] - r.mean[m];
+                    abs_error_se[m] = (a.se[m].powi(2) + r.se[m].powi(2)).sqrt();
+                    rel_error[m] = abs_error[m] / r.mean[m];
+                    rel_error_se[m] = abs_error_se[m] / r.mean[m].abs();
                 }
             }
             TradeRow {
@@ -513,6 +523,8 @@ pub fn trade(rows: &[PointResult], reference: &str) -> Option<(Aggregate, Vec<Tr
                 paired: pairs.len(),
                 rel_error,
                 rel_error_se,
+                abs_error,
+                abs_error_se,
                 cost_steps: a.particle_steps / r.particle_steps,
                 cost_wall: ratio(a.wall_s[0], r.wall_s[0]),
                 cost_analysis: ratio(a.wall_s[1], r.wall_s[1]),

@@ -80,8 +80,14 @@ pub struct Point {
 pub struct Sweep {
     /// Base scene file.
     pub scene: PathBuf,
-    /// Points.
+    /// The base scene as the sweep file names it (stable whatever the working directory).
+    pub scene_text: String,
+    /// Points, each a distinct (scene, analysis): what is run.
     pub points: Vec<Point>,
+    /// Every point of the file in file order, with the index in `points` of the one that runs
+    /// it: a point reached from two groups (the base case of a study usually is) belongs to
+    /// both groups' tables and figures.
+    pub members: Vec<(Point, usize)>,
 }
 
 fn value_text(v: &toml::Value) -> String {
@@ -132,8 +138,9 @@ pub fn load(path: &Path) -> Result<Sweep, SceneError> {
                 all.extend(g.set.iter().cloned());
                 all.extend(combo.iter().map(|(k, v)| format!("{k}={v}")));
                 all.push(format!("seed={seed}"));
-                let (analyze, overrides): (Vec<String>, Vec<String>) =
-                    all.into_iter().partition(|o| o.starts_with("analyze."));
+                let (analyze, overrides): (Vec<String>, Vec<String>) = all
+                    .into_iter()
+                    .partition(|o| o.trim_start().starts_with("analyze."));
                 let tag: Vec<String> = combo
                     .iter()
                     .map(|(k, v)| {
@@ -159,19 +166,27 @@ pub fn load(path: &Path) -> Result<Sweep, SceneError> {
             }
         }
     }
-    // The same scene (analysed the same way) reached from two groups is one point.
+    // The same scene (analysed the same way) reached from two groups is run once.
     let mut seen: Vec<(Scene, AnalyzeParams)> = Vec::new();
     let mut unique = Vec::new();
+    let mut members = Vec::new();
     for p in points {
         let s = (scene::load(&scene_path, &p.overrides)?, analyze_params(&p)?);
-        if !seen.contains(&s) {
-            seen.push(s);
-            unique.push(p);
-        }
+        let k = match seen.iter().position(|x| *x == s) {
+            Some(k) => k,
+            None => {
+                seen.push(s);
+                unique.push(p.clone());
+                unique.len() - 1
+            }
+        };
+        members.push((p, k));
     }
     Ok(Sweep {
         scene: scene_path,
+        scene_text: file.scene.clone(),
         points: unique,
+        members,
     })
 }
 
@@ -183,6 +198,7 @@ pub fn analyze_params(p: &Point) -> Result<AnalyzeParams, SceneError> {
     let mut a = AnalyzeParams::default();
     for o in &p.analyze {
         let (k, v) = o.split_once('=').unwrap_or((o.as_str(), ""));
+        let (k, v) = (k.trim(), v.trim());
         let bad = |allowed: &str| SceneError::Invalid {
             field: k.to_string(),
             value: v.to_string(),

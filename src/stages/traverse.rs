@@ -378,7 +378,13 @@ fn adopt_prefix(
         scene["traverse"]["distance"] = serde_json::Value::Null;
         Some((p, distance, v0, dt))
     };
-    let Some((mine, ..)) = without_distance(params) else {
+    // Through text, as the journal's copy went, so that equal scenes compare equal.
+    let params: serde_json::Value =
+        serde_json::from_str(&params.to_string()).map_err(|e| StageError::Failed {
+            stage: "traverse".into(),
+            message: e.to_string(),
+        })?;
+    let Some((mine, ..)) = without_distance(&params) else {
         return Ok(None);
     };
     let inputs: Vec<String> = inputs.iter().map(|i| i.hex()).collect();
@@ -411,8 +417,11 @@ fn adopt_prefix(
         }
         let their_total = (distance / (v0 * dt)).round() as u64;
         for (step, id) in super::status(store, &key)?.checkpoints {
-            let shared =
-                step <= cad.total && (step < their_total || step.is_multiple_of(cad.checkpoint));
+            // A checkpoint is interchangeable where both runs treat its step alike: regular
+            // (a full snapshot, the new delta base) in both, or in neither.
+            let regular = step.is_multiple_of(cad.checkpoint);
+            let shared = step <= cad.total
+                && (regular || step == cad.total) == (regular || step == their_total);
             if shared && best.is_none_or(|b| step > b.0) && store.read_raw(&id).is_ok() {
                 best = Some((step, step as f64 * dt, id));
             }
