@@ -440,15 +440,15 @@ fn draw_cavity<DB: DrawingBackend>(
     let p = mask.pixel * 1e3;
     chart
         .draw_series((0..mask.ny).flat_map(|iy| {
-            (0..mask.nx).filter_map(move |ix| {
-                mask.void[iy * mask.nx + ix].then(|| {
+            (0..mask.nx)
+                .filter(move |ix| mask.void[iy * mask.nx + ix])
+                .map(move |ix| {
                     let a = (
                         mask.origin[0] * 1e3 + ix as f64 * p,
                         mask.origin[1] * 1e3 + iy as f64 * p,
                     );
                     Rectangle::new([a, (a.0 + p, a.1 + p)], RGBColor(90, 160, 230).filled())
                 })
-            })
         }))
         .map_err(|e| e.to_string())?;
     let px_per_m = pw / (x1 - x0);
