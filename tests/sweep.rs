@@ -317,3 +317,68 @@ fn tradeoff_compares_cheaper_variants_with_the_reference() {
     assert!(err.contains("analyze.snapshot_strde"), "{err}");
     assert!(!dir.join("s3").exists());
 }
+
+/// Stability at the extremes (issue: trade, item 2) on the tiny scene: φ = 0.83, basal factor
+/// 0.1 % and 100 %, V0 = 10 mm/s and 0.1 mm/s, Δt at ½×, 1× and 2× the stability estimate.
+/// Every point but the last ends with a finite state, an overlap below the smallest radius
+/// and an energy budget closed within 1 % of the intruder's work at every sample once that
+/// work is 5 % of its final value; 2× the estimate is stopped by the engine's own checks.
+#[test]
+fn extremes_close_the_energy_budget() {
+    let dir = util::temp_dir("extremes");
+    let file = util::root().join("pipeline/extremes-tiny.toml");
+    let out = util::run(
+        &[
+            "sweep",
+            file.to_str().unwrap(),
+            "--store",
+            dir.join("s").to_str().unwrap(),
+            "--out",
+            dir.join("out").to_str().unwrap(),
+        ],
+        &[],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the 2× Δt point must fail: {err}");
+    assert!(
+        err.contains("point dt-dt0.00006514-s1 failed") && err.contains("unstable"),
+        "{err}"
+    );
+    assert_eq!(err.matches("failed: stage").count(), 1, "{err}");
+    let table = std::fs::read_to_string(dir.join("out/study.csv")).unwrap();
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (label, end, max, overlap, work) = (
+        col("label"),
+        col("energy_residual_end"),
+        col("energy_residual_max"),
+        col("max_overlap"),
+        col("work"),
+    );
+    let mut rows = 0;
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        let num = |c: usize| cells[c].parse::<f64>().unwrap();
+        let name = cells[label];
+        assert!(num(work) > 0.0, "{name}: no work done");
+        assert!(
+            num(end).abs() < 0.01,
+            "{name}: residual {} at the end",
+            num(end)
+        );
+        assert!(
+            num(max) < 0.01,
+            "{name}: residual {} during the run",
+            num(max)
+        );
+        // Smallest radius 2 mm: no grain passes through another.
+        assert!(
+            num(overlap).is_finite() && num(overlap) < 2e-3,
+            "{name}: overlap {}",
+            num(overlap)
+        );
+        rows += 1;
+    }
+    assert_eq!(rows, 7, "{table}");
+}

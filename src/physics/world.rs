@@ -936,6 +936,8 @@ impl World {
                 // (v^n = u + ½Δt F/m is the mean of the velocities before and after the step).
                 let mut f_loss = [0.0; 2];
                 let mut zeroed = 0.0;
+                // Half the drift velocity of a grain whose velocity is zeroed (see below).
+                let mut zeroed_drift = [0.0; 2];
                 if viscous > 0.0 {
                     f_loss[0] -= viscous * p.mass * k.v[0];
                     f_loss[1] -= viscous * p.mass * k.v[1];
@@ -950,6 +952,7 @@ impl World {
                     let out = basal_friction(b.variant, grain, b.v_threshold, k.v, f);
                     if out.zero_velocity {
                         zeroed = 0.5 * p.mass * (k.v[0] * k.v[0] + k.v[1] * k.v[1]);
+                        zeroed_drift = [0.5 * k.v[0], 0.5 * k.v[1]];
                         k.v = [0.0; 2];
                     }
                     f[0] += out.force[0];
@@ -964,9 +967,19 @@ impl World {
                     k.v[0] + half * f[0] * p.inv_mass,
                     k.v[1] + half * f[1] * p.inv_mass,
                 ];
+                // Leapfrog bookkeeping pairs each force with the mean of the drift velocities
+                // before and after it; for a free grain that is v^n = u + ½Δt F/m, and the
+                // contact side of the budget (ΔU from positions, W, D) is paired that way. A
+                // zeroed grain drifted at u but leaves at v^n, so the contact forces F_c on it
+                // are paired with v^n + ½u there: the kinetic energy misses F_c · ½u Δt, the
+                // work the contacts did on the grain during its last drift, which the base
+                // dissipates. Without this term the budget lost 17 % of the intruder's work at
+                // V0 = 0.1 mm/s, where grains stick and unstick all the time (issue: trade).
+                let f_contact = [f[0] - f_loss[0], f[1] - f_loss[1]];
                 *lost = [
                     d_contact,
-                    zeroed - (f_loss[0] * v_mid[0] + f_loss[1] * v_mid[1]) * dt,
+                    zeroed - (f_loss[0] * v_mid[0] + f_loss[1] * v_mid[1]) * dt
+                        + (f_contact[0] * zeroed_drift[0] + f_contact[1] * zeroed_drift[1]) * dt,
                     h_work,
                 ];
                 if kick {

@@ -201,8 +201,9 @@ pub struct Run {
 }
 
 /// Version of the traverse algorithm, part of the stage key: bump it with any change that
-/// changes a run's bytes (2: energy budget columns in the series; 3: `Run::continued`).
-pub const TRAVERSE_ALGORITHM: u32 = 3;
+/// changes a run's bytes (2: energy budget columns in the series; 3: `Run::continued`; 4: the
+/// basal loss of a zeroed grain books the work its contacts did during its last drift).
+pub const TRAVERSE_ALGORITHM: u32 = 4;
 
 /// The scene as it enters a traverse key and artefact: performance-only knobs normalised.
 pub fn canonical_scene(scene: &Scene) -> Scene {
