@@ -419,3 +419,94 @@ fn traverses_of_different_lengths_share_their_common_prefix() {
         "the resumed 40 mm run did not take the 25 mm run's checkpoint"
     );
 }
+
+/// The scaling study's cells (`bench --scale`): 2 × 2 copies of a packing hold 4 N grains,
+/// each copy the original shifted by a cell width, with every contact history; a crop to the
+/// whole cell keeps every grain and contact; a timed bench on a tiled cell reports its own
+/// grain count, and a scale that is neither a whole number nor a fraction is refused, naming it.
+#[test]
+fn scaled_cells_for_the_scaling_study() {
+    use dragnet::stages::{pack, scaling};
+    let dir = util::temp_dir("scale");
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let scene = dragnet::scene::load(&tiny, &[]).unwrap();
+    let store = Store::create(&dir.join("s")).unwrap();
+    let p = pack::run(&store, &scene, &mut |_, _, _, _| {})
+        .unwrap()
+        .packing;
+    let n = p.bodies.len();
+    let h = p.walls.unwrap();
+    let t = scaling::tile(&p, 2);
+    assert_eq!(t.bodies.len(), 4 * n);
+    assert_eq!(t.walls, Some([2.0 * h[0], 2.0 * h[1]]));
+    assert_eq!(t.state.pairs.len(), 4 * p.state.pairs.len());
+    // Copy (1, 1), the last, is the original moved by (+h_x, +h_y).
+    for k in 0..n {
+        assert_eq!(t.state.x[3 * n + k], p.state.x[k] + h[0]);
+        assert_eq!(t.state.y[3 * n + k], p.state.y[k] + h[1]);
+        assert_eq!(t.bodies.radius[3 * n + k], p.bodies.radius[k]);
+    }
+    let last = t.state.pairs.last().unwrap();
+    let orig = p.state.pairs.last().unwrap();
+    assert_eq!(
+        (last.i, last.j, last.xi),
+        (orig.i + 3 * n as u32, orig.j + 3 * n as u32, orig.xi)
+    );
+    // Grains on the seams touch a wall in the original, not in the tiling: only outer ones do.
+    assert!(t.state.walls.len() < 4 * p.state.walls.len());
+    // A crop to the whole cell drops only the grains pressed into a wall, and the contacts
+    // among the rest keep their histories.
+    let c = scaling::crop(&p, 1.0);
+    let pressed: std::collections::BTreeSet<u32> = p.state.walls.iter().map(|w| w.grain).collect();
+    assert_eq!(c.bodies.len(), n - pressed.len());
+    let among: Vec<_> = p
+        .state
+        .pairs
+        .iter()
+        .filter(|q| !pressed.contains(&q.i) && !pressed.contains(&q.j))
+        .map(|q| q.xi)
+        .collect();
+    assert_eq!(
+        c.state.pairs.iter().map(|q| q.xi).collect::<Vec<_>>(),
+        among
+    );
+    let half = scaling::crop(&p, 0.5);
+    assert!(half.bodies.len() < n / 4 && half.bodies.len() > n / 8);
+    for k in 0..half.bodies.len() {
+        assert!(half.state.x[k].abs() + half.bodies.radius[k] <= 0.5 * h[0]);
+    }
+    let args = |scale: &str| {
+        vec![
+            "bench".to_string(),
+            tiny.to_str().unwrap().to_string(),
+            "--store".to_string(),
+            dir.join("s").to_str().unwrap().to_string(),
+            "--steps".to_string(),
+            "20".to_string(),
+            "--warmup".to_string(),
+            "0".to_string(),
+            "--threads".to_string(),
+            "1".to_string(),
+            "--scale".to_string(),
+            scale.to_string(),
+            "--json".to_string(),
+        ]
+    };
+    let a = args("2");
+    let out = util::run(&a.iter().map(String::as_str).collect::<Vec<_>>(), &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = util::json(&out);
+    assert_eq!(v["results"][0]["grains"], 4 * n);
+    let a = args("1.5");
+    let out = util::run(&a.iter().map(String::as_str).collect::<Vec<_>>(), &[]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--scale 1.5") && err.contains("integer"),
+        "{err}"
+    );
+}

@@ -1,11 +1,13 @@
 //! `dragnet bench SCENE`: ns per particle-step of the traverse step on the scene's packing, at
-//! several thread counts, each from the same restored state.
+//! several thread counts, each from the same restored state; with `--scale`, also on cells
+//! that many times wider and taller built from that packing ([`scaling`]).
 
 use clap::Args;
 
 use super::{CliError, SceneArgs, StoreArgs, create_store, progress_line};
+use dragnet::output::figures::{self, ErrorSeries};
 use dragnet::physics::model;
-use dragnet::stages::pack;
+use dragnet::stages::{pack, scaling};
 
 /// Arguments of `bench`.
 #[derive(Args, Debug)]
@@ -23,9 +25,45 @@ pub struct BenchArgs {
     /// Thread counts to time.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     threads: Vec<usize>,
+    /// Linear sizes of the cell to time, relative to the scene's: an integer s ≥ 1 tiles the
+    /// packing s × s (s² times the grains), a fraction 0 < s < 1 keeps the grains inside the
+    /// central s × s of the cell. The grain count per particle-step is each cell's own.
+    #[arg(long, value_delimiter = ',', default_value = "1")]
+    scale: Vec<f64>,
+    /// Timed blocks of `--steps` steps per case, one after the other: the figure is their
+    /// mean, with the standard error and the fastest block beside it (this VM's speed varies).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    repeat: u32,
+    /// Also draw ns per particle-step against the grain count, one line per thread count, to
+    /// STEM.png and STEM.svg.
+    #[arg(long, value_name = "STEM")]
+    plot: Option<std::path::PathBuf>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     json: bool,
+}
+
+/// The packing of a cell `scale` times the scene's, or an error naming the value.
+fn scaled(packing: &pack::Packing, scale: f64) -> Result<pack::Packing, CliError> {
+    let allowed = "an integer ≥ 1 (tiles) or a fraction in (0, 1) (a central crop)";
+    if packing.walls.is_none() && scale != 1.0 {
+        return Err(CliError::Usage(format!(
+            "--scale {scale}: the scene has no walled cell to tile or crop"
+        )));
+    }
+    if scale >= 1.0 && scale.fract() == 0.0 && scale <= 64.0 {
+        Ok(if scale == 1.0 {
+            packing.clone()
+        } else {
+            scaling::tile(packing, scale as usize)
+        })
+    } else if scale > 0.0 && scale < 1.0 {
+        Ok(scaling::crop(packing, scale))
+    } else {
+        Err(CliError::Usage(format!(
+            "--scale {scale}: not allowed; use {allowed} (at most 64)"
+        )))
+    }
 }
 
 /// Runs the benchmark.
@@ -33,54 +71,102 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
     let scene = args.scene.load()?;
     let store = create_store(&args.store)?;
     let packed = pack::run(&store, &scene, &mut |_, _, _, _| {})?;
-    let n = packed.packing.bodies.len();
+    // Check every scale before timing any.
+    let packings = args
+        .scale
+        .iter()
+        .map(|&s| scaled(&packed.packing, s).map(|p| (s, p)))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut rows = Vec::new();
-    for &threads in &args.threads {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| CliError::Other(e.to_string()))?;
-        let (secs, z, rebuilds, hash) = pool.install(|| {
-            let mut w = model::traverse_world(&scene, &packed.packing);
-            for _ in 0..args.warmup {
-                w.step();
-            }
-            let r0 = w.rebuilds;
-            let t = std::time::Instant::now();
-            for _ in 0..args.steps {
-                w.step();
-            }
-            let secs = t.elapsed().as_secs_f64();
-            let (gg, gi, gw) = w.contact_counts();
-            let z = (2 * gg + gi + gw) as f64 / n as f64;
+    for (scale, packing) in &packings {
+        let n = packing.bodies.len();
+        for &threads in &args.threads {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .map_err(|e| CliError::Other(e.to_string()))?;
+            let (blocks, z, rebuilds, hash) = pool.install(|| {
+                let mut w = model::traverse_world(&scene, packing);
+                for _ in 0..args.warmup {
+                    w.step();
+                }
+                let r0 = w.rebuilds;
+                let mut blocks = Vec::with_capacity(args.repeat as usize);
+                for _ in 0..args.repeat {
+                    let t = std::time::Instant::now();
+                    for _ in 0..args.steps {
+                        w.step();
+                    }
+                    blocks.push(t.elapsed().as_secs_f64());
+                }
+                let (gg, gi, gw) = w.contact_counts();
+                let z = (2 * gg + gi + gw) as f64 / n as f64;
+                progress_line(
+                    "bench",
+                    &format!("{} listed pairs, {gg} touching", w.listed_pairs()),
+                );
+                let state = dragnet::store::Store::canonical_bytes("state", &w.dyn_state());
+                (
+                    blocks,
+                    z,
+                    w.rebuilds - r0,
+                    dragnet::store::ObjectId::of(&state),
+                )
+            });
+            let per = |secs: f64| secs * 1e9 / (args.steps as f64 * n as f64);
+            let ns: Vec<f64> = blocks.iter().map(|&s| per(s)).collect();
+            let k = ns.len() as f64;
+            let mean = ns.iter().sum::<f64>() / k;
+            let se = if ns.len() > 1 {
+                (ns.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (k - 1.0) / k).sqrt()
+            } else {
+                0.0
+            };
+            let fastest = ns.iter().copied().fold(f64::INFINITY, f64::min);
             progress_line(
                 "bench",
-                &format!("{} listed pairs, {gg} touching", w.listed_pairs()),
+                &format!(
+                    "scale {scale}, {n} grains, {threads} thread(s): {mean:.1} ± {se:.1} ns/particle-step (fastest {fastest:.1}), {:.0} steps/s, Z = {z:.2}, {rebuilds} rebuilds, state {}",
+                    1e9 / (mean * n as f64),
+                    &hash.hex()[..12]
+                ),
             );
-            let state = dragnet::store::Store::canonical_bytes("state", &w.dyn_state());
-            (
-                secs,
-                z,
-                w.rebuilds - r0,
-                dragnet::store::ObjectId::of(&state),
-            )
-        });
-        let ns = secs * 1e9 / (args.steps as f64 * n as f64);
-        progress_line(
-            "bench",
-            &format!(
-                "{threads} thread(s): {ns:.1} ns/particle-step, {:.0} steps/s, Z = {z:.2}, {rebuilds} rebuilds, state {}",
-                args.steps as f64 / secs,
-                &hash.hex()[..12]
-            ),
-        );
-        rows.push(serde_json::json!({
-            "threads": threads, "ns_per_particle_step": ns, "steps_per_s": args.steps as f64 / secs,
-            "z": z, "rebuilds": rebuilds, "final_state": hash.hex(),
-        }));
+            rows.push(serde_json::json!({
+                "scale": scale, "grains": n, "threads": threads, "ns_per_particle_step": mean,
+                "ns_se": se, "ns_fastest": fastest, "blocks": ns.len(),
+                "steps_per_s": 1e9 / (mean * n as f64), "z": z, "rebuilds": rebuilds,
+                "final_state": hash.hex(),
+            }));
+        }
+    }
+    if let Some(stem) = &args.plot {
+        let series: Vec<ErrorSeries> = args
+            .threads
+            .iter()
+            .map(|&t| ErrorSeries {
+                label: format!("{t} thread(s)"),
+                points: rows
+                    .iter()
+                    .filter(|r| r["threads"] == t)
+                    .map(|r| {
+                        let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+                        (f("grains"), f("ns_per_particle_step"), f("ns_se"))
+                    })
+                    .collect(),
+            })
+            .collect();
+        figures::points_chart(
+            stem,
+            "Cost of a step per grain",
+            ("grains", "ns per particle-step"),
+            &series,
+            true,
+            &[],
+        )
+        .map_err(CliError::Other)?;
     }
     let v = serde_json::json!({
-        "stage": "bench", "grains": n, "steps": args.steps, "packing": packed.artifact.hex(),
+        "stage": "bench", "grains": packed.packing.bodies.len(), "steps": args.steps, "packing": packed.artifact.hex(),
         "results": rows,
     });
     if args.json {

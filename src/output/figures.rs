@@ -272,13 +272,25 @@ fn finite_range(v: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo, hi)
 }
 
-/// Tick label of an axis drawn in log10 space: the value itself.
+/// Tick label of an axis drawn in log10 space: the value itself, to three significant digits
+/// (the ticks fall at arbitrary values, 398.1072… is noise).
 fn log_tick(v: &f64) -> String {
     let x = 10f64.powf(*v);
-    if (1e-3..1e4).contains(&x.abs()) {
-        format!("{}", (x * 1e4).round() / 1e4)
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let digits = 3 - 1 - x.abs().log10().floor() as i32;
+    let rounded = if digits >= 0 {
+        let m = 10f64.powi(digits);
+        (x * m).round() / m
     } else {
-        format!("{x:.0e}")
+        let m = 10f64.powi(-digits);
+        (x / m).round() * m
+    };
+    if (1e-3..1e6).contains(&rounded.abs()) {
+        format!("{rounded}")
+    } else {
+        format!("{x:.2e}")
     }
 }
 

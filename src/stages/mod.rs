@@ -9,6 +9,7 @@
 pub mod analyze;
 pub mod fingerprint;
 pub mod pack;
+pub mod scaling;
 pub mod snapshot;
 pub mod study;
 pub mod sweep;

@@ -621,12 +621,18 @@ pub fn run_from(
                         row.max_overlap,
                         t0 + w.time()
                     ));
-                } else if row.work_intruder > 1e-9 && row.energy_residual < -0.5 * row.work_intruder
+                } else if row.work_intruder > 1e-9
+                    && -row.energy_residual > (0.5 * row.work_intruder).max(0.01 * stats.energy0)
                 {
                     // The grains hold more energy than the intruder and the history model gave
                     // them, by half the work or more: what an integration blow-up looks like.
                     // (A residual of the other sign, or a few percent, is bookkeeping: the
                     // literal basal rule, for one, zeroes velocities the contact law has used.)
+                    // The excess must also pass 1 % of the energy the packing held at the
+                    // start: the booking error on dissipating that energy is first order in
+                    // Δt, and in a nearly quasi-static run (V0 = 0.1 mm/s, W ≈ 10⁻⁹ J after a
+                    // second) it alone passed half the work, a false alarm (data/validation).
+                    // A blow-up multiplies the stored energy and passes both at once.
                     bad = Some(format!(
                         "energy from nowhere at step {n} (t = {:.5} s): the grains gained \
                          {:.3e} J more than the {:.3e} J of work done on them",
