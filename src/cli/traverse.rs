@@ -99,6 +99,7 @@ fn drive_from(
 
 fn print(out: &TraverseOutcome, json: bool, extra: serde_json::Value, wall: f64) {
     let s = &out.run.summary;
+    let in_roi = |v: f64| (s.roi_steps > 0).then_some(v);
     if json {
         let mut v = serde_json::json!({
             "stage": "traverse",
@@ -109,10 +110,14 @@ fn print(out: &TraverseOutcome, json: bool, extra: serde_json::Value, wall: f64)
             "snapshots": out.run.snapshots.len(),
             "series_rows": out.run.series.len(),
             "roi_window": s.roi_window,
-            "mean_fd_contact": s.mean_fd_contact,
-            "mean_fd_total": s.mean_fd_total,
-            "std_fd_total": s.std_fd_total,
-            "peak_to_mean_total": s.peak_to_mean_total,
+            "roi_steps": s.roi_steps,
+            // A run that never enters the ROI has no ROI averages: null, not 0.
+            "mean_fd_contact": in_roi(s.mean_fd_contact),
+            "mean_fd_total": in_roi(s.mean_fd_total),
+            "std_fd_total": in_roi(s.std_fd_total),
+            "peak_to_mean_total": in_roi(s.peak_to_mean_total),
+            "mean_fd_contact_all": s.mean_fd_contact_all,
+            "mean_fd_total_all": s.mean_fd_total_all,
             "wall_s": wall,
         });
         if let (Some(o), Some(e)) = (v.as_object_mut(), extra.as_object()) {
