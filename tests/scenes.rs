@@ -105,6 +105,10 @@ fn bad_scenes_fail_cleanly() {
         (vec!["/nonexistent/scene.toml"], "/nonexistent/scene.toml"),
         (vec![tiny, "--set", "basal.variant=sticky"], "basal.variant"),
         (
+            vec![tiny, "--set", "pack.compression=squeeze"],
+            "pack.compression",
+        ),
+        (
             vec![tiny, "--set", "traverse.distance=1.0"],
             "traverse.distance",
         ),

@@ -44,7 +44,12 @@ fn canonical_encoding_layout_is_pinned() {
     assert_eq!(codec::decode::<Sample>(&bytes).unwrap(), v);
     // The id is the sha256 of the kind line plus these bytes (checked against sha256sum's
     // definition through the sha2 crate on a known vector).
-    let mut canon = b"dragnet/sample/v1\n".to_vec();
+    let mut canon = format!("dragnet/sample/v{}\n", dragnet::store::FORMAT_VERSION).into_bytes();
+    assert_eq!(
+        dragnet::store::FORMAT_VERSION,
+        2,
+        "a format bump is deliberate: update this line"
+    );
     canon.extend(&expect);
     assert_eq!(Store::canonical_bytes("sample", &v), canon);
     assert_eq!(

@@ -510,3 +510,41 @@ fn scaled_cells_for_the_scaling_study() {
         "{err}"
     );
 }
+
+/// The two compression protocols of `pack` (DECISIONS.md D3, D20) on a 160 mm cell of 1259
+/// grains at φ = 0.76. Compressing the space (`affine`) leaves the centre as dense as the
+/// cell: the grains wholly inside the central 50 % × 50 % number at least 85 % of N/4 (the
+/// rest is the strip the crop cuts), and inside the central 30 % × 30 % at least 75 % of
+/// 0.09 N. Pushing with the walls (`walls`) piles the grains up at the walls and leaves the
+/// centre near the insertion density, less than 60 % of 0.09 N.
+#[test]
+fn affine_compression_packs_the_centre_as_densely_as_the_cell() {
+    use dragnet::stages::{pack, scaling};
+    let dir = util::temp_dir("affine");
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let store = Store::create(&dir.join("s")).unwrap();
+    let centre = |compression: &str| {
+        let scene = dragnet::scene::load(
+            &tiny,
+            &[
+                "cell.lx=0.16".into(),
+                "cell.ly=0.16".into(),
+                format!("pack.compression={compression}"),
+            ],
+        )
+        .unwrap();
+        let p = pack::run(&store, &scene, &mut |_, _, _, _| {})
+            .unwrap()
+            .packing;
+        assert!((p.report.phi - 0.76).abs() < 1e-3, "φ = {}", p.report.phi);
+        let n = p.bodies.len() as f64;
+        (
+            scaling::crop(&p, 0.5).bodies.len() as f64 / (0.25 * n),
+            scaling::crop(&p, 0.3).bodies.len() as f64 / (0.09 * n),
+        )
+    };
+    let (half, core) = centre("affine");
+    assert!(half >= 0.85 && core >= 0.75, "affine: {half:.2}, {core:.2}");
+    let (_, core_walls) = centre("walls");
+    assert!(core_walls < 0.6, "walls: {core_walls:.2}");
+}

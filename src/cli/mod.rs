@@ -108,8 +108,14 @@ impl CliError {
     fn exit_code(&self) -> u8 {
         match self {
             CliError::Scene(_) | CliError::Usage(_) => 2,
-            CliError::Store(StoreError::Corrupt { .. } | StoreError::Journal { .. }) => 3,
-            CliError::Stage(StageError::Store(StoreError::Corrupt { .. })) => 3,
+            CliError::Store(
+                StoreError::Corrupt { .. }
+                | StoreError::Journal { .. }
+                | StoreError::OtherFormat { .. },
+            ) => 3,
+            CliError::Stage(StageError::Store(
+                StoreError::Corrupt { .. } | StoreError::OtherFormat { .. },
+            )) => 3,
             CliError::Stage(StageError::Interrupted { .. }) => 130,
             _ => 1,
         }

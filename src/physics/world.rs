@@ -1058,6 +1058,16 @@ impl World {
         self.step_energy.history_work = total[2];
     }
 
+    /// Rescales every grain position by `s` per axis about the origin (the affine
+    /// compression of `pack`, D20). Velocities are kept; the Verlet list sees the move as a
+    /// displacement like any other.
+    pub fn remap_positions(&mut self, s: [f64; 2]) {
+        for k in &mut self.kin {
+            k.x[0] *= s[0];
+            k.x[1] *= s[1];
+        }
+    }
+
     /// The complete dynamic state (a checkpoint's payload).
     pub fn dyn_state(&self) -> DynState {
         let col = |f: fn(&Kin) -> f64| self.kin.iter().map(f).collect::<Vec<f64>>();

@@ -211,9 +211,33 @@ pub struct Basal {
     pub gravity: f64,
 }
 
+/// How the insertion square is brought to the cell's size (DECISIONS.md D3, D20).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Compression {
+    /// The four walls move in and push the grains: a grain moves only once the layer piled
+    /// up in front of a wall reaches it, so below jamming the core keeps its insertion φ.
+    Walls,
+    /// The space is compressed: every grain's position is rescaled with the walls each step
+    /// (an affine remap, like LIGGGHTS `fix deform … remap x`), so φ rises everywhere at once.
+    Affine,
+}
+
+impl Compression {
+    /// The name used in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Compression::Walls => "walls",
+            Compression::Affine => "affine",
+        }
+    }
+}
+
 /// Packing protocol (PHYSICS.md §6.2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Pack {
+    /// How the insertion square is compressed to the cell.
+    pub compression: Compression,
     /// Target φ (Eq. 5).
     pub phi: f64,
     /// φ of the random insertion.
@@ -665,7 +689,19 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
         phi_initial > 0.0 && phi_initial <= 0.5 && phi_initial <= phi,
         &format!("allowed 0 < φ0 ≤ min(0.5, pack.phi = {phi}): random insertion fails above 0.5"),
     )?;
+    let compression = match rp.compression.as_deref().unwrap_or("walls") {
+        "walls" => Compression::Walls,
+        "affine" => Compression::Affine,
+        other => {
+            return Err(invalid(
+                "pack.compression",
+                other,
+                "allowed `walls` or `affine`",
+            ));
+        }
+    };
     let pack = Pack {
+        compression,
         phi,
         phi_initial,
         wall_speed: positive("pack.wall_speed", rp.wall_speed.unwrap_or(0.02))?,

@@ -179,6 +179,8 @@ pub struct RawBasal {
 #[derive(Debug, Clone, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct RawPack {
+    /// `walls` or `affine`.
+    pub compression: Option<String>,
     /// Target packing fraction (Eq. 5).
     pub phi: Option<f64>,
     /// Packing fraction of the random insertion.

@@ -16,7 +16,7 @@ use crate::physics::basal::BasalVariant;
 use crate::physics::model::{self, Bodies, LawOptions, kind};
 use crate::physics::world::{DynState, IntruderMotion, Kin, WallMotion, World};
 use crate::rng::Rng;
-use crate::scene::{GrainSource, Scene};
+use crate::scene::{Compression, GrainSource, Scene};
 use crate::store::{ObjectId, Store};
 
 /// Object kind of a finished packing.
@@ -279,9 +279,16 @@ pub fn run(
             },
         )
     };
+    let affine = scene.pack.compression == Compression::Affine;
     loop {
         world.step();
         let n = world.step;
+        if affine && relax_start.is_none() {
+            // The walls moved from h(t − Δt) to h(t) in this step; the grains follow them.
+            let (h0, _) = walls.at((n - 1) as f64 * dt);
+            let (h1, _) = walls.at(n as f64 * dt);
+            world.remap_positions([h1[0] / h0[0], h1[1] / h0[1]]);
+        }
         if relax_start.is_none() && walls.arrived(world.time()) {
             relax_start = Some(n);
             world.laws = relax_laws(scene);

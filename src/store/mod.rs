@@ -31,7 +31,7 @@ pub use journal::{Event, Journal, JournalEntry};
 
 /// Version of the object and journal formats, part of every object's hashed bytes and of
 /// every stage key. Bump it on purpose when an encoding changes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// zstd level: levels above 3 buy ≤ 2 % for 30–60× the time (ECOSYSTEM.md §1b).
 const ZSTD_LEVEL: i32 = 3;
@@ -113,6 +113,20 @@ pub enum StoreError {
         id: String,
         /// What is wrong.
         reason: String,
+    },
+    /// An object written by another format version (DECISIONS.md D20): intact, but not
+    /// readable by this build.
+    #[error(
+        "store object {id} has format version {found}; this build reads version {expected}: \
+         use a store made by this version (or the dragnet build that wrote it)"
+    )]
+    OtherFormat {
+        /// Object id (hex).
+        id: String,
+        /// Version in the object's header.
+        found: u32,
+        /// [`FORMAT_VERSION`].
+        expected: u32,
     },
     /// No such object.
     #[error("store object {id} not found in {root}")]
@@ -309,9 +323,11 @@ impl Store {
         }
         let version = u32::from_le_bytes(data[4..8].try_into().expect("4 bytes"));
         if version != FORMAT_VERSION {
-            return Err(corrupt(format!(
-                "format version {version}, this build reads {FORMAT_VERSION}"
-            )));
+            return Err(StoreError::OtherFormat {
+                id: id.hex(),
+                found: version,
+                expected: FORMAT_VERSION,
+            });
         }
         let klen = u16::from_le_bytes(data[8..10].try_into().expect("2 bytes")) as usize;
         if data.len() < 10 + klen {
