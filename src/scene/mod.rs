@@ -223,16 +223,6 @@ pub enum Compression {
     Affine,
 }
 
-impl Compression {
-    /// The name used in scene files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Compression::Walls => "walls",
-            Compression::Affine => "affine",
-        }
-    }
-}
-
 /// Packing protocol (PHYSICS.md §6.2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Pack {
