@@ -78,6 +78,8 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
         .map(|&s| scaled(&packed.packing, s).map(|p| (s, p)))
         .collect::<Result<Vec<_>, _>>()?;
     let mut rows = Vec::new();
+    // (threads, grains, mean ns, its standard error) of each case, for the plot.
+    let mut points: Vec<(usize, f64, f64, f64)> = Vec::new();
     for (scale, packing) in &packings {
         let n = packing.bodies.len();
         for &threads in &args.threads {
@@ -131,6 +133,7 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
                     &hash.hex()[..12]
                 ),
             );
+            points.push((threads, n as f64, mean, se));
             rows.push(serde_json::json!({
                 "scale": scale, "grains": n, "threads": threads, "ns_per_particle_step": mean,
                 "ns_se": se, "ns_fastest": fastest, "blocks": ns.len(),
@@ -145,13 +148,10 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
             .iter()
             .map(|&t| ErrorSeries {
                 label: format!("{t} thread(s)"),
-                points: rows
+                points: points
                     .iter()
-                    .filter(|r| r["threads"] == t)
-                    .map(|r| {
-                        let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
-                        (f("grains"), f("ns_per_particle_step"), f("ns_se"))
-                    })
+                    .filter(|p| p.0 == t)
+                    .map(|&(_, grains, mean, se)| (grains, mean, se))
                     .collect(),
             })
             .collect();

@@ -937,7 +937,7 @@ impl World {
                 let mut f_loss = [0.0; 2];
                 let mut zeroed = 0.0;
                 // Half the drift velocity of a grain whose velocity is zeroed (see below).
-                let mut zeroed_drift = [0.0; 2];
+                let mut zeroed_drift = None;
                 if viscous > 0.0 {
                     f_loss[0] -= viscous * p.mass * k.v[0];
                     f_loss[1] -= viscous * p.mass * k.v[1];
@@ -952,7 +952,7 @@ impl World {
                     let out = basal_friction(b.variant, grain, b.v_threshold, k.v, f);
                     if out.zero_velocity {
                         zeroed = 0.5 * p.mass * (k.v[0] * k.v[0] + k.v[1] * k.v[1]);
-                        zeroed_drift = [0.5 * k.v[0], 0.5 * k.v[1]];
+                        zeroed_drift = Some([0.5 * k.v[0], 0.5 * k.v[1]]);
                         k.v = [0.0; 2];
                     }
                     f[0] += out.force[0];
@@ -975,13 +975,12 @@ impl World {
                 // work the contacts did on the grain during its last drift, which the base
                 // dissipates. Without this term the budget lost 17 % of the intruder's work at
                 // V0 = 0.1 mm/s, where grains stick and unstick all the time (issue: trade).
-                let f_contact = [f[0] - f_loss[0], f[1] - f_loss[1]];
-                *lost = [
-                    d_contact,
-                    zeroed - (f_loss[0] * v_mid[0] + f_loss[1] * v_mid[1]) * dt
-                        + (f_contact[0] * zeroed_drift[0] + f_contact[1] * zeroed_drift[1]) * dt,
-                    h_work,
-                ];
+                let mut basal_loss = zeroed - (f_loss[0] * v_mid[0] + f_loss[1] * v_mid[1]) * dt;
+                if let Some(u) = zeroed_drift {
+                    let f_contact = [f[0] - f_loss[0], f[1] - f_loss[1]];
+                    basal_loss += (f_contact[0] * u[0] + f_contact[1] * u[1]) * dt;
+                }
+                *lost = [d_contact, basal_loss, h_work];
                 if kick {
                     k.v[0] += half * k.f[0] * p.inv_mass;
                     k.v[1] += half * k.f[1] * p.inv_mass;

@@ -29,7 +29,9 @@ pub fn tile(packing: &Packing, tiles: usize) -> Packing {
             (2.0 * b as f64 + 1.0 - tiles as f64) * h[1],
         ]
     };
-    let rep = |v: &[f64]| -> Vec<f64> { (0..copies).flat_map(|_| v.iter().copied()).collect() };
+    fn rep<T: Copy>(v: &[T], copies: usize) -> Vec<T> {
+        (0..copies).flat_map(|_| v.iter().copied()).collect()
+    }
     let mut x = Vec::with_capacity(n * copies);
     let mut y = Vec::with_capacity(n * copies);
     let mut pairs = Vec::with_capacity(s.pairs.len() * copies);
@@ -62,14 +64,10 @@ pub fn tile(packing: &Packing, tiles: usize) -> Packing {
     let o = offset(0, 0);
     Packing {
         bodies: Bodies {
-            radius: rep(&packing.bodies.radius),
-            thickness: rep(&packing.bodies.thickness),
-            kind: (0..copies)
-                .flat_map(|_| packing.bodies.kind.iter().copied())
-                .collect(),
-            applied: (0..copies)
-                .flat_map(|_| packing.bodies.applied.iter().copied())
-                .collect(),
+            radius: rep(&packing.bodies.radius, copies),
+            thickness: rep(&packing.bodies.thickness, copies),
+            kind: rep(&packing.bodies.kind, copies),
+            applied: rep(&packing.bodies.applied, copies),
         },
         walls: Some([h[0] * tiles as f64, h[1] * tiles as f64]),
         intruder: packing.intruder.map(|p| [p[0] + o[0], p[1] + o[1]]),
@@ -77,10 +75,10 @@ pub fn tile(packing: &Packing, tiles: usize) -> Packing {
             step: s.step,
             x,
             y,
-            vx: rep(&s.vx),
-            vy: rep(&s.vy),
-            omega: rep(&s.omega),
-            stuck: (0..copies).flat_map(|_| s.stuck.iter().copied()).collect(),
+            vx: rep(&s.vx, copies),
+            vy: rep(&s.vy, copies),
+            omega: rep(&s.omega, copies),
+            stuck: rep(&s.stuck, copies),
             pairs,
             intruder: s.intruder.clone(),
             walls,
