@@ -341,13 +341,15 @@ fn grain_wall_restitution() {
     }
 }
 
-fn single_grain(vx: f64, fx: f64, dt: f64) -> dragnet::physics::world::World {
+fn single_grain(variant: &str, vx: f64, fx: f64, dt: f64) -> dragnet::physics::world::World {
     let text = format!(
         r#"
         [cell]
         walls = false
         [intruder]
         present = false
+        [basal]
+        variant = "{variant}"
         [integration]
         dt = {dt}
         [[grains.list]]
@@ -365,7 +367,7 @@ fn single_grain(vx: f64, fx: f64, dt: f64) -> dragnet::physics::world::World {
 #[test]
 fn sliding_grain_stops_at_the_coulomb_distance() {
     for v0 in [0.01, 0.03, 0.1] {
-        let mut w = single_grain(v0, 0.0, 3.2e-6);
+        let mut w = single_grain("coulomb-stick", v0, 0.0, 3.2e-6);
         let mut steps = 0;
         while !w.stuck[0] {
             w.step();
@@ -392,7 +394,7 @@ fn sliding_grain_stops_at_the_coulomb_distance() {
 fn static_threshold() {
     let m = 1280.0 * std::f64::consts::PI * 0.002 * 0.002 * 0.0032;
     let threshold = 0.7 * m * 9.81;
-    let mut below = single_grain(0.0, 0.99 * threshold, 3.2e-6);
+    let mut below = single_grain("coulomb-stick", 0.0, 0.99 * threshold, 3.2e-6);
     for _ in 0..100_000 {
         below.step();
     }
@@ -401,7 +403,7 @@ fn static_threshold() {
         [0.0, 0.0],
         "moved below the static threshold"
     );
-    let mut above = single_grain(0.0, 1.01 * threshold, 3.2e-6);
+    let mut above = single_grain("coulomb-stick", 0.0, 1.01 * threshold, 3.2e-6);
     for _ in 0..100_000 {
         above.step();
     }
@@ -414,5 +416,92 @@ fn static_threshold() {
         rel(above.kin[0].x[0], expect) < 0.02,
         "slid {} m, expected {expect} m",
         above.kin[0].x[0]
+    );
+}
+
+/// Mean speed of a small grain pushed from rest by `push` × μ_s m g over `time` seconds after
+/// a settling time of 100 µs, under `variant` at step `dt`; and its largest drift speed.
+fn pushed_grain(variant: &str, push: f64, dt: f64, time: f64) -> (f64, f64) {
+    let m = 1280.0 * std::f64::consts::PI * 0.002 * 0.002 * 0.0032;
+    let mut w = single_grain(variant, 0.0, push * 0.7 * m * 9.81, dt);
+    let settle = (1e-4 / dt).round() as usize;
+    for _ in 0..settle {
+        w.step();
+    }
+    let x0 = w.kin[0].x[0];
+    let steps = (time / dt).round() as usize;
+    let mut fastest: f64 = 0.0;
+    for _ in 0..steps {
+        w.step();
+        fastest = fastest.max(w.kin[0].v[0].abs());
+    }
+    ((w.kin[0].x[0] - x0) / (steps as f64 * dt), fastest)
+}
+
+/// The regularized rule (DECISIONS.md D21) is the literal rule's physics at Δt_ref = 3.2 µs at
+/// any Δt: a pushed grain creeps at w = Δt_ref (F − μ_s m g)/m — the literal rule's steady
+/// drift at its own step, derived in D21 — and breaks away where the literal rule does, at
+/// F = μ_s m g + m v'/Δt_ref (23.75 μ_s m g for a small grain). The literal rule at 8× the
+/// step creeps 8× faster and holds 8× less: the physics depends on Δt.
+#[test]
+fn regularized_rule_is_the_literal_rule_at_any_dt() {
+    let m = 1280.0 * std::f64::consts::PI * 0.002 * 0.002 * 0.0032;
+    let mu_mg = 0.7 * m * 9.81;
+    let tau = 3.2e-6;
+    let breakaway: f64 = 1.0 + 5e-4 / (tau * 0.7 * 9.81);
+    assert!((breakaway - 23.754).abs() < 1e-3, "{breakaway}");
+    let time = 2e-3;
+    // Pushes the literal rule holds from rest (its first drift, at Δt F/m with no basal
+    // force yet, must stay below v': F < m v'/Δt = 22.75 μ_s m g).
+    for push in [2.0, 5.0, 10.0, 20.0, 22.0] {
+        let creep = tau * (push - 1.0) * mu_mg / m;
+        let (literal, _) = pushed_grain("literal", push, tau, time);
+        assert!(
+            rel(literal, creep) < 1e-6,
+            "literal at {push} μ_s m g: {literal} m/s, derived {creep} m/s"
+        );
+        for dt in [tau, 4.0 * tau, 8.0 * tau] {
+            let (v, fastest) = pushed_grain("regularized", push, dt, time);
+            assert!(
+                rel(v, creep) < 1e-6,
+                "regularized at {push} μ_s m g, Δt = {dt}: {v} m/s, literal {creep} m/s"
+            );
+            assert!(fastest <= 5e-4, "left the slow branch below breakaway");
+        }
+        let (coarse, fastest) = pushed_grain("literal", push, 8.0 * tau, time);
+        if push < 2.5 {
+            assert!(
+                rel(coarse, 8.0 * creep) < 1e-6,
+                "literal at 8 Δt should creep 8× faster: {coarse} vs {creep}"
+            );
+        } else {
+            assert!(fastest > 5e-4, "literal at 8 Δt held {push} μ_s m g");
+        }
+    }
+    // Above breakaway both rules release the grain, which then slides freely: after 2 ms its
+    // mean speed is far above v' at every Δt, and the same for both rules within 10 %.
+    for push in [24.5, 30.0] {
+        let (literal, _) = pushed_grain("literal", push, tau, time);
+        assert!(
+            literal > 4.0 * 5e-4,
+            "literal held at {push} μ_s m g: {literal}"
+        );
+        for dt in [tau, 4.0 * tau, 8.0 * tau] {
+            let (v, _) = pushed_grain("regularized", push, dt, time);
+            assert!(
+                rel(v, literal) < 0.1,
+                "regularized at {push} μ_s m g, Δt = {dt}: {v} m/s vs literal {literal} m/s"
+            );
+        }
+    }
+    // Below μ_s m g the regularized rule holds the grain exactly (Coulomb); the literal rule
+    // chatters (its basal force flips with the last drift's sign) and creeps at Δt F/m on
+    // average, ≤ 2.2e-5 m/s for a small grain (the one place the two rules part, D21).
+    let (held, fastest) = pushed_grain("regularized", 0.5, 8.0 * tau, time);
+    assert_eq!((held, fastest), (0.0, 0.0));
+    let (chatter, _) = pushed_grain("literal", 0.5, tau, time);
+    assert!(
+        rel(chatter, tau * 0.5 * mu_mg / m) < 0.01,
+        "literal below μ_s: {chatter}"
     );
 }

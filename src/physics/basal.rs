@@ -4,8 +4,11 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Which reading of the paper's rule is used (PHYSICS.md §4.3–4.4, §9 item 5).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// Which reading of the paper's rule is used (docs/PHYSICS.md §4, DECISIONS.md D17, D21).
+///
+/// New variants go at the end: the scene's canonical encoding (and so every artefact id)
+/// carries the variant's index and name, and the unit variants must keep theirs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum BasalVariant {
     /// Coulomb stick (Variant B, default): a slow grain sticks while the resultant of the other
@@ -14,6 +17,15 @@ pub enum BasalVariant {
     /// The paper's sentence taken literally (Variant A): a slow grain gets −μ_s m g û and its
     /// velocity is zeroed, whatever the other forces; Δt-dependent.
     Literal,
+    /// The literal rule's physics at step Δt_ref, written so that it does not depend on the
+    /// integrator's Δt (DECISIONS.md D21): a slow grain sticks while |F_c| ≤ μ_s m g, creeps
+    /// with the overdamped velocity w = Δt_ref (|F_c| − μ_s m g)/m along F_c while w ≤ v', and
+    /// breaks away (dynamic friction, free motion) when w > v', i.e. when
+    /// |F_c| > μ_s m g + m v'/Δt_ref.
+    Regularized {
+        /// Δt_ref (s): the literal rule's step whose hold and creep this reproduces.
+        reference_dt: f64,
+    },
 }
 
 impl BasalVariant {
@@ -22,6 +34,7 @@ impl BasalVariant {
         match self {
             BasalVariant::CoulombStick => "coulomb-stick",
             BasalVariant::Literal => "literal",
+            BasalVariant::Regularized { .. } => "regularized",
         }
     }
 }
@@ -40,20 +53,23 @@ pub struct BasalGrain {
 pub struct BasalOutcome {
     /// Basal force F_b (N).
     pub force: [f64; 2],
-    /// Whether the half-step velocity must be set to zero.
-    pub zero_velocity: bool,
+    /// The half-step velocity the grain must take instead of its own (zero for a grain the
+    /// rule stops, the creep velocity w for [`BasalVariant::Regularized`]); `None` to keep it.
+    pub set_velocity: Option<[f64; 2]>,
     /// The grain's `stuck` flag after this step.
     pub stuck: bool,
 }
 
 /// Applies the basal rule to a grain with half-step velocity `u` and in-plane contact force
 /// resultant `f_contact` (PHYSICS.md §4.3 for [`BasalVariant::CoulombStick`], §4.4 for
-/// [`BasalVariant::Literal`]); `v_threshold` is v'.
+/// [`BasalVariant::Literal`], D21 for [`BasalVariant::Regularized`]); `v_threshold` is v' and
+/// `inv_mass` the grain's 1/m.
 #[inline(always)]
 pub fn basal_friction(
     variant: BasalVariant,
     grain: BasalGrain,
     v_threshold: f64,
+    inv_mass: f64,
     u: [f64; 2],
     f_contact: [f64; 2],
 ) -> BasalOutcome {
@@ -63,7 +79,7 @@ pub fn basal_friction(
         let inv = grain.dynamic_force / speed2.sqrt();
         return BasalOutcome {
             force: [-u[0] * inv, -u[1] * inv],
-            zero_velocity: false,
+            set_velocity: None,
             stuck: false,
         };
     }
@@ -71,26 +87,32 @@ pub fn basal_friction(
         BasalVariant::CoulombStick => {
             let f2 = f_contact[0] * f_contact[0] + f_contact[1] * f_contact[1];
             if f2 <= grain.static_force * grain.static_force {
-                // 2(a): sticks; the basal force balances the others exactly.
+                stick(f_contact)
+            } else {
+                breakaway(grain, u, speed2, f_contact, f2)
+            }
+        }
+        BasalVariant::Regularized { reference_dt } => {
+            let f2 = f_contact[0] * f_contact[0] + f_contact[1] * f_contact[1];
+            if f2 <= grain.static_force * grain.static_force {
+                return stick(f_contact);
+            }
+            // The literal rule at step Δt_ref zeroes the grain's velocity each step, so its
+            // next drift velocity is Δt_ref (F_c + F_b)/m with F_b = −μ_s m g û: in steady
+            // creep, w = Δt_ref (|F_c| − μ_s m g)/m along F_c. Setting the velocity to w with
+            // the net force zero (F_b = −F_c) makes the next drift exactly w at any Δt, and
+            // the grain leaves the slow branch where the literal rule's does, at w > v'.
+            let f = f2.sqrt();
+            let creep = reference_dt * (f - grain.static_force) * inv_mass;
+            if creep <= v_threshold {
+                let s = creep / f;
                 BasalOutcome {
                     force: [-f_contact[0], -f_contact[1]],
-                    zero_velocity: true,
+                    set_velocity: Some([f_contact[0] * s, f_contact[1] * s]),
                     stuck: true,
                 }
             } else {
-                // 2(b): breakaway or slow sliding, dynamic friction along û (or along the
-                // applied force when the grain is at rest).
-                let (dx, dy, norm2) = if speed2 > 0.0 {
-                    (u[0], u[1], speed2)
-                } else {
-                    (f_contact[0], f_contact[1], f2)
-                };
-                let inv = grain.dynamic_force / norm2.sqrt();
-                BasalOutcome {
-                    force: [-dx * inv, -dy * inv],
-                    zero_velocity: false,
-                    stuck: false,
-                }
+                breakaway(grain, u, speed2, f_contact, f2)
             }
         }
         BasalVariant::Literal => {
@@ -102,9 +124,42 @@ pub fn basal_friction(
             };
             BasalOutcome {
                 force,
-                zero_velocity: true,
+                set_velocity: Some([0.0; 2]),
                 stuck: true,
             }
         }
+    }
+}
+
+/// Branch 2(a): the grain sticks; the basal force balances the others exactly.
+#[inline(always)]
+fn stick(f_contact: [f64; 2]) -> BasalOutcome {
+    BasalOutcome {
+        force: [-f_contact[0], -f_contact[1]],
+        set_velocity: Some([0.0; 2]),
+        stuck: true,
+    }
+}
+
+/// Branch 2(b): breakaway or slow sliding, dynamic friction along û (or along the applied
+/// force when the grain is at rest); `f2` = |F_c|².
+#[inline(always)]
+fn breakaway(
+    grain: BasalGrain,
+    u: [f64; 2],
+    speed2: f64,
+    f_contact: [f64; 2],
+    f2: f64,
+) -> BasalOutcome {
+    let (dx, dy, norm2) = if speed2 > 0.0 {
+        (u[0], u[1], speed2)
+    } else {
+        (f_contact[0], f_contact[1], f2)
+    };
+    let inv = grain.dynamic_force / norm2.sqrt();
+    BasalOutcome {
+        force: [-dx * inv, -dy * inv],
+        set_velocity: None,
+        stuck: false,
     }
 }

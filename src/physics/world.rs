@@ -949,11 +949,14 @@ impl World {
                         static_force: p.basal.static_force * b.scale,
                         dynamic_force: p.basal.dynamic_force * b.scale,
                     };
-                    let out = basal_friction(b.variant, grain, b.v_threshold, k.v, f);
-                    if out.zero_velocity {
-                        zeroed = 0.5 * p.mass * (k.v[0] * k.v[0] + k.v[1] * k.v[1]);
-                        zeroed_drift = Some([0.5 * k.v[0], 0.5 * k.v[1]]);
-                        k.v = [0.0; 2];
+                    let out = basal_friction(b.variant, grain, b.v_threshold, p.inv_mass, k.v, f);
+                    if let Some(w) = out.set_velocity {
+                        // Kinetic energy the reset removes, ½m(|u|² − |w|²), and half the
+                        // change of drift velocity, ½(u − w) (both exact for w = 0).
+                        let u2 = k.v[0] * k.v[0] + k.v[1] * k.v[1];
+                        zeroed = 0.5 * p.mass * (u2 - (w[0] * w[0] + w[1] * w[1]));
+                        zeroed_drift = Some([0.5 * (k.v[0] - w[0]), 0.5 * (k.v[1] - w[1])]);
+                        k.v = w;
                     }
                     f[0] += out.force[0];
                     f[1] += out.force[1];

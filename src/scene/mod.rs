@@ -23,6 +23,14 @@ pub const SCENE_VERSION: i64 = 1;
 /// φ ≈ 0.84, and the soft grains tolerate a little more (PHYSICS.md §6).
 pub const PHI_MAX: f64 = 0.85;
 
+/// Δt_ref of the regularized basal rule by default: the paper's step (§III), so that the rule
+/// holds and creeps as the paper's code did at its Δt (DECISIONS.md D21).
+pub const DEFAULT_REFERENCE_DT: f64 = 3.2e-6;
+
+/// The largest Δt_ref accepted (s): beyond it the hold m v'/Δt_ref is below any Coulomb limit
+/// of the paper's grains and the rule is Coulomb-stick in all but name.
+pub const MAX_REFERENCE_DT: f64 = 1e-3;
+
 /// A scene that cannot be used, with the field, the value and what is allowed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SceneError {
@@ -624,14 +632,24 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
     };
 
     let rb = raw.basal.unwrap_or_default();
-    let variant = match rb.variant.as_deref().unwrap_or("coulomb-stick") {
+    // Δt_ref is a parameter of the regularized rule only: the other rules ignore it, and it
+    // enters no other rule's canonical scene (so their artefact ids do not depend on it).
+    let reference_dt = check(
+        "basal.reference_dt",
+        rb.reference_dt.unwrap_or(DEFAULT_REFERENCE_DT),
+        rb.reference_dt
+            .is_none_or(|v| v > 0.0 && v <= MAX_REFERENCE_DT),
+        "allowed 0 < reference_dt ≤ 1e-3 s (the paper's Δt, 3.2e-6 s, reproduces its rule)",
+    )?;
+    let variant = match rb.variant.as_deref().unwrap_or("regularized") {
+        "regularized" => BasalVariant::Regularized { reference_dt },
         "coulomb-stick" => BasalVariant::CoulombStick,
         "literal" => BasalVariant::Literal,
         other => {
             return Err(invalid(
                 "basal.variant",
                 other,
-                "allowed `coulomb-stick` or `literal`",
+                "allowed `regularized`, `coulomb-stick` or `literal`",
             ));
         }
     };

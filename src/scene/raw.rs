@@ -157,8 +157,10 @@ pub struct RawPair {
 pub struct RawBasal {
     /// Whether basal friction acts.
     pub enabled: Option<bool>,
-    /// `coulomb-stick` or `literal`.
+    /// `regularized`, `coulomb-stick` or `literal`.
     pub variant: Option<String>,
+    /// Δt_ref of the `regularized` rule (s).
+    pub reference_dt: Option<f64>,
     /// Table III factor.
     pub scale: Option<f64>,
     /// Dynamic grain coefficient at 100 %.
