@@ -409,7 +409,9 @@ fn validate_prints_the_target_table() {
     );
     let text = std::fs::read_to_string(&md).unwrap();
     assert_eq!(text, String::from_utf8_lossy(&out.stdout));
-    for t in [7, 8, 9, 10, 11, 12, 13, 14, 15, 17, 19, 20, 21, 24, 25, 26] {
+    for t in [
+        7, 8, 9, 10, 11, 12, 13, 14, 15, 17, 18, 19, 20, 21, 24, 25, 26,
+    ] {
         assert!(
             text.contains(&format!("\n| {t} |")),
             "target {t} missing:\n{text}"
@@ -423,6 +425,141 @@ fn validate_prints_the_target_table() {
         + text.matches("| **miss** |").count()
         + text.matches("| not measured |").count();
     assert_eq!(rows, results, "every row has a result");
+}
+
+/// Runs `dragnet run` on the tiny scene with `sets` and returns the run id.
+fn tiny_run_id(store: &std::path::Path, sets: &[&str]) -> String {
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let mut args = vec![
+        "run".to_string(),
+        tiny.to_str().unwrap().into(),
+        "--json".into(),
+        "--store".into(),
+        store.to_str().unwrap().into(),
+    ];
+    for s in sets {
+        args.push("--set".into());
+        args.push(s.to_string());
+    }
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = util::run(&refs, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    util::json(&out)["traverse"]["artifact"]
+        .as_str()
+        .unwrap()
+        .to_string()
+}
+
+/// The row of target `t` in a validate table.
+fn row(text: &str, t: u32) -> &str {
+    text.lines()
+        .find(|l| l.starts_with(&format!("| {t} |")))
+        .unwrap_or_else(|| panic!("no row {t}:\n{text}"))
+}
+
+/// A run that never enters the ROI (the tiny intruder stops 2 mm short of it) measures none
+/// of the ROI-window rows: they say "not measured" and why, with no NaN, no 0.00× and no
+/// number from another window; the transient and end-of-path rows likewise.
+#[test]
+fn validate_never_overstates_a_short_run() {
+    let dir = util::temp_dir("validate-short");
+    let store = dir.join("s");
+    let id = tiny_run_id(&store, &["traverse.distance=0.002"]);
+    let out = util::run(
+        &[
+            "validate",
+            &id,
+            "--out",
+            dir.join("v.md").to_str().unwrap(),
+            "--store",
+            store.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    for t in [7, 8, 11, 12, 13, 14, 15, 17, 18] {
+        let r = row(&text, t);
+        assert!(r.ends_with("| not measured |"), "row {t} judged: {r}");
+        assert!(
+            !r.contains("NaN") && !r.contains("0.00×") && !r.contains("inf"),
+            "row {t}: {r}"
+        );
+        assert!(r.contains("— ("), "row {t} does not say why: {r}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Runs of two seeds are validated together: each value is their mean ± the seed-to-seed
+/// standard error (checked against the two runs' own numbers), and runs that differ in more
+/// than the seed are refused as bad input (exit 2).
+#[test]
+fn validate_over_seeds_reports_the_seed_error() {
+    let dir = util::temp_dir("validate-seeds");
+    let store = dir.join("s");
+    let a = tiny_run_id(&store, &[]);
+    let b = tiny_run_id(&store, &["seed=2"]);
+    let s = store.to_str().unwrap();
+    let out = util::run(
+        &[
+            "validate",
+            &a,
+            &b,
+            "--out",
+            dir.join("v.md").to_str().unwrap(),
+            "--store",
+            s,
+        ],
+        &[],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let r7 = row(&text, 7);
+    assert!(r7.contains("over 2 seeds"), "{r7}");
+    // The mean and standard error of two values: (x + y)/2 and |x − y|/2.
+    let fd = |id: &str| {
+        let v = util::run(
+            &[
+                "analyze",
+                id,
+                "--json",
+                "--no-figures",
+                "--vtk-every",
+                "0",
+                "--out",
+                dir.join(id).to_str().unwrap(),
+                "--store",
+                s,
+            ],
+            &[],
+        );
+        util::json(&v)["fd_total"]["mean"].as_f64().unwrap()
+    };
+    let (x, y) = (fd(&a), fd(&b));
+    let expect = format!("{:.4} ± {:.4} N", 0.5 * (x + y), 0.5 * (x - y).abs());
+    assert!(r7.contains(&expect), "row 7 {r7} should hold {expect}");
+    let c = tiny_run_id(&store, &["traverse.v0=0.03"]);
+    let out = util::run(&["validate", &a, &c, "--store", s], &[]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("more than its seed"));
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// Chain selection on a constructed network: a 20-grain transverse chain (with a weaker side

@@ -154,10 +154,14 @@ fn report(out: &(AnalyzeOutcome, PathBuf), json: bool) {
 
 /// Arguments of `validate`.
 #[derive(Args, Debug)]
+#[command(after_help = "Examples:\n  dragnet validate 3f2a9c01be77\n  \
+    dragnet validate RUN_SEED1 RUN_SEED2 RUN_SEED3 --out base-case/validate.md")]
 pub struct ValidateArgs {
-    /// A run artefact id (or unique prefix).
-    run: String,
-    /// Markdown file to write (default `dragnet-out/<run id prefix>/validate.md`).
+    /// Run artefact ids (or unique prefixes). Several runs must differ only by seed: each value
+    /// is then their mean with its seed-to-seed standard error.
+    #[arg(required = true, num_args = 1..)]
+    runs: Vec<String>,
+    /// Markdown file to write (default `dragnet-out/<first run id prefix>/validate.md`).
     #[arg(long)]
     out: Option<PathBuf>,
     #[command(flatten)]
@@ -166,17 +170,58 @@ pub struct ValidateArgs {
     store: StoreArgs,
 }
 
-/// Runs `validate`: analyses the run (cached) and prints the paper's targets beside it.
+/// Runs `validate`: analyses the runs (cached) and prints the paper's targets beside them.
 pub fn cmd_validate(args: ValidateArgs) -> Result<(), CliError> {
     let store = Store::open(&args.store.store)?;
-    let id = store.resolve(&args.run)?;
-    let run: Run = store.get(traverse::RUN_KIND, &id)?;
-    let a = analyze::run(&store, id, args.analysis.params())?;
-    let checks = dragnet::stages::validate::checks(&run, &a.analysis);
-    let md = dragnet::stages::validate::markdown(&id.hex(), &checks);
+    let mut runs = Vec::new();
+    for r in &args.runs {
+        let id = store.resolve(r)?;
+        let run: Run = store.get(traverse::RUN_KIND, &id)?;
+        runs.push((id, run));
+    }
+    // Runs validated together must be one scene up to the seed.
+    let unseeded = |run: &Run| {
+        let mut s = run.scene.clone();
+        s.seed = 0;
+        serde_json::to_string(&s).expect("scene serialises")
+    };
+    let first = unseeded(&runs[0].1);
+    if let Some((id, _)) = runs.iter().find(|(_, r)| unseeded(r) != first) {
+        return Err(CliError::Usage(format!(
+            "validate: run {} differs from run {} in more than its seed; \
+             validate runs of one scene and several seeds together, or each run alone",
+            &id.hex()[..12],
+            &runs[0].0.hex()[..12]
+        )));
+    }
+    let mut analyses = Vec::new();
+    for (id, _) in &runs {
+        analyses.push(analyze::run(&store, *id, args.analysis.params())?.analysis);
+    }
+    let pairs: Vec<(&Run, &analyze::Analysis)> =
+        runs.iter().map(|(_, r)| r).zip(&analyses).collect();
+    let checks = dragnet::stages::validate::checks_over_seeds(&pairs);
+    let ids: Vec<String> = runs
+        .iter()
+        .map(|(id, _)| id.hex()[..12].to_string())
+        .collect();
+    let md = if ids.len() == 1 {
+        dragnet::stages::validate::markdown(&runs[0].0.hex(), &checks)
+    } else {
+        let seeds: Vec<String> = runs.iter().map(|(_, r)| r.scene.seed.to_string()).collect();
+        dragnet::stages::validate::markdown_titled(
+            &format!(
+                "Validation of runs `{}` (seeds {}) against the paper (PHYSICS.md §8)",
+                ids.join("`, `"),
+                seeds.join(", ")
+            ),
+            "these runs",
+            &checks,
+        )
+    };
     let out = args.out.unwrap_or_else(|| {
         PathBuf::from("dragnet-out")
-            .join(&id.hex()[..12])
+            .join(&ids[0])
             .join("validate.md")
     });
     if let Some(dir) = out.parent() {

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Which reading of the paper's rule is used (docs/PHYSICS.md §4, DECISIONS.md D17, D21).
+/// Which reading of the paper's rule is used (PHYSICS.md §4, DECISIONS.md D17, D21).
 ///
 /// New variants go at the end: the scene's canonical encoding (and so every artefact id)
 /// carries the variant's index and name, and the unit variants must keep theirs.

@@ -1,9 +1,16 @@
-//! `validate`: the paper's targets (PHYSICS.md §8) beside one run's values, with the tolerance
-//! used and pass/fail, as a Markdown table. Targets that need a sweep (⟨F_D⟩ vs V0 or φ, basal
-//! factors) or an analysis not made yet are listed as such, never silently dropped.
+//! `validate`: the paper's targets (PHYSICS.md §8) beside one run's values, or beside the mean
+//! of several runs that differ only by seed with its seed-to-seed standard error, with the
+//! criterion used and pass / miss / not measured, as a Markdown table.
+//!
+//! A row is judged only where the runs measure what it speaks of: a run that never enters
+//! the ROI has no ROI-window drag or fabric, one shorter than 30 s no transient, one that
+//! stops before the end of the paper's path no end-of-path regions. Those rows say "not
+//! measured" and why, never a number from another window. Targets that need a sweep
+//! (⟨F_D⟩ vs V0 or φ, basal factors) are listed as such, never silently dropped.
 
-use super::analyze::Analysis;
+use super::analyze::{Analysis, ChainTrack};
 use super::traverse::Run;
+use crate::analysis::chains::Orientation;
 
 /// One row of the table.
 #[derive(Debug, Clone, PartialEq)]
@@ -14,7 +21,7 @@ pub struct Check {
     pub quantity: String,
     /// The paper's value or statement.
     pub paper: String,
-    /// This run's value.
+    /// This run's value (or the seeds' mean ± standard error), or why it is not measured.
     pub ours: String,
     /// The tolerance or criterion used.
     pub tolerance: String,
@@ -22,13 +29,148 @@ pub struct Check {
     pub pass: Option<bool>,
 }
 
-fn mean(v: impl Iterator<Item = f64>) -> f64 {
-    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    if n == 0 { f64::NAN } else { s / n as f64 }
+/// A value over the seeds: mean, seed-to-seed standard error (σ/√n, `None` for one seed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Stat {
+    mean: f64,
+    se: Option<f64>,
 }
 
-/// The checks for `run` and its `analysis`.
+impl Stat {
+    /// The mean and standard error of `values`, or `None` if any run lacks the value.
+    fn of(values: &[Option<f64>]) -> Option<Stat> {
+        let v: Vec<f64> = values.iter().copied().collect::<Option<_>>()?;
+        if v.is_empty() || v.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let se = (v.len() > 1).then(|| {
+            let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
+            (var / n).sqrt()
+        });
+        Some(Stat { mean, se })
+    }
+
+    /// `mean ± se` with `digits` decimals (just the mean for one seed).
+    fn show(self, digits: usize) -> String {
+        match self.se {
+            Some(se) => format!("{:.digits$} ± {se:.digits$}", self.mean),
+            None => format!("{:.digits$}", self.mean),
+        }
+    }
+}
+
+/// What one run and its analysis measure, each `None` where the run cannot measure it.
+#[derive(Debug, Clone, Default)]
+struct Measures {
+    /// ⟨F_D,total⟩, its block standard error and ⟨F_D,contact⟩ over the ROI window (N).
+    drag: Option<[f64; 3]>,
+    /// Largest per-step F_D,total in the ROI window over its mean.
+    peak_to_mean: Option<f64>,
+    /// Whole-system Z and ρ at t ≤ 5 s and over 20–30 s.
+    transient: Option<[f64; 4]>,
+    /// ROI-window ⟨Z⟩, ⟨ρ⟩ of all, bearing and dissipative contacts.
+    roi: Option<[[f64; 2]; 3]>,
+    /// Over the last 5 s of a run that covers the paper's path: ρ of the left and right
+    /// columns of regions, and the change of Z since the first 5 s in the left column and in
+    /// the six other regions.
+    regions: Option<[f64; 4]>,
+    /// ⟨cavity area⟩ with the 1 and 2 mm probes (m²), base case only.
+    cavity: Option<[f64; 2]>,
+    /// ⟨L⟩/d_g over the ROI window.
+    reach: Option<f64>,
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    (n > 0).then(|| s / n as f64)
+}
+
+/// Whether the scene is the paper's base point (φ = 0.76, V0 = 2.7 mm/s, 100 % basal).
+fn base_case(run: &Run) -> bool {
+    let s = &run.scene;
+    (s.pack.phi - 0.76).abs() < 1e-9
+        && (s.traverse.v0 - 2.7e-3).abs() < 1e-12
+        && (s.basal.scale - 1.0).abs() < 1e-12
+}
+
+impl Measures {
+    fn of(run: &Run, a: &Analysis) -> Measures {
+        let scene = &run.scene;
+        let in_roi = run.summary.roi_steps > 0;
+        let fab = |net: u8, region: u8, lo: f64, hi: f64, z: bool| {
+            mean(
+                a.fabric
+                    .iter()
+                    .filter(|r| r.network == net && r.region == region && r.t >= lo && r.t <= hi)
+                    .filter(|r| r.fabric.n > 0)
+                    .map(|r| if z { r.fabric.z } else { r.fabric.rho }),
+            )
+        };
+        let end = a.frames.last().map_or(0.0, |f| f.t);
+        let transient = (end >= 30.0)
+            .then(|| {
+                Some([
+                    fab(0, 0, 0.0, 5.0, true)?,
+                    fab(0, 0, 20.0, 30.0, true)?,
+                    fab(0, 0, 0.0, 5.0, false)?,
+                    fab(0, 0, 20.0, 30.0, false)?,
+                ])
+            })
+            .flatten();
+        let roi_frames = a.roi_average.iter().all(|n| n.frames > 0);
+        let roi = (in_roi && roi_frames).then(|| a.roi_average.map(|n| [n.z, n.rho]));
+        // The paper's path ends 40 mm from the far wall: judge the regions only on a run
+        // whose intruder got past +0.35 L (the last 5 s then lie beyond the ROI).
+        let covers_path = scene
+            .cell
+            .zip(scene.intruder)
+            .is_some_and(|(c, i)| i.start[0] + scene.traverse.distance >= 0.35 * c.lx);
+        let regions = covers_path
+            .then(|| {
+                let late = (end - 5.0).max(0.0);
+                let cols = |regions: &[u8], lo: f64, hi: f64, z: bool| {
+                    mean(regions.iter().filter_map(|&r| fab(0, r, lo, hi, z)))
+                };
+                // Regions I, IV, VII (indices 2, 5, 8) are the left (downstream) column.
+                let (left, others) = ([2, 5, 8], [3, 4, 6, 7, 9, 10]);
+                let dz = |rs: &[u8]| Some(cols(rs, late, end, true)? - cols(rs, 0.0, 5.0, true)?);
+                Some([
+                    cols(&left, late, end, false)?,
+                    cols(&[4, 7, 10], late, end, false)?,
+                    dz(&left)?,
+                    dz(&others)?,
+                ])
+            })
+            .flatten();
+        Measures {
+            drag: in_roi.then_some([
+                a.drag_total.mean,
+                a.drag_total.block_se,
+                a.drag_contact.mean,
+            ]),
+            peak_to_mean: in_roi.then_some(run.summary.peak_to_mean_total),
+            transient,
+            roi,
+            regions,
+            cavity: (in_roi && base_case(run)).then_some(a.cavity_area),
+            reach: in_roi.then(|| a.reach[0] / 4.5e-3),
+        }
+    }
+}
+
+/// The checks for one `run` and its `analysis`.
 pub fn checks(run: &Run, a: &Analysis) -> Vec<Check> {
+    checks_over_seeds(&[(run, a)])
+}
+
+/// The checks for runs that differ only by seed: each value is the mean over the runs with its
+/// seed-to-seed standard error, and a criterion is applied to the means.
+pub fn checks_over_seeds(runs: &[(&Run, &Analysis)]) -> Vec<Check> {
+    let m: Vec<Measures> = runs.iter().map(|(r, a)| Measures::of(r, a)).collect();
+    let seeds = runs.len();
+    let of = |f: &dyn Fn(&Measures) -> Option<f64>| Stat::of(&m.iter().map(f).collect::<Vec<_>>());
     let mut out = Vec::new();
     let mut push = |target, quantity: &str, paper: &str, ours: String, tolerance: &str, pass| {
         out.push(Check {
@@ -40,132 +182,164 @@ pub fn checks(run: &Run, a: &Analysis) -> Vec<Check> {
             pass,
         })
     };
-    let scene = &run.scene;
-    let base_case = (scene.pack.phi - 0.76).abs() < 1e-9
-        && (scene.traverse.v0 - 2.7e-3).abs() < 1e-12
-        && (scene.basal.scale - 1.0).abs() < 1e-12;
-    let note = if base_case {
+    let never_roi = "— (the run never enters the ROI)";
+    let note = if runs.iter().all(|(r, _)| base_case(r)) {
         ""
     } else {
         " (not the base case)"
     };
-    let fd = a.drag_total.mean;
+    let seeds_note = if seeds > 1 {
+        format!(" over {seeds} seeds (± seed SE)")
+    } else {
+        String::new()
+    };
+
+    let fd = of(&|x| x.drag.map(|d| d[0]));
+    let fc = of(&|x| x.drag.map(|d| d[2]));
     push(
         7,
-        &format!("⟨F_D,total⟩ over the ROI window{note}"),
+        &format!("⟨F_D,total⟩ over the ROI window{note}{seeds_note}"),
         "≈ 0.21 N (experiment ≈ 0.22 N)",
-        format!(
-            "{fd:.4} N ± {:.4} (block SE); contact only {:.4} N",
-            a.drag_total.block_se, a.drag_contact.mean
-        ),
-        "within ±30 % of 0.21 N",
-        Some((fd - 0.21).abs() <= 0.3 * 0.21),
+        match (fd, fc) {
+            (Some(fd), Some(fc)) => {
+                let block = match m[0].drag {
+                    Some(d) if seeds == 1 => format!(" ± {:.4} (block SE)", d[1]),
+                    _ => String::new(),
+                };
+                format!("{} N{block}; contact only {} N", fd.show(4), fc.show(4))
+            }
+            _ => never_roi.into(),
+        },
+        "within ±15 % of 0.21 N",
+        fd.map(|s| (s.mean - 0.21).abs() <= 0.15 * 0.21),
     );
+    let peak = of(&|x| x.peak_to_mean);
     push(
         8,
-        "F_D(t) peaks over the mean",
+        "F_D(t) peaks over the mean in the ROI window",
         "≈ 3×",
-        format!(
-            "{:.2}× (largest per-step F_D,total in the ROI window over its mean)",
-            run.summary.peak_to_mean_total
-        ),
+        peak.map_or(never_roi.into(), |p| {
+            format!("{}× (largest per-step F_D,total over its mean)", p.show(2))
+        }),
         "between 2× and 5×",
-        Some((2.0..=5.0).contains(&run.summary.peak_to_mean_total)),
+        peak.map(|p| (2.0..=5.0).contains(&p.mean)),
     );
-    // Fabric time windows: whole system early (t < 5 s) vs late (t > 30 s).
-    let fab = |net: u8, region: u8, lo: f64, hi: f64, z: bool| {
-        mean(
-            a.fabric
-                .iter()
-                .filter(|r| r.network == net && r.region == region && r.t >= lo && r.t <= hi)
-                .filter(|r| r.fabric.n > 0)
-                .map(|r| if z { r.fabric.z } else { r.fabric.rho }),
-        )
-    };
-    let end = run.series.last().map_or(0.0, |r| r.t);
-    let (z_early, z_late) = (fab(0, 0, 0.0, 5.0, true), fab(0, 0, 30.0, end, true));
-    let (r_early, r_late) = (fab(0, 0, 0.0, 5.0, false), fab(0, 0, 30.0, end, false));
+    let tr = |k: usize| of(&|x| x.transient.map(|t| t[k]));
+    let (z0, z1, r0, r1) = (tr(0), tr(1), tr(2), tr(3));
     push(
         11,
         "Z and ρ of the whole system: transient",
         "Z rises, ρ falls in the first 20 s; steady after 30 s",
-        format!("Z {z_early:.3} (t < 5 s) → {z_late:.3} (t > 30 s); ρ {r_early:.3} → {r_late:.3}"),
-        "Z(late) > Z(early) and ρ(late) < ρ(early)",
-        (end > 30.0).then_some(z_late > z_early && r_late < r_early),
+        match (z0, z1, r0, r1) {
+            (Some(z0), Some(z1), Some(r0), Some(r1)) => format!(
+                "Z {} (t ≤ 5 s) → {} (20–30 s); ρ {} → {}",
+                z0.show(3),
+                z1.show(3),
+                r0.show(4),
+                r1.show(4)
+            ),
+            _ => "— (the run is shorter than 30 s)".into(),
+        },
+        "Z(20–30 s) > Z(≤ 5 s) and ρ(20–30 s) < ρ(≤ 5 s)",
+        z0.zip(z1)
+            .zip(r0.zip(r1))
+            .map(|((z0, z1), (r0, r1))| z1.mean > z0.mean && r1.mean < r0.mean),
     );
-    let [all, bearing, dissipative] = a.roi_average;
+    let net = |n: usize, k: usize| of(&|x| x.roi.map(|r| r[n][k]));
     let close = |x: f64, target: f64, rel: f64| (x - target).abs() <= rel * target;
-    push(
-        12,
-        "all contacts, ROI window: ⟨Z⟩, ⟨ρ⟩",
-        "2.903, 0.041",
-        format!("{:.3}, {:.3}", all.z, all.rho),
-        "Z within ±10 %; ρ within ±0.03",
-        Some(close(all.z, 2.903, 0.10) && (all.rho - 0.041).abs() <= 0.03),
-    );
-    push(
-        13,
-        "bearing network, ROI window: ⟨Z⟩, ⟨ρ⟩",
-        "2.592, 0.107",
-        format!("{:.3}, {:.3}", bearing.z, bearing.rho),
-        "Z within ±10 %; ρ within ±0.05",
-        Some(close(bearing.z, 2.592, 0.10) && (bearing.rho - 0.107).abs() <= 0.05),
-    );
-    push(
-        14,
-        "dissipative network, ROI window: ⟨Z⟩, ⟨ρ⟩",
-        "2.711, 0.060",
-        format!("{:.3}, {:.3}", dissipative.z, dissipative.rho),
-        "Z within ±10 %; ρ within ±0.04",
-        Some(close(dissipative.z, 2.711, 0.10) && (dissipative.rho - 0.060).abs() <= 0.04),
-    );
+    for (target, n, name, paper, z_t, rho_t, rho_tol) in [
+        (12, 0, "all contacts", "2.903, 0.041", 2.903, 0.041, 0.03),
+        (13, 1, "bearing network", "2.592, 0.107", 2.592, 0.107, 0.05),
+        (
+            14,
+            2,
+            "dissipative network",
+            "2.711, 0.060",
+            2.711,
+            0.060,
+            0.04,
+        ),
+    ] {
+        let (z, rho) = (net(n, 0), net(n, 1));
+        push(
+            target,
+            &format!("{name}, ROI window: ⟨Z⟩, ⟨ρ⟩"),
+            paper,
+            z.zip(rho).map_or(never_roi.into(), |(z, r)| {
+                format!("{}, {}", z.show(3), r.show(3))
+            }),
+            &format!("Z within ±10 %; ρ within ±{rho_tol}"),
+            z.zip(rho)
+                .map(|(z, r)| close(z.mean, z_t, 0.10) && (r.mean - rho_t).abs() <= rho_tol),
+        );
+    }
+    let z_ratio = of(&|x| x.roi.map(|r| r[2][0] / r[1][0]));
+    let rho_ratio = of(&|x| x.roi.map(|r| r[1][1] / r[2][1]));
     push(
         15,
-        "ratios Z_dis/Z_bear and ρ_bear/ρ_dis",
+        "ratios Z_dis/Z_bear and ρ_bear/ρ_dis (ROI window)",
         "1.046 and 1.78",
-        format!(
-            "{:.3} and {:.2}",
-            dissipative.z / bearing.z,
-            bearing.rho / dissipative.rho
-        ),
-        "both > 1",
-        Some(dissipative.z > bearing.z && bearing.rho > dissipative.rho),
+        z_ratio.zip(rho_ratio).map_or(never_roi.into(), |(z, r)| {
+            format!("{} and {}", z.show(3), r.show(2))
+        }),
+        "Z_dis/Z_bear > 1 and ρ_bear/ρ_dis > 1.3",
+        z_ratio
+            .zip(rho_ratio)
+            .map(|(z, r)| z.mean > 1.0 && r.mean > 1.3),
     );
-    // ρ by region at the end: left column (I, IV, VII = regions 2, 5, 8) vs right (4, 7, 10).
-    let last_t = a.frames.last().map_or(0.0, |f| f.t);
-    let late = (last_t - 5.0).max(0.0);
-    let col = |regions: [u8; 3]| mean(regions.iter().map(|&r| fab(0, r, late, last_t, false)));
-    let (left, right) = (col([2, 5, 8]), col([4, 7, 10]));
+    let short = "— (the run stops before the end of the paper's path)";
+    let reg = |k: usize| of(&|x| x.regions.map(|r| r[k]));
+    let ratio = of(&|x| x.regions.map(|r| r[0] / r[1]));
     push(
         17,
-        "ρ by region at the end: left column over right",
+        "ρ by region at the end: left column (I, IV, VII) over right (III, VI, IX)",
         "≥ 3×",
-        format!("{:.2}× (last 5 s: {left:.3} vs {right:.3})", left / right),
+        match (ratio, reg(0), reg(1)) {
+            (Some(q), Some(l), Some(r)) => {
+                format!("{}× (last 5 s: {} vs {})", q.show(2), l.show(3), r.show(3))
+            }
+            _ => short.into(),
+        },
         "≥ 2×",
-        (end > 60.0).then_some(left / right >= 2.0),
+        ratio.map(|q| q.mean >= 2.0),
     );
-    let cav = a.cavity_area[0];
+    let (dz_left, dz_others) = (reg(2), reg(3));
+    push(
+        18,
+        "Z by region: change from the first to the last 5 s",
+        "falls in I, IV, VII by the end; not in the others",
+        dz_left.zip(dz_others).map_or(short.into(), |(l, o)| {
+            format!("left column {}, other six {}", l.show(3), o.show(3))
+        }),
+        "ΔZ(left) < 0 and ΔZ(left) < ΔZ(others)",
+        dz_left
+            .zip(dz_others)
+            .map(|(l, o)| l.mean < 0.0 && l.mean < o.mean),
+    );
+    let cav = |k: usize| of(&|x| x.cavity.map(|c| c[k] * 1e6));
     push(
         10,
         &format!("cavity behind the intruder{note}"),
         "present at φ = 0.76, gone at 0.83",
-        format!(
-            "⟨area⟩ = {:.1} mm² (1 mm probe), {:.1} mm² (2 mm)",
-            cav * 1e6,
-            a.cavity_area[1] * 1e6
+        cav(0).zip(cav(1)).map_or(
+            "— (needs the base case inside the ROI)".into(),
+            |(a, b)| {
+                format!(
+                    "⟨area⟩ = {} mm² (1 mm probe), {} mm² (2 mm)",
+                    a.show(1),
+                    b.show(1)
+                )
+            },
         ),
         "area > π R_I² / 4 at φ = 0.76",
-        base_case.then_some(cav > 0.25 * std::f64::consts::PI * 0.008 * 0.008),
+        cav(0).map(|a| a.mean > 0.25 * std::f64::consts::PI * 8.0 * 8.0),
     );
+    let reach = of(&|x| x.reach);
     push(
         24,
         "⟨L⟩/d_g",
         "≈ 30 % lower at 0.1 % than at 100 % basal friction",
-        format!(
-            "{:.1} ± {:.1} (this run)",
-            a.reach[0] / 4.5e-3,
-            a.reach[1] / 4.5e-3
-        ),
+        reach.map_or(never_roi.into(), |r| format!("{} (this run)", r.show(1))),
         "needs the basal sweep (pipeline/paper.toml)",
         None,
     );
@@ -191,13 +365,37 @@ pub fn checks(run: &Run, a: &Analysis) -> Vec<Check> {
             None,
         );
     }
-    // Chains (§IV B 3): transverse chains that broke within their replay window.
-    let transverse: Vec<&super::analyze::ChainTrack> = a
-        .chains
+    for c in chain_checks(runs) {
+        out.push(c);
+    }
+    out.sort_by_key(|c| c.target);
+    out
+}
+
+/// Rows 19–21 (§IV B 3) from the transverse chains of every run that broke within their replay
+/// window, pooled over the runs.
+fn chain_checks(runs: &[(&Run, &Analysis)]) -> Vec<Check> {
+    let row = |target, quantity: &str, paper: &str, ours: String, tolerance: &str, pass| Check {
+        target,
+        quantity: quantity.into(),
+        paper: paper.into(),
+        ours,
+        tolerance: tolerance.into(),
+        pass,
+    };
+    // (chain, t_c = d_g/V0 of its run)
+    let transverse: Vec<(&ChainTrack, f64)> = runs
         .iter()
-        .filter(|c| c.orientation == crate::analysis::chains::Orientation::Transverse && c.broke)
+        .flat_map(|(r, a)| {
+            let s = &r.scene;
+            let t_c = 0.5 * (s.grains.small_diameter + s.grains.large_diameter) / s.traverse.v0;
+            a.chains
+                .iter()
+                .filter(|c| c.orientation == Orientation::Transverse && c.broke)
+                .map(move |c| (c, t_c))
+        })
         .collect();
-    let at_break = |c: &super::analyze::ChainTrack| -> Option<Vec<f64>> {
+    let at_break = |c: &ChainTrack| -> Option<Vec<f64>> {
         c.times
             .iter()
             .zip(&c.displacement)
@@ -206,10 +404,10 @@ pub fn checks(run: &Run, a: &Analysis) -> Vec<Check> {
     };
     // The first grain label from which no grain moved 0.01 d_g.
     let still_from = |d: &[f64]| d.iter().rposition(|&v| v >= 0.01).map_or(1, |k| k + 2);
-    if let Some(c) = transverse.iter().max_by_key(|c| c.grains.len()) {
-        let d = at_break(c).unwrap_or_default();
-        let k = still_from(&d);
-        push(
+    let mut out = Vec::new();
+    if let Some((c, _)) = transverse.iter().max_by_key(|(c, _)| c.grains.len()) {
+        let k = still_from(&at_break(c).unwrap_or_default());
+        out.push(row(
             19,
             "longest transverse chain: first grain from which none moved 0.01 d_g by the break",
             "grains ≥ 14 do not move (a 23-grain example)",
@@ -220,76 +418,77 @@ pub fn checks(run: &Run, a: &Analysis) -> Vec<Check> {
             ),
             "k ≤ 20",
             Some(k <= 20),
-        );
+        ));
     } else {
-        push(
+        out.push(row(
             19,
             "example transverse chain",
             "grains ≥ 14 do not move",
-            "no transverse chain of ≥ 15 grains broke in the replay windows".into(),
+            "— (no transverse chain broke in the replay windows)".into(),
             "needs a transverse chain",
             None,
-        );
+        ));
     }
     if transverse.is_empty() {
-        push(
-            20,
-            "ensemble of transverse chains",
-            "no creep from the 15th grain on",
-            "—".into(),
-            "needs transverse chains",
-            None,
-        );
-        push(
-            21,
-            "creep duration Δt/t_c",
-            "≈ 0.06–0.1",
-            "—".into(),
-            "needs transverse chains",
-            None,
-        );
-    } else {
-        let worst = transverse
-            .iter()
-            .filter_map(|c| at_break(c))
-            .map(|d| d.iter().skip(14).cloned().fold(0.0, f64::max))
-            .fold(0.0, f64::max);
-        push(
-            20,
-            &format!(
-                "{} transverse chains: largest ΔS_k/d_g for k ≥ 15 at the break",
-                transverse.len()
+        for (t, q, p) in [
+            (
+                20,
+                "ensemble of transverse chains",
+                "no creep from the 15th grain on",
             ),
-            "no creep from the 15th grain on (11 chains)",
-            format!("{worst:.4}"),
-            "< 0.01",
-            Some(worst < 0.01),
-        );
-        let t_c =
-            0.5 * (scene.grains.small_diameter + scene.grains.large_diameter) / scene.traverse.v0;
-        let ratios: Vec<f64> = transverse
-            .iter()
-            .filter_map(|c| {
-                let on = c
-                    .times
-                    .iter()
-                    .zip(&c.displacement)
-                    .find(|(_, d)| d.first().is_some_and(|&v| v > 0.01))?
-                    .0;
-                (*on <= c.t_break).then(|| (c.t_break - on) / t_c)
-            })
-            .collect();
-        let m = mean(ratios.iter().copied());
-        push(
-            21,
-            "creep duration Δt/t_c (transverse chains)",
-            "≈ 0.06–0.1",
-            format!("{m:.3} over {} chains", ratios.len()),
-            "between 0.02 and 0.3",
-            (!ratios.is_empty()).then_some((0.02..=0.3).contains(&m)),
-        );
+            (21, "creep duration Δt/t_c", "≈ 0.06–0.1"),
+        ] {
+            out.push(row(
+                t,
+                q,
+                p,
+                "— (no transverse chain broke in the replay windows)".into(),
+                "needs transverse chains",
+                None,
+            ));
+        }
+        return out;
     }
-    out.sort_by_key(|c| c.target);
+    let worst = transverse
+        .iter()
+        .filter_map(|(c, _)| at_break(c))
+        .map(|d| d.iter().skip(14).cloned().fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    out.push(row(
+        20,
+        &format!(
+            "{} transverse chains: largest ΔS_k/d_g for k ≥ 15 at the break",
+            transverse.len()
+        ),
+        "no creep from the 15th grain on (11 chains)",
+        format!("{worst:.4}"),
+        "< 0.01",
+        Some(worst < 0.01),
+    ));
+    let ratios: Vec<f64> = transverse
+        .iter()
+        .filter_map(|(c, t_c)| {
+            let on = c
+                .times
+                .iter()
+                .zip(&c.displacement)
+                .find(|(_, d)| d.first().is_some_and(|&v| v > 0.01))?
+                .0;
+            (*on <= c.t_break).then(|| (c.t_break - on) / t_c)
+        })
+        .collect();
+    let m = mean(ratios.iter().copied());
+    out.push(row(
+        21,
+        "creep duration Δt/t_c (transverse chains)",
+        "≈ 0.06–0.1",
+        m.map_or(
+            "— (no chain's first grain crept before the break)".into(),
+            |m| format!("{m:.3} over {} chains", ratios.len()),
+        ),
+        "between 0.02 and 0.3",
+        m.map(|m| (0.02..=0.3).contains(&m)),
+    ));
     out
 }
 
