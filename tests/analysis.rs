@@ -125,7 +125,7 @@ fn bearing_dissipative_split_on_hand_made_forces() {
         c(0, Body::Wall(0), 100.0),
     ];
     let f = frame(x, contacts);
-    let (labels, mean) = fabric::split(&f, SplitMeasure::Total);
+    let (labels, mean) = fabric::split(&f, SplitMeasure::Total, &interior(1.0));
     assert_eq!(mean, 3.0);
     use Network::*;
     assert_eq!(
@@ -133,9 +133,24 @@ fn bearing_dissipative_split_on_hand_made_forces() {
         vec![Dissipative, Dissipative, Dissipative, Bearing, Wall]
     );
     // With the normal measure the intruder contact's F_n = −6 is the smallest.
-    let (labels, mean) = fabric::split(&f, SplitMeasure::Normal);
+    let (labels, mean) = fabric::split(&f, SplitMeasure::Normal, &interior(1.0));
     assert_eq!(mean, 0.0);
     assert_eq!(labels, vec![Bearing, Bearing, Bearing, Dissipative, Wall]);
+    // With the ROI's mean: a region holding grains 2 and 3 only (x ≥ 6 mm) gives the mean of
+    // their pair contacts, (3 + 6)/2 = 4.5, and labels every contact against it.
+    let roi = fabric::Region {
+        name: "roi",
+        x: [0.006, 1.0],
+        y: [-1.0, 1.0],
+    };
+    let (labels, mean) = fabric::split(&f, SplitMeasure::TotalRoi, &roi);
+    assert_eq!(mean, 4.5);
+    assert_eq!(
+        labels,
+        vec![Dissipative, Dissipative, Dissipative, Bearing, Wall]
+    );
+    let (_, mean) = fabric::split(&f, SplitMeasure::NormalRoi, &roi);
+    assert_eq!(mean, -1.5);
 }
 
 /// L of a straight bearing chain from the intruder is the distance to its last grain centre;
@@ -166,7 +181,7 @@ fn chain_reach_of_a_constructed_chain() {
     let mut f = frame(x, contacts);
     f.intruder = [0.0, 0.0];
     f.intruder_radius = ri;
-    let (labels, _) = fabric::split(&f, SplitMeasure::Total);
+    let (labels, _) = fabric::split(&f, SplitMeasure::Total, &interior(1.0));
     let reach = reach::chain_reach(&f, &labels, false);
     let expect = ri + R + 11.0 * a;
     assert!(
@@ -355,7 +370,7 @@ fn analysis_is_reproducible_and_matches_the_live_run() {
         w.step_observed(&mut |world| {
             if steps.contains(&world.step) {
                 let frame = dragnet::analysis::frame_of(world);
-                let (labels, _) = fabric::split(&frame, SplitMeasure::Total);
+                let (labels, _) = fabric::split(&frame, SplitMeasure::Total, &interior(1.0));
                 let member = |k: usize| labels[k] == Network::Bearing;
                 live = Some((world.step, fabric::fabric(&frame, &member, &regions[0])));
             }
@@ -620,7 +635,7 @@ fn chain_selection_presence_and_creep() {
         intruder_radius: ri,
         contacts,
     };
-    let (labels, _) = fabric::split(&f, SplitMeasure::Total);
+    let (labels, _) = fabric::split(&f, SplitMeasure::Total, &interior(1.0));
     let found = chains::select(&f, &labels, 15);
     assert_eq!(found.len(), 2, "{found:?}");
     let tr = found

@@ -75,6 +75,31 @@ pub enum SplitMeasure {
     Total,
     /// The normal component F_n (Radjai's original).
     Normal,
+    /// |F_ij| against the mean over the ROI's pair contacts only (those whose grain lies in
+    /// the ROI), so that the weak far field does not lower the threshold (§9 item 11).
+    TotalRoi,
+    /// F_n against the mean F_n over the ROI's pair contacts.
+    NormalRoi,
+}
+
+impl SplitMeasure {
+    /// The name used on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            SplitMeasure::Total => "total",
+            SplitMeasure::Normal => "normal",
+            SplitMeasure::TotalRoi => "total-roi",
+            SplitMeasure::NormalRoi => "normal-roi",
+        }
+    }
+
+    /// All measures, for parsing.
+    pub const ALL: [SplitMeasure; 4] = [
+        SplitMeasure::Total,
+        SplitMeasure::Normal,
+        SplitMeasure::TotalRoi,
+        SplitMeasure::NormalRoi,
+    ];
 }
 
 /// Network membership of each contact of a frame.
@@ -89,16 +114,19 @@ pub enum Network {
 }
 
 /// Splits the contacts of `frame` by the mean force over all pair contacts (grain–grain and
-/// grain–intruder) of the whole domain at this instant; returns the labels and the threshold.
-pub fn split(frame: &Frame, measure: SplitMeasure) -> (Vec<Network>, f64) {
+/// grain–intruder) of the whole domain at this instant, or of the `roi` only for the `*-roi`
+/// measures; returns the labels and the threshold.
+pub fn split(frame: &Frame, measure: SplitMeasure, roi: &Region) -> (Vec<Network>, f64) {
     let value = |c: &FrameContact| match measure {
-        SplitMeasure::Total => c.magnitude(),
-        SplitMeasure::Normal => c.normal(),
+        SplitMeasure::Total | SplitMeasure::TotalRoi => c.magnitude(),
+        SplitMeasure::Normal | SplitMeasure::NormalRoi => c.normal(),
     };
+    let local = matches!(measure, SplitMeasure::TotalRoi | SplitMeasure::NormalRoi);
     let pairs: Vec<f64> = frame
         .contacts
         .iter()
         .filter(|c| !c.with_wall())
+        .filter(|c| !local || roi.contains(frame.x[c.i as usize]))
         .map(value)
         .collect();
     let mean = if pairs.is_empty() {

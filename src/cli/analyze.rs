@@ -41,8 +41,9 @@ pub struct AnalyzeArgs {
 /// key, so a changed value reruns the analysis alone).
 #[derive(Args, Debug, Clone)]
 pub struct AnalysisOptions {
-    /// Force measure of the bearing/dissipative split.
-    #[arg(long, value_parser = ["total", "normal"], default_value = "total")]
+    /// Force measure of the bearing/dissipative split: |F| or F_n against its mean over the
+    /// whole cell's pair contacts, or over the ROI's (`-roi`).
+    #[arg(long, value_parser = ["total", "normal", "total-roi", "normal-roi"], default_value = "total")]
     split: String,
     /// Stored states at which bearing chains are selected and followed by replay (0: no chain
     /// analysis; each selection replays up to 1 s of simulated time).
@@ -57,11 +58,10 @@ impl AnalysisOptions {
     /// The parameters these options give.
     pub fn params(&self) -> AnalyzeParams {
         AnalyzeParams {
-            split: if self.split == "normal" {
-                SplitMeasure::Normal
-            } else {
-                SplitMeasure::Total
-            },
+            split: SplitMeasure::ALL
+                .into_iter()
+                .find(|m| m.name() == self.split)
+                .expect("clap checked the value"),
             chain_frames: self.chain_frames,
             snapshot_stride: self.snapshot_stride,
             ..AnalyzeParams::default()

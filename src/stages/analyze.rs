@@ -243,7 +243,7 @@ pub fn analyze(
         world.restore(&state);
         world.evaluate_forces();
         let frame = frame_of(&world);
-        let (labels, threshold) = fabric::split(&frame, params.split);
+        let (labels, threshold) = fabric::split(&frame, params.split, &regions[1]);
         for (net, wanted) in [
             (0u8, None),
             (1, Some(Network::Bearing)),
@@ -602,7 +602,7 @@ pub fn write_vtk(
         let mut world = traverse::world_at(store, run, snap)?;
         world.evaluate_forces();
         let frame = frame_of(&world);
-        let (labels, _) = fabric::split(&frame, params.split);
+        let (labels, _) = fabric::split(&frame, params.split, &roi_of(run));
         let fields = crate::output::vtk::GrainFields {
             velocity: world.kin.iter().map(|k| k.v).collect(),
             force: world.kin.iter().map(|k| k.f).collect(),
@@ -751,7 +751,7 @@ pub fn write_figures(
         let mut world = traverse::world_at(store, run, snap)?;
         world.evaluate_forces();
         let frame = frame_of(&world);
-        let (labels, threshold) = fabric::split(&frame, SplitMeasure::Total);
+        let (labels, threshold) = fabric::split(&frame, SplitMeasure::Total, &roi_of(run));
         let half = run.scene.cell.map_or(0.1, |c| 0.25 * c.lx.min(c.ly));
         figures::network(&out.join("fig1c_network"), &frame, &labels, threshold, half)
             .map_err(&fail)?;
@@ -825,7 +825,8 @@ pub fn track_chains(
     let mut probe = world.clone();
     probe.evaluate_forces();
     let frame0 = frame_of(&probe);
-    let (labels0, _) = fabric::split(&frame0, SplitMeasure::Total);
+    let roi = roi_of(run);
+    let (labels0, _) = fabric::split(&frame0, SplitMeasure::Total, &roi_of(run));
     let selected = chains::select(&frame0, &labels0, min_len);
     let start: Vec<Vec<[f64; 2]>> = selected
         .iter()
@@ -855,7 +856,7 @@ pub fn track_chains(
                 return;
             }
             let frame = frame_of(w);
-            let (labels, _) = fabric::split(&frame, SplitMeasure::Total);
+            let (labels, _) = fabric::split(&frame, SplitMeasure::Total, &roi);
             let links = chains::bearing_links(&frame, &labels);
             let fd = {
                 let f = w.intruder_force;
@@ -1126,4 +1127,10 @@ pub fn write_chain_figures(analysis: &Analysis, dir: &Path) -> Result<Vec<String
         written.push("fig9_creep_ensemble".into());
     }
     Ok(written)
+}
+
+/// The ROI of `run`'s cell (PHYSICS.md §7.2).
+fn roi_of(run: &Run) -> fabric::Region {
+    let cell = run.scene.cell.expect("validated");
+    fabric::regions(cell.lx, cell.ly)[1]
 }
