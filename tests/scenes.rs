@@ -222,3 +222,109 @@ fn grains_from_csv_equal_grains_from_toml() {
         .to_string();
     assert!(err.contains("grains.csv") && err.contains("speed"), "{err}");
 }
+
+/// Forty-odd malformed scenes (syntax, duplicates, overflow, NaN/inf, wrong types, unknown
+/// keys and sections, out-of-range values, absurd sizes, binary garbage, an empty file) and bad
+/// `--set` items: each exits 2 without aborting, names where the error is (`file:line:col` or
+/// the `--set` item), names the key, and leaves no store. Typos get a "did you mean".
+#[test]
+fn malformed_scenes_name_their_line_and_key() {
+    let dir = util::temp_dir("malformed");
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let tiny = tiny.to_str().unwrap().to_string();
+    let deep = format!("x = {}", "[".repeat(100_000));
+    // (scene text or None for tiny.toml, --set items, substrings the message must hold;
+    // `@` stands for the scene file's path)
+    let cases: Vec<(Option<&[u8]>, Vec<&str>, Vec<&str>)> = vec![
+        (Some(b""), vec![], vec!["@", "empty"]),
+        (Some(b"# only a comment\n\n"), vec![], vec!["@", "empty"]),
+        (Some(b"version = 1\n[pack]\nphi = 0.7\nphi = 0.8\n"), vec![], vec!["@:4:1", "pack.phi", "duplicate"]),
+        (Some(b"[pack]\nphi = 0.7\n[pack]\ndt = 1e-5\n"), vec![], vec!["@:3:", "`pack`"]),
+        (Some(b"version = 1\n[pack]\nphi = 1e309\n"), vec![], vec!["@:3:", "pack.phi"]),
+        (Some(b"[pack]\nphi = nan\n"), vec![], vec!["@:2:1", "pack.phi", "NaN"]),
+        (Some(b"[pack]\nphi = inf\n"), vec![], vec!["@:2:1", "pack.phi"]),
+        (Some(b"[integration]\ndt = -inf\n"), vec![], vec!["@:2:1", "integration.dt"]),
+        (Some(b"[pack]\nphi = \"x\"\n"), vec![], vec!["@:2:1", "pack.phi", "invalid type"]),
+        (Some(b"[cell]\nlx = true\n"), vec![], vec!["@:2:1", "cell.lx"]),
+        (Some(b"[cell]\nlx = [1, 2]\n"), vec![], vec!["@:2:1", "cell.lx"]),
+        (Some(b"[cell]\nlx = { a = 1 }\n"), vec![], vec!["@:2:", "cell.lx"]),
+        (Some(b"[pack\nphi = 0.7\n"), vec![], vec!["@:1:", "unclosed"]),
+        (Some(b"[basal]\nvariant = \"literal\n"), vec![], vec!["@:2:", "basal.variant"]),
+        (Some(b"[pack]\nphi =\n"), vec![], vec!["@:2:", "pack.phi"]),
+        (Some(b"[pack]\nphi = abc\n"), vec![], vec!["@:2:", "pack.phi"]),
+        (Some(b"[foo]\na = 1\n"), vec![], vec!["@:1:1", "`foo`"]),
+        (Some(b"[pack]\nphii = 0.7\n"), vec![], vec!["@:", "pack.phii", "did you mean `phi`"]),
+        (Some(b"sead = 2\n"), vec![], vec!["@:1:1", "sead", "did you mean `seed`"]),
+        (Some(b"version = 2\n"), vec![], vec!["@:1:1", "version"]),
+        (Some(b"seed = -1\n"), vec![], vec!["@:1:1", "seed"]),
+        (Some(b"seed = 1.5\n"), vec![], vec!["@:1:1", "seed"]),
+        (Some(b"[pack]\nphi = 0.95\n"), vec![], vec!["@:2:1", "pack.phi", "0.85"]),
+        (Some(b"[pack]\nphi = 0\n"), vec![], vec!["@:2:1", "pack.phi"]),
+        (Some(b"[integration]\ndt = -1e-6\n"), vec![], vec!["@:2:1", "integration.dt"]),
+        (Some(b"[integration]\ndt = 0\n"), vec![], vec!["@:2:1", "integration.dt"]),
+        (Some(b"[integration]\ndt = 1e-3\n"), vec![], vec!["@:2:1", "integration.dt", "allow_unstable_dt"]),
+        (
+            Some(b"[contact]\ngrain_grain = { restitution = 3.0, friction = 1.2 }\n"),
+            vec![],
+            vec!["@:2:17", "contact.grain_grain.restitution"],
+        ),
+        (
+            Some(b"[contact]\ngrain_grain = { restitution = 0.3, friction = -1 }\n"),
+            vec![],
+            vec!["@:2:36", "contact.grain_grain.friction"],
+        ),
+        (Some(b"[basal]\nvariant = \"literall\"\n"), vec![], vec!["@:2:1", "basal.variant", "regularized"]),
+        (Some(b"[basal]\nmu_static = 0.1\n"), vec![], vec!["basal.mu_static"]),
+        (Some(b"[basal]\nreference_dt = -1\n"), vec![], vec!["@:2:1", "basal.reference_dt"]),
+        (Some(b"[cell]\nlx = 100\nly = 100\n"), vec![], vec!["integration.max_grains", "GB"]),
+        (Some(b"[cell]\nlx = 5\nly = 5\n[traverse]\ndistance = 1\n"), vec![], vec!["integration.max_grains", "h at"]),
+        (Some(b"[traverse]\nv0 = 1e-9\n"), vec![], vec!["integration.max_steps"]),
+        (Some(b"[traverse]\ndistance = 1.0\n"), vec![], vec!["@:2:1", "traverse.distance"]),
+        (Some(b"\xff\xfe\x00garbage\x9c\x80"), vec![], vec!["@", "UTF-8"]),
+        (Some(b"\0\0\0"), vec![], vec!["@:1:"]),
+        (Some(deep.as_bytes()), vec![], vec!["@:1:", "`x`", "recursion"]),
+        (Some(b"[[pack]]\nphi = 0.7\n"), vec![], vec!["@:1:1", "pack"]),
+        (Some("[pack]\nφ = 0.7\n".as_bytes()), vec![], vec!["@:2:1"]),
+        (
+            Some(b"[cell]\nwalls = false\n[intruder]\npresent = false\n[[grains.list]]\nx = 0\ny = 0\ndiameter = -1\n"),
+            vec![],
+            vec!["grains.list"],
+        ),
+        (None, vec!["pack.phii=3"], vec!["--set pack.phii=3", "pack.phii", "did you mean `phi`"]),
+        (None, vec!["pack.phi=3"], vec!["--set pack.phi=3", "pack.phi"]),
+        (None, vec!["pack.phi"], vec!["--set", "pack.phi", "section.key=value"]),
+        (None, vec!["=3"], vec!["--set", "section.key"]),
+        (None, vec!["pack.phi.x=3"], vec!["--set pack.phi.x=3", "is a value"]),
+        (None, vec!["integration.dt=nan"], vec!["--set integration.dt=nan", "integration.dt"]),
+        (None, vec!["cell.lx=1e300"], vec!["--set cell.lx=1e300", "cell.lx", "1e300"]),
+    ];
+    assert!(cases.len() >= 40, "{} cases", cases.len());
+    for (k, (text, sets, want)) in cases.iter().enumerate() {
+        let path = match text {
+            Some(t) => {
+                let p = dir.join(format!("case{k}.toml"));
+                std::fs::write(&p, t).unwrap();
+                p.to_str().unwrap().to_string()
+            }
+            None => tiny.clone(),
+        };
+        let store = dir.join(format!("store{k}"));
+        let mut args = vec!["pack".to_string(), path.clone()];
+        for s in sets {
+            args.push("--set".into());
+            args.push(s.to_string());
+        }
+        args.extend(["--store".into(), store.to_str().unwrap().into()]);
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = util::run(&refs, &[]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "case {k}: {err}");
+        for w in want {
+            let w = w.replace('@', &path);
+            assert!(err.contains(&w), "case {k}: `{w}` missing from: {err}");
+        }
+        assert!(err.lines().count() <= 3, "case {k}: a long message: {err}");
+        assert!(!store.exists(), "case {k}: a store was created");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

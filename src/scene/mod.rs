@@ -5,6 +5,7 @@
 //! any key before validation ([`load`]). Every error names the field, the value and what is
 //! allowed ([`SceneError`]); nothing is written anywhere before a scene has validated.
 
+mod locate;
 mod raw;
 
 use std::path::{Path, PathBuf};
@@ -35,8 +36,10 @@ pub const MAX_REFERENCE_DT: f64 = 1e-3;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SceneError {
     /// A value out of its range.
-    #[error("scene field `{field}` = {value}: {allowed}")]
+    #[error("scene {}field `{field}` = {value}: {allowed}", at_prefix(.at))]
     Invalid {
+        /// Where it was written: `file:line:column`, `--set KEY=VALUE`, or empty if unknown.
+        at: String,
         /// Dotted key, e.g. `basal.mu_static`.
         field: String,
         /// The offending value as written.
@@ -55,7 +58,7 @@ pub enum SceneError {
     /// The TOML is malformed or has an unknown key.
     #[error("scene {origin}: field `{field}`: {reason}")]
     Syntax {
-        /// File or `--set`.
+        /// Where: `file:line:column`, the file, or `--set KEY=VALUE`.
         origin: String,
         /// Dotted key path where the problem is (`.` if unknown).
         field: String,
@@ -64,8 +67,26 @@ pub enum SceneError {
     },
 }
 
+fn at_prefix(at: &str) -> String {
+    if at.is_empty() {
+        String::new()
+    } else {
+        format!("{at}: ")
+    }
+}
+
+/// A number as a reader wants it: `1e300`, not its 301 digits.
+pub fn show_number(v: f64) -> String {
+    if v.is_finite() && v != 0.0 && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 fn invalid(field: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> SceneError {
     SceneError::Invalid {
+        at: String::new(),
         field: field.to_string(),
         value: value.to_string(),
         allowed: allowed.into(),
@@ -333,22 +354,125 @@ pub fn from_str(
     base_dir: &Path,
     overrides: &[String],
 ) -> Result<Scene, SceneError> {
-    let mut table: toml::Table = toml::from_str(text).map_err(|e| SceneError::Syntax {
-        origin: origin.to_string(),
-        field: ".".into(),
-        reason: e.message().to_string(),
+    // Where a key was written: the `--set` that gives it, else its line in the file.
+    let place = |field: &str| -> String {
+        if let Some(o) = locate::find_override(overrides, field) {
+            format!("--set {o}")
+        } else if let Some((line, col)) = locate::find_key(text, field) {
+            format!("{origin}:{line}:{col}")
+        } else {
+            origin.to_string()
+        }
+    };
+    if text
+        .lines()
+        .all(|l| l.trim().is_empty() || l.trim_start().starts_with('#'))
+    {
+        return Err(SceneError::Syntax {
+            origin: origin.to_string(),
+            field: ".".into(),
+            reason: "the scene is empty; a scene file needs at least `version = 1` \
+                     (data/scenes/paper.toml writes out every key)"
+                .into(),
+        });
+    }
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| {
+        let (at, near, key, table) = match e.span() {
+            Some(span) => {
+                let (line, col) = locate::line_col(text, span.start);
+                let near: String = text
+                    .get(span.start..span.end.min(text.len()))
+                    .unwrap_or("")
+                    .chars()
+                    .take(40)
+                    .collect();
+                // The key of the line the error is on, when the error lies in its value.
+                let key = text.lines().nth(line - 1).and_then(|l| {
+                    let (k, _) = l.split_once('=')?;
+                    let k = k.trim();
+                    let plain = !k.is_empty() && !k.starts_with('[') && !k.contains(' ');
+                    (plain && col > l.find('=')?).then(|| k.to_string())
+                });
+                let table = locate::table_at(text, line);
+                (format!("{origin}:{line}:{col}"), near, key, table)
+            }
+            None => (origin.to_string(), String::new(), None, String::new()),
+        };
+        let near = near.trim();
+        let mut reason = e.message().trim().to_string();
+        // A key-like span (a duplicate key, say) names the field; so does the key of a value.
+        let is_key = near.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_')
+            && near
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        let key = key.or_else(|| is_key.then(|| near.to_string()));
+        // On a `[table]` line the key is the table's own name, not a key inside the last one.
+        let on_header = e.span().is_some_and(|sp| {
+            let (line, _) = locate::line_col(text, sp.start);
+            text.lines()
+                .nth(line - 1)
+                .is_some_and(|l| l.trim_start().starts_with('['))
+        });
+        let table = if on_header { String::new() } else { table };
+        let field = match (key, table.is_empty()) {
+            (Some(k), true) => k,
+            (Some(k), false) => format!("{table}.{k}"),
+            (None, true) => ".".to_string(),
+            (None, false) => table,
+        };
+        if !near.is_empty() && !is_key && !reason.contains(near) {
+            reason.push_str(&format!(" (at `{near}`)"));
+        }
+        SceneError::Syntax {
+            origin: at,
+            field,
+            reason,
+        }
     })?;
     for o in overrides {
-        apply_override(&mut table, o)?;
+        apply_override(&mut table, o).map_err(|e| match e {
+            SceneError::Invalid {
+                field,
+                value,
+                allowed,
+                ..
+            } => SceneError::Invalid {
+                at: format!("--set {o}"),
+                field,
+                value,
+                allowed,
+            },
+            other => other,
+        })?;
     }
     let raw: RawScene = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(
-        |e: serde_path_to_error::Error<toml::de::Error>| SceneError::Syntax {
-            origin: origin.to_string(),
-            field: e.path().to_string(),
-            reason: e.inner().message().to_string(),
+        |e: serde_path_to_error::Error<toml::de::Error>| {
+            let field = e.path().to_string();
+            let mut reason = e.inner().message().trim().to_string();
+            if let Some(s) = locate::suggestion(&reason) {
+                reason.push_str(&format!("; did you mean `{s}`?"));
+            }
+            SceneError::Syntax {
+                origin: place(&field),
+                field,
+                reason,
+            }
         },
     )?;
-    resolve(raw, base_dir)
+    resolve(raw, base_dir).map_err(|e| match e {
+        SceneError::Invalid {
+            at,
+            field,
+            value,
+            allowed,
+        } if at.is_empty() => SceneError::Invalid {
+            at: place(&field),
+            field,
+            value,
+            allowed,
+        },
+        other => other,
+    })
 }
 
 /// Applies one `section.key=value` override. The value is read as a TOML value (number, bool,
@@ -396,7 +520,7 @@ fn check(field: &str, value: f64, ok: bool, allowed: &str) -> Result<f64, SceneE
     if value.is_finite() && ok {
         Ok(value)
     } else {
-        Err(invalid(field, value, allowed))
+        Err(invalid(field, show_number(value), allowed))
     }
 }
 
@@ -475,6 +599,38 @@ pub mod defaults {
         poisson: 0.23,
         density: 2500.0,
     };
+}
+
+/// Grain numbers of Eq. (5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GrainCounts {
+    /// N_s.
+    pub small: u32,
+    /// N_l.
+    pub large: u32,
+}
+
+/// N_s and N_l for the target φ (paper Eq. 5): equal areas of small and large grains,
+/// φ = (π/4)(N_s d_s² + N_l d_l²)/(Lx Ly − (π/4) d_int²). N_l is rounded first and N_s then
+/// chosen to hit φ best, which reproduces PHYSICS.md §6.1 for φ = 0.76 … 0.83.
+pub fn grain_counts(scene: &Scene) -> GrainCounts {
+    let Some(cell) = scene.cell else {
+        return GrainCounts { small: 0, large: 0 };
+    };
+    let quarter_pi = std::f64::consts::FRAC_PI_4;
+    let a_int = scene
+        .intruder
+        .map_or(0.0, |i| quarter_pi * i.diameter * i.diameter);
+    let free = cell.lx * cell.ly - a_int;
+    let target = scene.pack.phi * free;
+    let a_s = quarter_pi * scene.grains.small_diameter.powi(2);
+    let a_l = quarter_pi * scene.grains.large_diameter.powi(2);
+    let large = (0.5 * target / a_l).round().max(0.0);
+    let small = ((target - large * a_l) / a_s).round().max(0.0);
+    GrainCounts {
+        small: small as u32,
+        large: large as u32,
+    }
 }
 
 /// Validates a raw scene. `base_dir` resolves a grain CSV path.
@@ -769,6 +925,20 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
         )?,
         allow_unstable_dt: ri.allow_unstable_dt.unwrap_or(false),
     };
+    // Resource bounds: checked here, before any allocation that scales with the scene, and
+    // kept out of the resolved scene (they change no result, so no artefact id).
+    let max_grains = check(
+        "integration.max_grains",
+        ri.max_grains.unwrap_or(DEFAULT_MAX_GRAINS),
+        ri.max_grains.is_none_or(|v| v >= 1.0),
+        "allowed ≥ 1",
+    )?;
+    let max_steps = check(
+        "integration.max_steps",
+        ri.max_steps.unwrap_or(DEFAULT_MAX_STEPS),
+        ri.max_steps.is_none_or(|v| v >= 1.0),
+        "allowed ≥ 1",
+    )?;
 
     let scene = Scene {
         seed: seed as u64,
@@ -790,7 +960,87 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
         integration,
     };
     check_consistency(&scene)?;
+    check_resources(&scene, max_grains, max_steps)?;
     Ok(scene)
+}
+
+/// Grains above which a scene is refused unless `integration.max_grains` allows it: 10⁶ grains
+/// need ≈ 1 GB and ≈ 30 ms per step on this project's 2-core reference machine.
+pub const DEFAULT_MAX_GRAINS: f64 = 1e6;
+/// Steps of one stage above which a scene is refused unless `integration.max_steps` allows it
+/// (the paper's slowest point, V0 = 0.1 mm/s at Δt = 3.2 µs, is 10⁹ steps).
+pub const DEFAULT_MAX_STEPS: f64 = 1e10;
+/// Bytes per grain of a running stage (engine arrays, neighbour lists, one checkpoint in
+/// flight), rounded up from the measured 24.5 MB peak for 7 925 grains.
+const BYTES_PER_GRAIN: f64 = 3100.0;
+/// Cost of one grain-step (s) for the estimate: the measured 28.5 ns on 2 threads, rounded.
+const SECONDS_PER_GRAIN_STEP: f64 = 30e-9;
+
+/// A resource refusal: placed as the estimate, not at a line (no single key causes it).
+fn resource(field: &str, value: String, allowed: String) -> SceneError {
+    SceneError::Invalid {
+        at: "resource estimate".into(),
+        field: field.into(),
+        value,
+        allowed,
+    }
+}
+
+/// Refuses a scene whose grain count or step count is above its bound, with the estimate of
+/// memory and time that a user needs to decide whether to raise the bound.
+fn check_resources(scene: &Scene, max_grains: f64, max_steps: f64) -> Result<(), SceneError> {
+    let grains = match &scene.grains.source {
+        GrainSource::Packed => {
+            let c = grain_counts(scene);
+            c.small as f64 + c.large as f64
+        }
+        GrainSource::Explicit(list) => list.len() as f64,
+    };
+    let steps = scene.traverse.distance / (scene.traverse.v0 * scene.integration.dt);
+    let approx = |v: f64| {
+        if v < 1e6 {
+            format!("{v:.0}")
+        } else {
+            format!("{v:.2e}")
+        }
+    };
+    let estimate = |steps: f64| {
+        let hours = grains * steps * SECONDS_PER_GRAIN_STEP / 3600.0;
+        format!(
+            "{} grains, ≈ {} of memory, {} steps, ≈ {} h at 30 ns per grain-step",
+            approx(grains),
+            if grains * BYTES_PER_GRAIN >= 1e9 {
+                format!("{:.1} GB", grains * BYTES_PER_GRAIN / 1e9)
+            } else {
+                format!("{:.0} MB", grains * BYTES_PER_GRAIN / 1e6)
+            },
+            approx(steps),
+            approx(hours)
+        )
+    };
+    if grains > max_grains {
+        return Err(resource(
+            "integration.max_grains",
+            show_number(max_grains),
+            format!(
+                "the scene would hold {}; set integration.max_grains to at least {} to run it",
+                estimate(steps),
+                approx(grains)
+            ),
+        ));
+    }
+    if steps > max_steps {
+        return Err(resource(
+            "integration.max_steps",
+            show_number(max_steps),
+            format!(
+                "the traverse would take {}; set integration.max_steps to at least {} to run it",
+                estimate(steps),
+                approx(steps.ceil())
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn grain_init(
@@ -938,7 +1188,7 @@ fn check_consistency(scene: &Scene) -> Result<(), SceneError> {
                 "packing by compression needs the walls (or list the grains explicitly)",
             ));
         };
-        let counts = crate::stages::pack::grain_counts(scene);
+        let counts = grain_counts(scene);
         if counts.small + counts.large == 0 {
             return Err(invalid(
                 "pack.phi",

@@ -24,37 +24,7 @@ pub const PACKING_KIND: &str = "packing";
 /// Object kind of a packing checkpoint.
 pub const CHECKPOINT_KIND: &str = "pack-checkpoint";
 
-/// Grain numbers of Eq. (5).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct GrainCounts {
-    /// N_s.
-    pub small: u32,
-    /// N_l.
-    pub large: u32,
-}
-
-/// N_s and N_l for the target φ (paper Eq. 5): equal areas of small and large grains,
-/// φ = (π/4)(N_s d_s² + N_l d_l²)/(Lx Ly − (π/4) d_int²). N_l is rounded first and N_s then
-/// chosen to hit φ best, which reproduces PHYSICS.md §6.1 for φ = 0.76 … 0.83.
-pub fn grain_counts(scene: &Scene) -> GrainCounts {
-    let Some(cell) = scene.cell else {
-        return GrainCounts { small: 0, large: 0 };
-    };
-    let quarter_pi = std::f64::consts::FRAC_PI_4;
-    let a_int = scene
-        .intruder
-        .map_or(0.0, |i| quarter_pi * i.diameter * i.diameter);
-    let free = cell.lx * cell.ly - a_int;
-    let target = scene.pack.phi * free;
-    let a_s = quarter_pi * scene.grains.small_diameter.powi(2);
-    let a_l = quarter_pi * scene.grains.large_diameter.powi(2);
-    let large = (0.5 * target / a_l).round().max(0.0);
-    let small = ((target - large * a_l) / a_s).round().max(0.0);
-    GrainCounts {
-        small: small as u32,
-        large: large as u32,
-    }
-}
+pub use crate::scene::{GrainCounts, grain_counts};
 
 /// Packing fraction of Eq. (5) for the given bodies in `scene`'s cell.
 pub fn packing_fraction(scene: &Scene, bodies: &Bodies) -> f64 {

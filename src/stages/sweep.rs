@@ -200,6 +200,7 @@ pub fn analyze_params(p: &Point) -> Result<AnalyzeParams, SceneError> {
         let (k, v) = o.split_once('=').unwrap_or((o.as_str(), ""));
         let (k, v) = (k.trim(), v.trim());
         let bad = |allowed: &str| SceneError::Invalid {
+            at: format!("sweep point {}", p.label),
             field: k.to_string(),
             value: v.to_string(),
             allowed: allowed.to_string(),
