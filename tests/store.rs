@@ -258,3 +258,90 @@ fn export_round_trips() {
         assert_eq!(xs, packing.state.x, "{fmt} x column");
     }
 }
+
+/// Damage in the middle of the journal (an unparsable line, an edited digit, a deleted line)
+/// makes every command that reads the journal exit 3 and name the damaged line; `verify`
+/// and `log` report it and exit 3 too.
+#[test]
+fn mid_journal_damage_exits_3_everywhere() {
+    let dir = util::temp_dir("journal-damage");
+    let clean = dir.join("clean");
+    let v = util::run_tiny(&clean);
+    let run_id = v["traverse"]["artifact"].as_str().unwrap().to_string();
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let tiny = tiny.to_str().unwrap();
+    let journal = std::fs::read_to_string(clean.join("journal.jsonl")).unwrap();
+    let lines: Vec<&str> = journal.lines().collect();
+    assert!(lines.len() > 6, "{} journal lines", lines.len());
+    // Each damage and the line a reader must blame (1-based).
+    let edit_digit = lines[2].replacen("\"time\":1", "\"time\":2", 1);
+    assert_ne!(edit_digit, lines[2], "no digit edited");
+    let damages: Vec<(&str, Vec<String>, usize)> = vec![
+        (
+            "garbage",
+            {
+                let mut l: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+                l[2] = "{not json".into();
+                l
+            },
+            3,
+        ),
+        (
+            "digit",
+            {
+                let mut l: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+                l[2] = edit_digit.clone();
+                l
+            },
+            4,
+        ),
+        (
+            "deleted",
+            {
+                let mut l: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+                l.remove(2);
+                l
+            },
+            3,
+        ),
+    ];
+    for (name, damaged, line) in damages {
+        let store = dir.join(name);
+        std::fs::create_dir_all(&store).unwrap();
+        let status = std::process::Command::new("cp")
+            .args([
+                "-r",
+                &format!("{}/.", clean.display()),
+                store.to_str().unwrap(),
+            ])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        std::fs::write(store.join("journal.jsonl"), damaged.join("\n") + "\n").unwrap();
+        let s = store.to_str().unwrap();
+        let commands: Vec<Vec<&str>> = vec![
+            vec!["pack", tiny, "--store", s],
+            vec!["traverse", tiny, "--store", s],
+            vec!["run", tiny, "--store", s],
+            vec!["analyze", &run_id, "--store", s],
+            vec!["validate", &run_id, "--store", s, "--out", "/dev/null"],
+            vec!["log", "--store", s],
+            vec!["verify", "--store", s],
+        ];
+        for args in commands {
+            let out = util::run(&args, &[]);
+            let text = format!(
+                "{}{}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert_eq!(out.status.code(), Some(3), "{name}: {args:?}: {text}");
+            assert!(
+                text.contains(&format!("line {line}")),
+                "{name}: {args:?} does not name line {line}: {text}"
+            );
+            assert!(!text.contains("line 0"), "{name}: {args:?}: {text}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

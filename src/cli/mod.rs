@@ -102,21 +102,31 @@ pub enum CliError {
     /// Anything else.
     #[error("{0}")]
     Other(String),
+    /// Store damage found by a command that reports it (`log`, `verify`).
+    #[error("{0}")]
+    Damage(String),
 }
 
 impl CliError {
-    fn exit_code(&self) -> u8 {
+    /// The exit status the README promises: 2 bad input (a scene, an argument, an id that
+    /// names nothing or the wrong kind of thing), 3 store damage, 130 interrupted, 1 a run
+    /// that failed.
+    pub fn exit_code(&self) -> u8 {
+        let store = |e: &StoreError| match e {
+            StoreError::Corrupt { .. }
+            | StoreError::Journal { .. }
+            | StoreError::OtherFormat { .. } => 3,
+            StoreError::NotFound { .. }
+            | StoreError::WrongKind { .. }
+            | StoreError::Ambiguous(_)
+            | StoreError::Missing(_) => 2,
+            StoreError::Io { .. } => 1,
+        };
         match self {
             CliError::Scene(_) | CliError::Usage(_) => 2,
-            CliError::Store(
-                StoreError::Corrupt { .. }
-                | StoreError::Journal { .. }
-                | StoreError::OtherFormat { .. },
-            ) => 3,
-            CliError::Stage(StageError::Store(
-                StoreError::Corrupt { .. } | StoreError::OtherFormat { .. },
-            )) => 3,
+            CliError::Store(e) | CliError::Stage(StageError::Store(e)) => store(e),
             CliError::Stage(StageError::Interrupted { .. }) => 130,
+            CliError::Damage(_) => 3,
             _ => 1,
         }
     }

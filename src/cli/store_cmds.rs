@@ -37,6 +37,13 @@ pub fn cmd_log(args: LogArgs) -> Result<(), CliError> {
     for err in &read.errors {
         eprintln!("damage: {err}");
     }
+    let damaged = read.errors.first().map(|first| {
+        format!(
+            "store journal {} is damaged ({} lines; first: {first}); `dragnet verify` lists it",
+            store.journal().path().display(),
+            read.errors.len()
+        )
+    });
     let mut stage_of = std::collections::BTreeMap::new();
     for e in &read.entries {
         if let Event::StageStarted { key, stage, .. } = &e.event {
@@ -92,7 +99,10 @@ pub fn cmd_log(args: LogArgs) -> Result<(), CliError> {
             e.event.type_name()
         );
     }
-    Ok(())
+    match damaged {
+        Some(why) => Err(CliError::Damage(why)),
+        None => Ok(()),
+    }
 }
 
 /// Arguments of `show`.
@@ -183,10 +193,7 @@ pub fn cmd_verify(args: VerifyArgs) -> Result<(), CliError> {
             .or_else(|| r.journal_errors.first().cloned())
             .or_else(|| r.missing.first().map(|m| format!("object {m} is missing")))
             .unwrap_or_default();
-        Err(CliError::Store(dragnet::store::StoreError::Corrupt {
-            id: "store".into(),
-            reason: first,
-        }))
+        Err(CliError::Damage(format!("store damaged: {first}")))
     }
 }
 

@@ -139,6 +139,8 @@ pub struct JournalRead {
     pub notes: Vec<String>,
     /// Damage before the last line (a broken chain, an unparsable line).
     pub errors: Vec<String>,
+    /// The 1-based line of each entry of `errors` (0 where the file could not be read).
+    pub error_lines: Vec<usize>,
 }
 
 /// Handle on a store's journal.
@@ -267,6 +269,7 @@ impl Journal {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return out,
             Err(e) => {
                 out.errors.push(format!("{}: {e}", self.path.display()));
+                out.error_lines.push(0);
                 return out;
             }
         };
@@ -288,6 +291,7 @@ impl Journal {
             match serde_json::from_slice::<JournalEntry>(line) {
                 Ok(e) => {
                     if e.prev != prev {
+                        out.error_lines.push(lineno);
                         out.errors.push(format!(
                             "journal line {lineno}: hash chain broken (prev {} ≠ {})",
                             &e.prev[..12.min(e.prev.len())],
@@ -296,9 +300,11 @@ impl Journal {
                     }
                     out.entries.push(e);
                 }
-                Err(err) => out
-                    .errors
-                    .push(format!("journal line {lineno} does not parse: {err}")),
+                Err(err) => {
+                    out.error_lines.push(lineno);
+                    out.errors
+                        .push(format!("journal line {lineno} does not parse: {err}"));
+                }
             }
             prev = line_hash(line);
         }
@@ -309,10 +315,23 @@ impl Journal {
     pub fn read(&self) -> Result<Vec<JournalEntry>> {
         let r = self.read_checked();
         if let Some(first) = r.errors.first() {
+            let line = r.error_lines.first().copied().unwrap_or(0);
+            // The line is in the error's own field: strip it from the reason.
+            let reason = first
+                .strip_prefix(&format!("journal line {line}"))
+                .map(|r| r.trim_start_matches(':').trim().to_string())
+                .unwrap_or_else(|| first.clone());
             return Err(StoreError::Journal {
                 path: self.path.clone(),
-                line: 0,
-                reason: first.clone(),
+                line,
+                reason: format!(
+                    "{reason}{}; `dragnet verify` lists the damage",
+                    if r.errors.len() > 1 {
+                        format!(" (and {} more damaged lines)", r.errors.len() - 1)
+                    } else {
+                        String::new()
+                    }
+                ),
             });
         }
         Ok(r.entries)
