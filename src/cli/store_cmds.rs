@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 
 use super::{CliError, StoreArgs};
+use dragnet::stages::analyze;
 use dragnet::stages::pack::{self, Packing};
 use dragnet::stages::snapshot;
 use dragnet::stages::traverse::{self, Run, SnapshotRef};
@@ -161,7 +162,14 @@ pub struct VerifyArgs {
 /// Verifies the store.
 pub fn cmd_verify(args: VerifyArgs) -> Result<(), CliError> {
     let store = Store::open(&args.store.store)?;
-    let r = store.verify()?;
+    let r = store.verify_with(&|kind, body| {
+        if kind == analyze::ANALYSIS_KIND {
+            dragnet::store::codec::decode::<analyze::Analysis>(body)
+                .map_or(Vec::new(), |a| vec![a.run])
+        } else {
+            traverse::references(kind, body)
+        }
+    })?;
     for note in &r.journal_notes {
         println!("note: {note}");
     }
@@ -174,12 +182,23 @@ pub fn cmd_verify(args: VerifyArgs) -> Result<(), CliError> {
     for id in &r.missing {
         println!("MISSING {id} (named by the journal)");
     }
+    for id in &r.orphans {
+        println!("ORPHAN {id} (named by nothing: left by an interrupted stage, never read)");
+    }
+    let parts: Vec<String> = r.parts.iter().map(|(k, n)| format!("{n} {k}")).collect();
     println!(
-        "{} objects, {} corrupt; {} journal lines, {} damaged; {} orphans; {} missing",
+        "{} objects, {} corrupt; {} journal lines, {} damaged; {} parts of runs and \
+         checkpoints ({}); {} orphans; {} missing",
         r.objects,
         r.corrupt.len(),
         r.journal_lines,
         r.journal_errors.len(),
+        r.parts.values().sum::<usize>(),
+        if parts.is_empty() {
+            "none".to_string()
+        } else {
+            parts.join(", ")
+        },
         r.orphans.len(),
         r.missing.len()
     );

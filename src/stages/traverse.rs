@@ -807,3 +807,27 @@ fn finish(
         run,
     })
 }
+
+/// The objects a stored traverse object names (for `verify`'s reachability): a run its
+/// packing, stored states and final state; a checkpoint its states, series chunks and
+/// snapshots. `body` is the encoded value, as `Store::read_raw` returns it.
+pub fn references(kind: &str, body: &[u8]) -> Vec<ObjectId> {
+    use crate::store::codec::decode;
+    let states = |s: &[SnapshotRef]| s.iter().map(|r| r.object).collect::<Vec<_>>();
+    match kind {
+        RUN_KIND => decode::<Run>(body).map_or(Vec::new(), |r| {
+            let mut v = states(&r.snapshots);
+            v.extend([r.packing, r.final_state]);
+            v.extend(r.continued.map(|c| c.state));
+            v
+        }),
+        CHECKPOINT_KIND => decode::<TraverseCheckpoint>(body).map_or(Vec::new(), |c| {
+            let mut v = states(&c.snapshots);
+            v.extend([c.state, c.base]);
+            v.extend(c.series);
+            v
+        }),
+        SNAPSHOT_KIND => decode::<snapshot::StateDelta>(body).map_or(Vec::new(), |d| vec![d.base]),
+        _ => Vec::new(),
+    }
+}

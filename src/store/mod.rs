@@ -198,8 +198,14 @@ pub struct VerifyReport {
     pub journal_notes: Vec<String>,
     /// Journal damage before the last line.
     pub journal_errors: Vec<String>,
-    /// Objects not named by any journal event.
+    /// Objects that nothing names: neither a journal event nor an object the journal reaches
+    /// (a run lists its snapshots and states, a checkpoint its series chunks …). Left by a
+    /// stage killed between writing an object and journaling the checkpoint that lists it;
+    /// harmless, and never read.
     pub orphans: Vec<String>,
+    /// Objects reached only through another object (snapshots, series chunks, states), by
+    /// kind: the normal parts of runs and checkpoints.
+    pub parts: std::collections::BTreeMap<String, usize>,
     /// Objects named by the journal but missing.
     pub missing: Vec<String>,
 }
@@ -218,9 +224,33 @@ impl Store {
             let p = root.join(sub);
             fs::create_dir_all(&p).map_err(io_err("create directory", &p))?;
         }
-        Ok(Store {
+        let store = Store {
             root: root.to_path_buf(),
-        })
+        };
+        store.sweep_tmp();
+        Ok(store)
+    }
+
+    /// Removes the temporary files of writers that no longer run (a SIGKILL or a failed write
+    /// between create and rename leaves one behind). A file's name carries its writer's pid
+    /// (`name.PID.suffix`); one whose process is alive may still be renamed and is kept.
+    /// Returns how many were removed. Best effort: a file that cannot be removed stays.
+    pub fn sweep_tmp(&self) -> usize {
+        let Ok(entries) = fs::read_dir(self.root.join("tmp")) else {
+            return 0;
+        };
+        let mut removed = 0;
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().to_string();
+            let pid = name.rsplit('.').nth(1).and_then(|p| p.parse::<u32>().ok());
+            let alive = pid.is_some_and(|p| {
+                p == std::process::id() || Path::new(&format!("/proc/{p}")).exists()
+            });
+            if !alive && fs::remove_file(e.path()).is_ok() {
+                removed += 1;
+            }
+        }
+        removed
     }
 
     /// Opens an existing store (for reading commands); an error if there is none.
@@ -422,7 +452,51 @@ impl Store {
         }
     }
 
-    /// Re-hashes every object, checks the journal's hash chain and reports orphans.
+    /// Re-hashes every object, checks the journal's hash chain and reports orphans: objects
+    /// that neither the journal nor any object it reaches names, `references` giving the ids
+    /// that an object (kind, encoded value as [`Store::read_raw`] returns it) names.
+    pub fn verify_with(
+        &self,
+        references: &dyn Fn(&str, &[u8]) -> Vec<ObjectId>,
+    ) -> Result<VerifyReport> {
+        let mut report = self.verify()?;
+        let journal: std::collections::BTreeSet<ObjectId> = self
+            .journal()
+            .read_checked()
+            .entries
+            .iter()
+            .flat_map(|e| e.event.objects())
+            .collect();
+        let mut reached = journal.clone();
+        let mut queue: Vec<ObjectId> = journal.iter().copied().collect();
+        while let Some(id) = queue.pop() {
+            let Ok((kind, bytes)) = self.read_raw(&id) else {
+                continue;
+            };
+            for r in references(&kind, &bytes) {
+                if reached.insert(r) {
+                    queue.push(r);
+                }
+            }
+        }
+        let mut orphans = Vec::new();
+        for hex in &report.orphans {
+            let Ok(id) = hex.parse::<ObjectId>() else {
+                continue;
+            };
+            if reached.contains(&id) {
+                let kind = self.read_raw(&id).map_or("?".to_string(), |(k, _)| k);
+                *report.parts.entry(kind).or_insert(0) += 1;
+            } else {
+                orphans.push(hex.clone());
+            }
+        }
+        report.orphans = orphans;
+        Ok(report)
+    }
+
+    /// Re-hashes every object, checks the journal's hash chain and lists the objects that no
+    /// journal event names (see [`Store::verify_with`] for the ones nothing names).
     pub fn verify(&self) -> Result<VerifyReport> {
         let mut report = VerifyReport::default();
         let ids = self.list_objects()?;
