@@ -40,7 +40,7 @@ fn grain_counts_follow_eq5() {
 #[test]
 fn paper_scene_is_the_default_scene() {
     let paper = dragnet::scene::load(&util::root().join("data/scenes/paper.toml"), &[]).unwrap();
-    assert_eq!(paper, util::scene(""));
+    assert_eq!(paper, util::scene("version = 1"));
     assert_eq!(paper.integration.dt, 3.2e-6);
     assert_eq!(paper.traverse.v0, 2.7e-3);
     assert_eq!(paper.pack.phi, 0.76);

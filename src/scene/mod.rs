@@ -853,7 +853,7 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
         phi_initial > 0.0 && phi_initial <= 0.5 && phi_initial <= phi,
         &format!("allowed 0 < φ0 ≤ min(0.5, pack.phi = {phi}): random insertion fails above 0.5"),
     )?;
-    let compression = match rp.compression.as_deref().unwrap_or("walls") {
+    let compression = match rp.compression.as_deref().unwrap_or("affine") {
         "walls" => Compression::Walls,
         "affine" => Compression::Affine,
         other => {
@@ -874,7 +874,7 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
             check("pack.viscous_damping", c, c >= 0.0, "must be ≥ 0 (1/s)")?
         },
         compress_friction: {
-            let c = rp.compress_friction.unwrap_or(0.0);
+            let c = rp.compress_friction.unwrap_or(1.0);
             check(
                 "pack.compress_friction",
                 c,
