@@ -345,3 +345,42 @@ fn mid_journal_damage_exits_3_everywhere() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Exit codes as the README gives them, for the store commands: an id that names nothing, or
+/// an object of the wrong kind, or no store at all, is bad input (2); a healthy store's
+/// `verify` and `log` exit 0.
+#[test]
+fn store_commands_exit_2_on_bad_ids() {
+    let dir = util::temp_dir("exit-codes");
+    let store = dir.join("s");
+    let v = util::run_tiny(&store);
+    let s = store.to_str().unwrap();
+    let packing = v["pack"]["artifact"].as_str().unwrap().to_string();
+    let analysis = v["analyze"]["artifact"].as_str().unwrap().to_string();
+    let missing = "00".repeat(32);
+    let none = dir.join("nowhere");
+    let cases: Vec<(Vec<&str>, i32)> = vec![
+        (vec!["show", &missing, "--store", s], 2),
+        (vec!["show", "zz-not-hex", "--store", s], 2),
+        (vec!["analyze", &packing, "--store", s], 2),
+        (vec!["validate", &packing, "--store", s], 2),
+        (
+            vec!["export", &analysis, "--format", "csv", "--store", s],
+            2,
+        ),
+        (vec!["log", "--store", none.to_str().unwrap()], 2),
+        (vec!["verify", "--store", s], 0),
+        (vec!["log", "--store", s], 0),
+        (vec!["show", &packing, "--store", s], 0),
+    ];
+    for (args, code) in cases {
+        let out = util::run(&args, &[]);
+        assert_eq!(
+            out.status.code(),
+            Some(code),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    assert!(!none.exists(), "a read command created a store");
+}

@@ -142,10 +142,14 @@ pub fn create_store(args: &StoreArgs) -> Result<Store, CliError> {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Pack(a) => in_pool(|| pack::cmd_pack(a)),
-        Command::Traverse(a) => in_pool(|| traverse::cmd_traverse(a)),
-        Command::Run(a) => in_pool(|| traverse::cmd_run(a)),
-        Command::Analyze(a) => in_pool(|| analyze::cmd_analyze(a)),
+        Command::Pack(a) => in_pool(|| pack::cmd_pack(a)).map_err(|e| io_in_stage("pack", e)),
+        Command::Traverse(a) => {
+            in_pool(|| traverse::cmd_traverse(a)).map_err(|e| io_in_stage("traverse", e))
+        }
+        Command::Run(a) => in_pool(|| traverse::cmd_run(a)).map_err(|e| io_in_stage("run", e)),
+        Command::Analyze(a) => {
+            in_pool(|| analyze::cmd_analyze(a)).map_err(|e| io_in_stage("analyze", e))
+        }
         Command::Validate(a) => analyze::cmd_validate(a),
         // `sweep` and `bench` build a pool per job or per thread count themselves.
         Command::Sweep(a) => sweep::cmd_sweep(a),
@@ -162,6 +166,20 @@ pub fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code())
         }
+    }
+}
+
+/// An I/O error of a stage command, said as what it means for the user: which stage met it
+/// and that a rerun resumes from what was checkpointed (the store is never half-written).
+fn io_in_stage(command: &str, e: CliError) -> CliError {
+    match e {
+        CliError::Store(StoreError::Io { .. })
+        | CliError::Stage(StageError::Store(StoreError::Io { .. })) => CliError::Other(format!(
+            "`dragnet {command}` stopped on an I/O error: {e}. Every object and checkpoint \
+             written before it is intact (the store writes whole files only); free the space \
+             or fix the path and rerun the same command to resume"
+        )),
+        other => other,
     }
 }
 

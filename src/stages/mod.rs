@@ -120,6 +120,26 @@ pub struct Running {
     pub resume: Option<ObjectId>,
     _lock: File,
     started: std::time::Instant,
+    /// Set once the stage journaled its end (finished or failed).
+    ended: std::cell::Cell<bool>,
+}
+
+impl Drop for Running {
+    /// A stage that returns an error before journaling its end (an I/O error, a store error
+    /// mid-run) still leaves a `stage_failed` event, so the journal says the stage stopped;
+    /// the command prints the error itself. Best effort: a journal that cannot be written
+    /// (a full disk) gets nothing.
+    fn drop(&mut self) {
+        if !self.ended.get() {
+            let _ = self.store.journal().append(Event::StageFailed {
+                key: self.key.clone(),
+                stage: self.stage.clone(),
+                error: "stopped with an error before finishing (the command printed it); \
+                        its checkpoints are intact: rerun the same command to resume"
+                    .into(),
+            });
+        }
+    }
 }
 
 /// Set by SIGINT/SIGTERM; long stages poll it between blocks of steps, write a checkpoint and
@@ -217,6 +237,7 @@ pub fn begin(
         resume,
         _lock: lock,
         started: std::time::Instant::now(),
+        ended: std::cell::Cell::new(false),
     }))
 }
 
@@ -259,6 +280,7 @@ impl Running {
 
     /// Records the outputs; the stage is done.
     pub fn finish(self, outputs: BTreeMap<String, String>) -> Result<(), StoreError> {
+        self.ended.set(true);
         self.store.journal().append(Event::StageFinished {
             key: self.key.clone(),
             stage: self.stage.clone(),
@@ -269,6 +291,7 @@ impl Running {
 
     /// Records a failure or interruption; the checkpoints stay valid for a resume.
     pub fn fail(&self, error: &str) -> Result<(), StoreError> {
+        self.ended.set(true);
         self.store.journal().append(Event::StageFailed {
             key: self.key.clone(),
             stage: self.stage.clone(),

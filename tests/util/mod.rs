@@ -34,8 +34,32 @@ pub fn world(scene: &Scene) -> World {
     )
 }
 
-/// A fresh temporary directory (removed by the caller if wanted).
-pub fn temp_dir(tag: &str) -> PathBuf {
+/// A test's own temporary directory, removed with everything in it when dropped (also when
+/// the test fails), so that the suite leaves nothing in the system temp folder.
+#[derive(Debug)]
+pub struct TempDir(PathBuf);
+
+impl std::ops::Deref for TempDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for TempDir {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A fresh temporary directory, removed when the returned guard is dropped.
+pub fn temp_dir(tag: &str) -> TempDir {
     let base = std::env::temp_dir().join(format!(
         "dragnet-test-{tag}-{}-{}",
         std::process::id(),
@@ -45,7 +69,7 @@ pub fn temp_dir(tag: &str) -> PathBuf {
             .as_nanos()
     ));
     std::fs::create_dir_all(&base).unwrap();
-    base
+    TempDir(base)
 }
 
 /// Path of the `dragnet` binary built for these tests.
@@ -57,6 +81,18 @@ pub fn bin() -> PathBuf {
 pub fn run(args: &[&str], env: &[(&str, &str)]) -> Output {
     let mut c = Command::new(bin());
     c.args(args);
+    // Whatever a command writes relative to its working directory (the default
+    // `dragnet-out/`, `dragnet-store/`) lands beside the store it is given, inside the test's
+    // own temporary directory, never in the working tree.
+    if let Some(store) = args
+        .iter()
+        .position(|a| *a == "--store")
+        .and_then(|k| args.get(k + 1))
+        .and_then(|s| Path::new(s).parent())
+        .filter(|p| p.is_dir())
+    {
+        c.current_dir(store);
+    }
     for (k, v) in env {
         c.env(k, v);
     }
