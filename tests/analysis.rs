@@ -370,7 +370,7 @@ fn analysis_is_reproducible_and_matches_the_live_run() {
         w.step_observed(&mut |world| {
             if steps.contains(&world.step) {
                 let frame = dragnet::analysis::frame_of(world);
-                let (labels, _) = fabric::split(&frame, SplitMeasure::Total, &interior(1.0));
+                let (labels, _) = fabric::split(&frame, SplitMeasure::TotalRoi, &regions[1]);
                 let member = |k: usize| labels[k] == Network::Bearing;
                 live = Some((world.step, fabric::fabric(&frame, &member, &regions[0])));
             }
@@ -703,8 +703,16 @@ fn replay_reproduces_the_run_and_tracks_chains() {
     );
 
     let track = |k: usize| {
-        dragnet::stages::analyze::track_chains(&st, &run, &run.snapshots[k], 5, 100, 20_000)
-            .unwrap()
+        dragnet::stages::analyze::track_chains(
+            &st,
+            &run,
+            &run.snapshots[k],
+            5,
+            100,
+            20_000,
+            SplitMeasure::TotalRoi,
+        )
+        .unwrap()
     };
     let t1 = track(20);
     assert!(!t1.is_empty(), "no chain of ≥ 5 grains from the intruder");

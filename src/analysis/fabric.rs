@@ -67,16 +67,17 @@ pub struct Frame {
     pub contacts: Vec<FrameContact>,
 }
 
-/// Which force measure splits the networks (PHYSICS.md §9 item 11).
+/// Which force measure splits the networks, against its mean over which contacts (PHYSICS.md
+/// §9 item 11; DECISIONS.md D23 chose the default).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SplitMeasure {
-    /// |F_ij|, the total force (default).
+    /// |F_ij|, the total force, against its mean over the whole cell's pair contacts.
     Total,
     /// The normal component F_n (Radjai's original).
     Normal,
     /// |F_ij| against the mean over the ROI's pair contacts only (those whose grain lies in
-    /// the ROI), so that the weak far field does not lower the threshold (§9 item 11).
+    /// the ROI), so that the weak far field does not lower the threshold (default, D23).
     TotalRoi,
     /// F_n against the mean F_n over the ROI's pair contacts.
     NormalRoi,

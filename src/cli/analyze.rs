@@ -43,7 +43,7 @@ pub struct AnalyzeArgs {
 pub struct AnalysisOptions {
     /// Force measure of the bearing/dissipative split: |F| or F_n against its mean over the
     /// whole cell's pair contacts, or over the ROI's (`-roi`).
-    #[arg(long, value_parser = ["total", "normal", "total-roi", "normal-roi"], default_value = "total")]
+    #[arg(long, value_parser = ["total", "normal", "total-roi", "normal-roi"], default_value = "total-roi")]
     split: String,
     /// Stored states at which bearing chains are selected and followed by replay (0: no chain
     /// analysis; each selection replays up to 1 s of simulated time).

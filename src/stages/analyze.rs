@@ -49,7 +49,8 @@ pub struct AnalyzeParams {
 impl Default for AnalyzeParams {
     fn default() -> Self {
         AnalyzeParams {
-            split: SplitMeasure::Total,
+            // The threshold from the ROI's own contacts (DECISIONS.md D23).
+            split: SplitMeasure::TotalRoi,
             probes: [1.0e-3, 2.0e-3],
             pixel: 0.25e-3,
             chain_frames: 11,
@@ -380,6 +381,7 @@ fn chain_tracks(
             params.chain_min as usize,
             every,
             max_steps,
+            params.split,
         )?);
     }
     Ok(out)
@@ -751,7 +753,7 @@ pub fn write_figures(
         let mut world = traverse::world_at(store, run, snap)?;
         world.evaluate_forces();
         let frame = frame_of(&world);
-        let (labels, threshold) = fabric::split(&frame, SplitMeasure::Total, &roi_of(run));
+        let (labels, threshold) = fabric::split(&frame, analysis.params.split, &roi_of(run));
         let half = run.scene.cell.map_or(0.1, |c| 0.25 * c.lx.min(c.ly));
         figures::network(&out.join("fig1c_network"), &frame, &labels, threshold, half)
             .map_err(&fail)?;
@@ -816,6 +818,7 @@ pub fn track_chains(
     min_len: usize,
     every: u64,
     max_steps: u64,
+    split: SplitMeasure,
 ) -> Result<Vec<ChainTrack>, StageError> {
     use crate::analysis::chains;
     let d_g = 0.5 * (run.scene.grains.small_diameter + run.scene.grains.large_diameter);
@@ -826,7 +829,7 @@ pub fn track_chains(
     probe.evaluate_forces();
     let frame0 = frame_of(&probe);
     let roi = roi_of(run);
-    let (labels0, _) = fabric::split(&frame0, SplitMeasure::Total, &roi_of(run));
+    let (labels0, _) = fabric::split(&frame0, split, &roi_of(run));
     let selected = chains::select(&frame0, &labels0, min_len);
     let start: Vec<Vec<[f64; 2]>> = selected
         .iter()
@@ -856,7 +859,7 @@ pub fn track_chains(
                 return;
             }
             let frame = frame_of(w);
-            let (labels, _) = fabric::split(&frame, SplitMeasure::Total, &roi);
+            let (labels, _) = fabric::split(&frame, split, &roi);
             let links = chains::bearing_links(&frame, &labels);
             let fd = {
                 let f = w.intruder_force;
