@@ -505,3 +505,57 @@ fn regularized_rule_is_the_literal_rule_at_any_dt() {
         "literal below μ_s: {chatter}"
     );
 }
+
+/// `dragnet run` on a scene of listed grains, no intruder; its final grains from `--json`.
+fn run_listed(scene: &str) -> Vec<serde_json::Value> {
+    let dir = util::temp_dir("listed");
+    let store = dir.join("s");
+    let path = util::root().join("data/scenes").join(scene);
+    let out = util::run(
+        &[
+            "run",
+            path.to_str().unwrap(),
+            "--json",
+            "--store",
+            store.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = util::json(&out);
+    assert!(
+        v["analyze"].is_null(),
+        "a run without intruder was analysed"
+    );
+    v["final_grains"].as_array().expect("final grains").clone()
+}
+
+/// The two single-contact scenes of data/scenes run end to end from the command line: the
+/// head-on pair rebounds with the restitution of Table II (e = 0.3, within 2 %: the
+/// Hertz–Mindlin damping of D1 is tuned to e at the pair's impact speed), and the sliding
+/// grain stops at v0²/(2 μ_d g) (within 1 %) and sticks.
+#[test]
+fn listed_grain_scenes_run_from_the_cli() {
+    let pair = run_listed("two-grains.toml");
+    assert_eq!(pair.len(), 2);
+    let v = |k: usize| pair[k]["vx"].as_f64().unwrap();
+    let e = (v(1) - v(0)) / (0.1 - -0.1);
+    assert!(rel(e, 0.3) < 0.02, "restitution {e}");
+    assert!(
+        pair[0]["x"].as_f64().unwrap() < -0.0023,
+        "the small grain did not rebound"
+    );
+    let slide = run_listed("sliding-grain.toml");
+    let x = slide[0]["x"].as_f64().unwrap();
+    let expect = 0.1 * 0.1 / (2.0 * 0.4 * 9.81);
+    assert!(
+        rel(x, expect) < 0.01,
+        "stopped at {x} m, expected {expect} m"
+    );
+    assert_eq!(slide[0]["vx"].as_f64(), Some(0.0));
+    assert_eq!(slide[0]["stuck"].as_bool(), Some(true));
+}

@@ -113,11 +113,27 @@ pub fn analyze_and_write(
     out: Option<PathBuf>,
 ) -> Result<(AnalyzeOutcome, PathBuf), CliError> {
     let run: Run = store.get(traverse::RUN_KIND, &id)?;
+    no_intruder_refused(&run, &id)?;
     let outcome = analyze::run(store, id, params)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("dragnet-out").join(&id.hex()[..12]));
     analyze::write_tables(&run, &outcome.analysis, &dir, &outcome.artifact.hex())
         .map_err(CliError::Other)?;
     Ok((outcome, dir))
+}
+
+/// The analysis measures the intruder's drag and networks around it: a run without one is
+/// bad input for it (its states are exported instead).
+fn no_intruder_refused(run: &Run, id: &ObjectId) -> Result<(), CliError> {
+    if run.scene.intruder.is_none() {
+        return Err(CliError::Usage(format!(
+            "run {} has no intruder, so nothing to analyse or validate (drag, networks and \
+             cavity are measured around the intruder); `dragnet export {}` writes its final \
+             state as a table",
+            &id.hex()[..12],
+            &run.final_state.hex()[..12]
+        )));
+    }
+    Ok(())
 }
 
 /// The analysis summary as JSON.
@@ -177,6 +193,7 @@ pub fn cmd_validate(args: ValidateArgs) -> Result<(), CliError> {
     for r in &args.runs {
         let id = store.resolve(r)?;
         let run: Run = store.get(traverse::RUN_KIND, &id)?;
+        no_intruder_refused(&run, &id)?;
         runs.push((id, run));
     }
     // Runs validated together must be one scene up to the seed.

@@ -5,9 +5,10 @@ use std::io::IsTerminal;
 use clap::Args;
 
 use super::{CliError, SceneArgs, StoreArgs, create_store, progress_line};
+use dragnet::physics::world::DynState;
 use dragnet::scene::Scene;
 use dragnet::stages::traverse::{self, TraverseOutcome};
-use dragnet::stages::{StageError, pack};
+use dragnet::stages::{StageError, pack, snapshot};
 use dragnet::store::{ObjectId, Store};
 
 /// Arguments of `traverse`.
@@ -118,12 +119,24 @@ fn print(out: &TraverseOutcome, json: bool, extra: serde_json::Value, wall: f64)
             "peak_to_mean_total": in_roi(s.peak_to_mean_total),
             "mean_fd_contact_all": s.mean_fd_contact_all,
             "mean_fd_total_all": s.mean_fd_total_all,
+            "final_state": out.run.final_state.hex(),
             "wall_s": wall,
         });
         if let (Some(o), Some(e)) = (v.as_object_mut(), extra.as_object()) {
             o.extend(e.clone());
         }
         println!("{v}");
+    } else if out.run.scene.intruder.is_none() {
+        println!(
+            "traverse {} {}\n  artifact {}\n  {} steps, {} series rows, {} stored states \
+             (no intruder: no drag)",
+            if out.cached { "cached" } else { "done" },
+            out.key,
+            out.artifact,
+            out.run.steps,
+            out.run.series.len(),
+            out.run.snapshots.len(),
+        );
     } else if s.roi_steps == 0 {
         println!(
             "traverse {} {}\n  artifact {}\n  {} steps, {} series rows, {} stored states\n  \
@@ -162,11 +175,6 @@ fn print(out: &TraverseOutcome, json: bool, extra: serde_json::Value, wall: f64)
 /// Runs `traverse`.
 pub fn cmd_traverse(args: TraverseArgs) -> Result<(), CliError> {
     let scene = args.scene.load()?;
-    if scene.intruder.is_none() {
-        return Err(CliError::Usage(
-            "the scene has no intruder (intruder.present = false)".into(),
-        ));
-    }
     let store = create_store(&args.store)?;
     let start = std::time::Instant::now();
     let (packing, continued) = match &args.from {
@@ -199,11 +207,6 @@ pub fn cmd_traverse(args: TraverseArgs) -> Result<(), CliError> {
 /// Runs `run`: pack → traverse (→ analyze, as far as it exists), each cached.
 pub fn cmd_run(args: RunArgs) -> Result<(), CliError> {
     let scene = args.scene.load()?;
-    if scene.intruder.is_none() {
-        return Err(CliError::Usage(
-            "the scene has no intruder (intruder.present = false)".into(),
-        ));
-    }
     let store = create_store(&args.store)?;
     let start = std::time::Instant::now();
     let packed = pack::run(&store, &scene, &mut |phase, t, ke, stuck| {
@@ -224,6 +227,40 @@ pub fn cmd_run(args: RunArgs) -> Result<(), CliError> {
         );
     }
     let out = drive(&store, &scene, packed.artifact)?;
+    if scene.intruder.is_none() {
+        // Nothing to analyse without an intruder (no drag, no ROI): the result is the
+        // grains' final state, printed here and exportable with `dragnet export`.
+        let state: DynState = store.get(snapshot::STATE_KIND, &out.run.final_state)?;
+        let grains: Vec<serde_json::Value> = (0..state.x.len())
+            .map(|k| {
+                serde_json::json!({
+                    "x": state.x[k], "y": state.y[k], "vx": state.vx[k], "vy": state.vy[k],
+                    "omega": state.omega[k], "stuck": state.stuck[k],
+                })
+            })
+            .collect();
+        let extra = serde_json::json!({
+            "stage": "run",
+            "pack": { "key": packed.key, "artifact": packed.artifact.hex(), "cached": packed.cached },
+            "traverse": { "key": out.key, "artifact": out.artifact.hex(), "cached": out.cached },
+            "analyze": null,
+            "final_grains": grains,
+        });
+        print(&out, args.json, extra, start.elapsed().as_secs_f64());
+        if !args.json {
+            println!(
+                "final state {} (t = {:.6} s; no intruder, so no analysis; \
+                 `dragnet export {}` writes it as a table)",
+                out.run.final_state,
+                out.run.steps as f64 * scene.integration.dt,
+                &out.run.final_state.hex()[..12]
+            );
+            for (k, g) in grains.iter().take(20).enumerate() {
+                println!("  grain {k}: {g}");
+            }
+        }
+        return Ok(());
+    }
     let (analysis, dir) = super::analyze::analyze_and_write(
         &store,
         out.artifact,

@@ -901,7 +901,19 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
                 "allowed 0 < V0 ≤ 10 m/s",
             )?
         },
-        distance: positive("traverse.distance", rt.distance.unwrap_or(0.320))?,
+        // A duration is a distance at V0: the run's length in steps is distance/(V0 Δt)
+        // either way, and the scene (hence every id) keeps one field for it.
+        distance: match (rt.distance, rt.duration) {
+            (Some(_), Some(_)) => {
+                return Err(invalid(
+                    "traverse.duration",
+                    show_number(rt.duration.unwrap_or(0.0)),
+                    "give traverse.distance or traverse.duration, not both",
+                ));
+            }
+            (None, Some(t)) => positive("traverse.duration", t)? * rt.v0.unwrap_or(2.7e-3).abs(),
+            (d, None) => positive("traverse.distance", d.unwrap_or(0.320))?,
+        },
         series_interval: positive(
             "traverse.series_interval",
             rt.series_interval.unwrap_or(0.01),

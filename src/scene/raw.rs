@@ -209,6 +209,8 @@ pub struct RawTraverse {
     pub v0: Option<f64>,
     /// Distance travelled (m).
     pub distance: Option<f64>,
+    /// Simulated time (s), instead of the distance (stored as distance = V0 × duration).
+    pub duration: Option<f64>,
     /// Time-series cadence (s).
     pub series_interval: Option<f64>,
     /// Checkpoint cadence (s).

@@ -167,11 +167,6 @@ pub fn run(
         stage: "pack".into(),
         message,
     };
-    if scene.grains.source != GrainSource::Packed {
-        return Err(fail(
-            "the scene lists its grains explicitly; nothing to pack".into(),
-        ));
-    }
     let params = params(scene);
     let running = match begin(store, "pack", &params, &[])? {
         Begin::Cached(outputs) => {
@@ -186,6 +181,9 @@ pub fn run(
         }
         Begin::Run(r) => r,
     };
+    if scene.grains.source != GrainSource::Packed {
+        return listed(scene, running);
+    }
 
     let dt = scene.pack.dt;
     let target = model::cell_half_widths(scene).expect("validated: packing needs walls");
@@ -342,6 +340,69 @@ pub fn run(
         report,
     };
     let artifact = store.put(PACKING_KIND, &packing)?;
+    let key = running.key.clone();
+    running.finish(BTreeMap::from([("artifact".to_string(), artifact.hex())]))?;
+    Ok(PackOutcome {
+        key,
+        artifact,
+        cached: false,
+        packing,
+    })
+}
+
+/// The packing of a scene that lists its grains: the list itself, at rest where it says and
+/// moving as it says, with the walls at the cell and the intruder at its start. Nothing is
+/// simulated (`steps` = 0 and both phase times 0 record that); the traverse starts from it.
+fn listed(scene: &Scene, running: super::Running) -> Result<PackOutcome, StageError> {
+    let (bodies, kin) = model::listed_bodies(scene).expect("the scene lists its grains");
+    let walls = model::cell_half_widths(scene);
+    let intruder_motion = scene.intruder.map(|i| IntruderMotion {
+        origin: i.start,
+        velocity: [0.0, 0.0],
+    });
+    let mut world = model::world(
+        scene,
+        &bodies,
+        kin,
+        scene.pack.dt,
+        model::LawOptions::traverse(scene),
+        intruder_motion,
+        walls.map(WallMotion::fixed),
+    );
+    let state = world.dyn_state();
+    world.evaluate_forces();
+    let n = world.len().max(1) as f64;
+    let small = bodies
+        .radius
+        .iter()
+        .filter(|&&r| (2.0 * r - scene.grains.small_diameter).abs() < 1e-12)
+        .count() as u32;
+    let (ke, kr) = world.kinetic_energy();
+    let (n_gg, n_gi, n_gw) = world.contact_counts();
+    let report = PackReport {
+        phi: packing_fraction(scene, &bodies),
+        n_small: small,
+        n_large: bodies.len() as u32 - small,
+        z_grains: 2.0 * n_gg as f64 / n,
+        z_all: (2 * n_gg + n_gi + n_gw) as f64 / n,
+        n_contacts: n_gg as u64,
+        max_overlap: world.max_overlap(),
+        kinetic_energy: ke,
+        rotational_energy: kr,
+        stuck_fraction: 0.0,
+        settled: true,
+        compress_time: 0.0,
+        relax_time: 0.0,
+        steps: 0,
+    };
+    let packing = Packing {
+        bodies,
+        walls,
+        intruder: scene.intruder.map(|i| i.start),
+        state,
+        report,
+    };
+    let artifact = running.store().put(PACKING_KIND, &packing)?;
     let key = running.key.clone();
     running.finish(BTreeMap::from([("artifact".to_string(), artifact.hex())]))?;
     Ok(PackOutcome {

@@ -483,9 +483,6 @@ pub fn run_from(
         Begin::Run(r) => r,
     };
     let packing: Packing = store.get(pack::PACKING_KIND, &packing_id)?;
-    if packing.intruder.is_none() {
-        return Err(fail("the packing has no intruder to drive".into()));
-    }
     let mut cad = Cadence::of(scene);
     let mut world = model::traverse_world_at(scene, &packing, t0);
     if let Some(c) = continued {
@@ -551,7 +548,8 @@ pub fn run_from(
             let ft = [fc[0] + fb_x, fc[1]];
             let fc_mag = (fc[0] * fc[0] + fc[1] * fc[1]).sqrt();
             let ft_mag = (ft[0] * ft[0] + ft[1] * ft[1]).sqrt();
-            let (xi, _) = w.intruder_state().expect("checked above");
+            // A scene without an intruder (listed grains, say) has no drag and no ROI window.
+            let xi = w.intruder_state().map_or([f64::NAN; 2], |(x, _)| x);
             stats.steps += 1;
             stats.sum_fc += fc_mag;
             stats.sum_ft += ft_mag;
@@ -713,7 +711,7 @@ pub fn run_from(
             });
         }
         if m.is_multiple_of(1000) {
-            let (xi, _) = world.intruder_state().expect("has intruder");
+            let xi = world.intruder_state().map_or([f64::NAN; 2], |(x, _)| x);
             progress(m, cad.total, xi[0], last_ft);
         }
     }
@@ -760,7 +758,7 @@ fn finish(
     }
     let cell = scene.cell.expect("validated");
     let v0 = scene.traverse.v0.abs();
-    let x0 = scene.intruder.expect("validated").start[0];
+    let x0 = scene.intruder.map_or(f64::NAN, |i| i.start[0]);
     let roi = 0.5 * ROI_FRACTION * cell.lx;
     let mean = |s: f64, n: u64| if n > 0 { s / n as f64 } else { 0.0 };
     let std = |s: f64, s2: f64, n: u64| {
