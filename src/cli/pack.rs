@@ -21,14 +21,24 @@ pub struct PackArgs {
 pub fn cmd_pack(args: PackArgs) -> Result<(), CliError> {
     let scene = args.scene.load()?;
     let store = create_store(&args.store)?;
-    let counts = pack::grain_counts(&scene);
-    progress_line(
-        "pack",
-        &format!(
-            "φ = {} target: {} small + {} large grains",
-            scene.pack.phi, counts.small, counts.large
-        ),
-    );
+    if let dragnet::scene::GrainSource::Explicit(list) = &scene.grains.source {
+        progress_line(
+            "pack",
+            &format!(
+                "the scene lists its {} grains: the packing is the list itself",
+                list.len()
+            ),
+        );
+    } else {
+        let counts = pack::grain_counts(&scene);
+        progress_line(
+            "pack",
+            &format!(
+                "φ = {} target: {} small + {} large grains",
+                scene.pack.phi, counts.small, counts.large
+            ),
+        );
+    }
     let start = std::time::Instant::now();
     let mut report = |phase: &str, t: f64, ke: f64, stuck: f64| {
         progress_line(
