@@ -235,7 +235,9 @@ fn malformed_scenes_name_their_line_and_key() {
     let deep = format!("x = {}", "[".repeat(100_000));
     // (scene text or None for tiny.toml, --set items, substrings the message must hold;
     // `@` stands for the scene file's path)
-    let cases: Vec<(Option<&[u8]>, Vec<&str>, Vec<&str>)> = vec![
+    /// Scene bytes (None: tiny.toml), `--set` items, what the message must hold.
+    type Case<'a> = (Option<&'a [u8]>, Vec<&'a str>, Vec<&'a str>);
+    let cases: Vec<Case> = vec![
         (Some(b""), vec![], vec!["@", "empty"]),
         (Some(b"# only a comment\n\n"), vec![], vec!["@", "empty"]),
         (Some(b"version = 1\n[pack]\nphi = 0.7\nphi = 0.8\n"), vec![], vec!["@:4:1", "pack.phi", "duplicate"]),
