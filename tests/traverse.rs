@@ -548,3 +548,56 @@ fn affine_compression_packs_the_centre_as_densely_as_the_cell() {
     let (_, core_walls) = centre("walls");
     assert!(core_walls < 0.6, "walls: {core_walls:.2}");
 }
+
+/// A write that fails mid-traverse (a full disk, injected with `DRAGNET_FAIL_WRITE`) stops the
+/// command with exit 1 and a message naming it and saying that a rerun resumes; the journal
+/// records the failed stage, no temporary file is left, `verify` finds the store sound, and
+/// the rerun ends with the uninterrupted run's id.
+#[test]
+fn failed_write_leaves_nothing_behind_and_resumes() {
+    let dir = util::temp_dir("failed-write");
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let tiny = tiny.to_str().unwrap();
+    let traverse = |store: &std::path::Path, env: &[(&str, &str)]| {
+        util::run(
+            &[
+                "traverse",
+                tiny,
+                "--json",
+                "--store",
+                store.to_str().unwrap(),
+            ],
+            env,
+        )
+    };
+    let clean = traverse(&dir.join("clean"), &[]);
+    assert!(clean.status.success());
+    let want = util::json(&clean)["artifact"].as_str().unwrap().to_string();
+    let store = dir.join("s");
+    let pack = util::run(&["pack", tiny, "--store", store.to_str().unwrap()], &[]);
+    assert!(pack.status.success());
+    let failed = traverse(&store, &[("DRAGNET_FAIL_WRITE", "20")]);
+    let err = String::from_utf8_lossy(&failed.stderr);
+    assert_eq!(failed.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("`dragnet traverse` stopped on an I/O error") && err.contains("rerun"),
+        "{err}"
+    );
+    let journal = std::fs::read_to_string(store.join("journal.jsonl")).unwrap();
+    assert!(
+        journal
+            .lines()
+            .any(|l| l.contains("\"stage_failed\"") && l.contains("\"traverse\"")),
+        "no stage_failed event"
+    );
+    assert_eq!(std::fs::read_dir(store.join("tmp")).unwrap().count(), 0);
+    let verify = util::run(&["verify", "--store", store.to_str().unwrap()], &[]);
+    assert!(
+        verify.status.success(),
+        "{}",
+        String::from_utf8_lossy(&verify.stdout)
+    );
+    let rerun = traverse(&store, &[]);
+    assert!(rerun.status.success());
+    assert_eq!(util::json(&rerun)["artifact"].as_str().unwrap(), want);
+}

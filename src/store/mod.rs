@@ -320,7 +320,18 @@ impl Store {
         ));
         {
             let mut f = File::create(&tmp).map_err(io_err("create", &tmp))?;
-            f.write_all(bytes).map_err(io_err("write", &tmp))?;
+            let written = match injected_write_fault() {
+                // Half the bytes land, as on a disk that fills mid-write.
+                Some(e) => f.write_all(&bytes[..bytes.len() / 2]).and_then(|()| Err(e)),
+                None => f.write_all(bytes),
+            };
+            if let Err(e) = written {
+                // The torn temporary file is removed here; one left by a SIGKILL is swept
+                // when the store is next opened.
+                drop(f);
+                let _ = fs::remove_file(&tmp);
+                return Err(io_err("write", &tmp)(e));
+            }
             f.sync_all().map_err(io_err("fsync", &tmp))?;
         }
         fs::rename(&tmp, path).map_err(io_err("rename into place", path))?;
@@ -521,6 +532,27 @@ impl Store {
         report.missing = named.difference(&on_disk).map(|i| i.hex()).collect();
         Ok(report)
     }
+}
+
+/// Fault injection for the tests of failed writes: with `DRAGNET_FAIL_WRITE=N` in the
+/// environment the N-th file write of this process (1-based) fails as a full disk would
+/// (ENOSPC after half the bytes). Read once; costs one atomic increment per write otherwise.
+fn injected_write_fault() -> Option<std::io::Error> {
+    use std::sync::OnceLock;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static AT: OnceLock<Option<u64>> = OnceLock::new();
+    static COUNT: AtomicU64 = AtomicU64::new(0);
+    let at = (*AT.get_or_init(|| {
+        std::env::var("DRAGNET_FAIL_WRITE")
+            .ok()
+            .and_then(|v| v.parse().ok())
+    }))?;
+    (COUNT.fetch_add(1, Ordering::Relaxed) + 1 == at).then(|| {
+        std::io::Error::new(
+            std::io::ErrorKind::StorageFull,
+            "No space left on device (injected by DRAGNET_FAIL_WRITE)",
+        )
+    })
 }
 
 fn unique_suffix() -> u64 {
