@@ -384,3 +384,24 @@ fn store_commands_exit_2_on_bad_ids() {
     }
     assert!(!none.exists(), "a read command created a store");
 }
+
+/// Temporary files left by a writer that died (a SIGKILL between create and rename) are
+/// removed when the store is next opened; one whose writer is alive is kept, since it may
+/// still be renamed into place.
+#[test]
+fn dead_writers_temporary_files_are_swept_on_open() {
+    let dir = util::temp_dir("sweep-tmp");
+    let store = dir.join("s");
+    util::run_tiny(&store);
+    // A pid above Linux's largest (2^22) cannot be running.
+    let dead = store.join("tmp").join("abcdef.4194999.123");
+    let alive = store
+        .join("tmp")
+        .join(format!("abcdef.{}.456", std::process::id()));
+    std::fs::write(&dead, b"half an object").unwrap();
+    std::fs::write(&alive, b"being written").unwrap();
+    let out = util::run(&["log", "--store", store.to_str().unwrap()], &[]);
+    assert!(out.status.success());
+    assert!(!dead.exists(), "a dead writer's temporary file was kept");
+    assert!(alive.exists(), "a live writer's temporary file was removed");
+}
