@@ -405,3 +405,30 @@ fn dead_writers_temporary_files_are_swept_on_open() {
     assert!(!dead.exists(), "a dead writer's temporary file was kept");
     assert!(alive.exists(), "a live writer's temporary file was removed");
 }
+
+/// `du` reports a run's bytes per grain per stored state and splits its delta snapshots by
+/// field (spins, contact histories, …) with a positive total.
+#[test]
+fn du_accounts_for_a_runs_bytes() {
+    let dir = util::temp_dir("du");
+    let store = dir.join("s");
+    let v = util::run_tiny(&store);
+    let run = v["traverse"]["artifact"].as_str().unwrap();
+    let out = util::run(&["du", run, "--store", store.to_str().unwrap()], &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    for field in ["omega", "pairs set", "bytes per grain per stored state"] {
+        assert!(text.contains(field), "`{field}` missing:\n{text}");
+    }
+    let per_field: f64 = text
+        .lines()
+        .find(|l| l.contains("all fields"))
+        .and_then(|l| l.split_whitespace().nth(2))
+        .and_then(|x| x.parse().ok())
+        .expect("all-fields line");
+    assert!(per_field > 0.0, "{text}");
+}

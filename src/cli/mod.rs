@@ -3,6 +3,7 @@
 
 mod analyze;
 mod bench;
+mod du;
 mod pack;
 mod store_cmds;
 mod sweep;
@@ -82,6 +83,8 @@ enum Command {
     Export(store_cmds::ExportArgs),
     /// Time the step on a scene's packing at several thread counts.
     Bench(bench::BenchArgs),
+    /// Where a run's stored bytes are: by kind, and by field of its delta snapshots.
+    Du(du::DuArgs),
 }
 
 /// Errors of the command line, sorted by exit code.
@@ -159,6 +162,7 @@ pub fn main() -> ExitCode {
         Command::Verify(a) => store_cmds::cmd_verify(a),
         Command::Export(a) => store_cmds::cmd_export(a),
         Command::Bench(a) => bench::cmd_bench(a),
+        Command::Du(a) => du::cmd_du(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
