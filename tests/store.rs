@@ -432,3 +432,48 @@ fn du_accounts_for_a_runs_bytes() {
         .expect("all-fields line");
     assert!(per_field > 0.0, "{text}");
 }
+
+/// The stage key a stage prints is accepted wherever an artefact id is (resolved through the
+/// journal to the stage's artefact), and `show RUN` lists every stored state with its id and
+/// time.
+#[test]
+fn stage_keys_resolve_and_show_lists_states() {
+    let dir = util::temp_dir("keys");
+    let store = dir.join("s");
+    let v = util::run_tiny(&store);
+    let s = store.to_str().unwrap();
+    let key = v["traverse"]["key"].as_str().unwrap();
+    let run = v["traverse"]["artifact"].as_str().unwrap();
+    let shown = util::run(&["show", &key[..12], "--store", s], &[]);
+    assert!(shown.status.success());
+    let text = String::from_utf8_lossy(&shown.stdout).to_string();
+    assert!(text.starts_with(&format!("object {run}")), "{text}");
+    let states = text
+        .lines()
+        .filter(|l| l.trim_start().starts_with("t = "))
+        .count();
+    assert_eq!(states as u64, v["snapshots"].as_u64().unwrap(), "{text}");
+    let analyzed = util::run(
+        &[
+            "analyze",
+            key,
+            "--json",
+            "--no-figures",
+            "--vtk-every",
+            "0",
+            "--store",
+            s,
+        ],
+        &[],
+    );
+    assert!(
+        analyzed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&analyzed.stderr)
+    );
+    assert_eq!(
+        util::json(&analyzed)["artifact"],
+        v["analyze"]["artifact"],
+        "a stage key and the run id give one analysis"
+    );
+}

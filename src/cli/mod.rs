@@ -143,6 +143,21 @@ pub fn create_store(args: &StoreArgs) -> Result<Store, CliError> {
 
 /// Entry point.
 pub fn main() -> ExitCode {
+    // Output piped into a program that stops reading (`dragnet show RUN | head`) ends the
+    // process quietly, as with any Unix tool, instead of a panic report.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default_hook(info);
+    }));
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Pack(a) => in_pool(|| pack::cmd_pack(a)).map_err(|e| io_in_stage("pack", e)),

@@ -72,12 +72,12 @@ pub fn cmd_pack(args: PackArgs) -> Result<(), CliError> {
         println!("{v}");
     } else {
         println!(
-            "pack {} {}\n  artifact {}\n  φ = {:.5}  N_s = {}  N_l = {}  Z = {:.3} (grain pairs; {:.3} with walls and intruder)\n  \
+            "pack {}: packing {}\n  stage key {}\n  φ = {:.5}  N_s = {}  N_l = {}  Z = {:.3} (grain pairs; {:.3} with walls and intruder)\n  \
              largest overlap {:.3e} m  kinetic energy {:.3e} J (rotational {:.3e} J)  {}  \
              compression {:.3} s + relaxation {:.3} s",
             if out.cached { "cached" } else { "done" },
-            out.key,
             out.artifact,
+            out.key,
             r.phi,
             r.n_small,
             r.n_large,

@@ -126,14 +126,40 @@ pub fn cmd_show(args: ShowArgs) -> Result<(), CliError> {
     );
     if kind == traverse::RUN_KIND {
         let r: Run = store.get(&kind, &id)?;
+        // ROI averages of a run that never entered the ROI are null, as in `traverse --json`.
+        let mut summary = serde_json::to_value(&r.summary).expect("serialises");
+        if r.summary.roi_steps == 0 {
+            for k in [
+                "mean_fd_contact",
+                "mean_fd_total",
+                "std_fd_contact",
+                "std_fd_total",
+                "peak_to_mean_total",
+            ] {
+                summary[k] = serde_json::Value::Null;
+            }
+        }
         println!(
             "  packing {}\n  {} steps, {} series rows, {} stored states\n  summary {}",
             r.packing,
             r.steps,
             r.series.len(),
             r.snapshots.len(),
-            serde_json::to_string_pretty(&r.summary).expect("serialises")
+            serde_json::to_string_pretty(&summary).expect("serialises")
         );
+        println!(
+            "  stored states (`dragnet export ID` writes one as a table; full = a checkpoint):"
+        );
+        for snap in &r.snapshots {
+            println!(
+                "    t = {:>9.4} s  step {:>9}  {}  {}",
+                snap.t,
+                snap.step,
+                snap.object,
+                if snap.full { "full" } else { "delta" }
+            );
+        }
+        println!("  final state {}", r.final_state);
         if let Some(last) = r.series.last() {
             println!(
                 "  last series row {}",

@@ -128,23 +128,23 @@ fn print(out: &TraverseOutcome, json: bool, extra: serde_json::Value, wall: f64)
         println!("{v}");
     } else if out.run.scene.intruder.is_none() {
         println!(
-            "traverse {} {}\n  artifact {}\n  {} steps, {} series rows, {} stored states \
+            "traverse {}: run {}\n  stage key {}\n  {} steps, {} series rows, {} stored states \
              (no intruder: no drag)",
             if out.cached { "cached" } else { "done" },
-            out.key,
             out.artifact,
+            out.key,
             out.run.steps,
             out.run.series.len(),
             out.run.snapshots.len(),
         );
     } else if s.roi_steps == 0 {
         println!(
-            "traverse {} {}\n  artifact {}\n  {} steps, {} series rows, {} stored states\n  \
+            "traverse {}: run {}\n  stage key {}\n  {} steps, {} series rows, {} stored states\n  \
              the intruder never entered the ROI; whole run: ⟨F_D,contact⟩ = {:.4} N, \
              ⟨F_D,total⟩ = {:.4} N",
             if out.cached { "cached" } else { "done" },
-            out.key,
             out.artifact,
+            out.key,
             out.run.steps,
             out.run.series.len(),
             out.run.snapshots.len(),
@@ -153,12 +153,12 @@ fn print(out: &TraverseOutcome, json: bool, extra: serde_json::Value, wall: f64)
         );
     } else {
         println!(
-            "traverse {} {}\n  artifact {}\n  {} steps, {} series rows, {} stored states\n  \
+            "traverse {}: run {}\n  stage key {}\n  {} steps, {} series rows, {} stored states\n  \
              ROI window {:.2}–{:.2} s: ⟨F_D,contact⟩ = {:.4} N, ⟨F_D,total⟩ = {:.4} N \
              (σ = {:.4} N per step, peak/mean {:.2})",
             if out.cached { "cached" } else { "done" },
-            out.key,
             out.artifact,
+            out.key,
             out.run.steps,
             out.run.series.len(),
             out.run.snapshots.len(),
@@ -220,10 +220,10 @@ pub fn cmd_run(args: RunArgs) -> Result<(), CliError> {
     })?;
     if !args.json {
         println!(
-            "pack {} {}\n  artifact {}",
+            "pack {}: packing {}\n  stage key {}",
             if packed.cached { "cached" } else { "done" },
-            packed.key,
-            packed.artifact
+            packed.artifact,
+            packed.key
         );
     }
     let out = drive(&store, &scene, packed.artifact)?;

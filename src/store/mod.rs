@@ -440,14 +440,55 @@ impl Store {
 
     /// Resolves a full id or a unique prefix of at least 6 hex digits.
     pub fn resolve(&self, text: &str) -> Result<ObjectId> {
-        if let Ok(id) = text.parse::<ObjectId>() {
-            return Ok(id);
+        match self.resolve_object(text) {
+            Err(StoreError::NotFound { .. }) => match self.resolve_stage_key(text)? {
+                Some(id) => Ok(id),
+                None => Err(StoreError::NotFound {
+                    id: format!("{text} (neither an object nor the key of a finished stage)"),
+                    root: self.root.clone(),
+                }),
+            },
+            other => other,
         }
+    }
+
+    /// The artefact of the finished stage whose key starts with `text` (the id a stage
+    /// prints beside its artefact), if exactly one stage key matches.
+    fn resolve_stage_key(&self, text: &str) -> Result<Option<ObjectId>> {
         let t = text.to_ascii_lowercase();
+        if t.len() < 6 || !t.bytes().all(|b| b.is_ascii_hexdigit()) {
+            return Ok(None);
+        }
+        let mut found: std::collections::BTreeMap<String, ObjectId> = Default::default();
+        for e in self.journal().read()? {
+            if let Event::StageFinished { key, outputs, .. } = &e.event
+                && key.starts_with(&t)
+                && let Some(id) = outputs.get("artifact").and_then(|a| a.parse().ok())
+            {
+                found.insert(key.clone(), id);
+            }
+        }
+        match found.len() {
+            0 => Ok(None),
+            1 => Ok(found.into_values().next()),
+            _ => Err(StoreError::Ambiguous(text.to_string())),
+        }
+    }
+
+    /// An object by its id or a unique prefix of it.
+    fn resolve_object(&self, text: &str) -> Result<ObjectId> {
         let not_found = || StoreError::NotFound {
             id: text.to_string(),
             root: self.root.clone(),
         };
+        if let Ok(id) = text.parse::<ObjectId>() {
+            return if self.object_path(&id).exists() {
+                Ok(id)
+            } else {
+                Err(not_found())
+            };
+        }
+        let t = text.to_ascii_lowercase();
         if t.len() < 6 || !t.bytes().all(|b| b.is_ascii_hexdigit()) {
             return Err(not_found());
         }
