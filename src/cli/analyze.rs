@@ -160,12 +160,46 @@ pub fn summary_json(out: &AnalyzeOutcome, dir: &std::path::Path) -> serde_json::
 }
 
 fn report(out: &(AnalyzeOutcome, PathBuf), json: bool) {
-    let v = summary_json(&out.0, &out.1);
     if json {
-        println!("{v}");
+        println!("{}", summary_json(&out.0, &out.1));
     } else {
-        println!("{}", serde_json::to_string_pretty(&v).expect("serialises"));
+        println!("{}", summary_text(&out.0, &out.1));
     }
+}
+
+/// The analysis summary for a reader: labelled ids, the window, drag and fabric, reach and
+/// cavity, where the tables went.
+pub fn summary_text(out: &AnalyzeOutcome, dir: &std::path::Path) -> String {
+    let a = &out.analysis;
+    let [all, bearing, dissipative] = a.roi_average;
+    format!(
+        "analyze {}: analysis {}\n  stage key {}\n  window t = {:.2}–{:.2} s (the ROI window, \
+         or the whole run if it never enters the ROI)\n  ⟨F_D,total⟩ = {:.4} ± {:.4} N (block \
+         SE), ⟨F_D,contact⟩ = {:.4} N\n  ROI ⟨Z⟩, ⟨ρ⟩: all {:.3}, {:.3}; bearing {:.3}, {:.3}; \
+         dissipative {:.3}, {:.3} (split: {})\n  ⟨L⟩/d_g = {:.1} ± {:.1}; cavity {:.0} mm² (1 mm \
+         probe), {:.0} mm² (2 mm); {} chains tracked\n  tables and figures in {}",
+        if out.cached { "cached" } else { "done" },
+        out.artifact,
+        out.key,
+        a.window[0],
+        a.window[1],
+        a.drag_total.mean,
+        a.drag_total.block_se,
+        a.drag_contact.mean,
+        all.z,
+        all.rho,
+        bearing.z,
+        bearing.rho,
+        dissipative.z,
+        dissipative.rho,
+        a.params.split.name(),
+        a.reach[0] / 4.5e-3,
+        a.reach[1] / 4.5e-3,
+        a.cavity_area[0] * 1e6,
+        a.cavity_area[1] * 1e6,
+        a.chains.len(),
+        dir.display()
+    )
 }
 
 /// Arguments of `validate`.

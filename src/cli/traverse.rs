@@ -33,6 +33,9 @@ pub struct TraverseArgs {
 pub struct RunArgs {
     #[command(flatten)]
     scene: SceneArgs,
+    /// Directory for the analysis tables and figures (default `dragnet-out/<run id prefix>`).
+    #[arg(long)]
+    out: Option<std::path::PathBuf>,
     #[command(flatten)]
     store: StoreArgs,
     /// Print one JSON object on stdout.
@@ -265,7 +268,7 @@ pub fn cmd_run(args: RunArgs) -> Result<(), CliError> {
         &store,
         out.artifact,
         dragnet::stages::analyze::AnalyzeParams::default(),
-        None,
+        args.out.clone(),
     )?;
     dragnet::stages::analyze::write_figures(&store, &out.run, &analysis.analysis, &dir)?;
     let summary = super::analyze::summary_json(&analysis, &dir);
@@ -277,10 +280,7 @@ pub fn cmd_run(args: RunArgs) -> Result<(), CliError> {
     });
     print(&out, args.json, extra, start.elapsed().as_secs_f64());
     if !args.json {
-        println!(
-            "analyze\n{}",
-            serde_json::to_string_pretty(&summary).expect("serialises")
-        );
+        println!("{}", super::analyze::summary_text(&analysis, &dir));
     }
     Ok(())
 }
