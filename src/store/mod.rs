@@ -322,7 +322,7 @@ impl Store {
             let mut f = File::create(&tmp).map_err(io_err("create", &tmp))?;
             let written = match injected_write_fault() {
                 // Half the bytes land, as on a disk that fills mid-write.
-                Some(e) => f.write_all(&bytes[..bytes.len() / 2]).and_then(|()| Err(e)),
+                Some(e) => f.write_all(&bytes[..bytes.len() / 2]).and(Err(e)),
                 None => f.write_all(bytes),
             };
             if let Err(e) = written {
