@@ -218,6 +218,9 @@ pub struct ValidateArgs {
     analysis: AnalysisOptions,
     #[command(flatten)]
     store: StoreArgs,
+    /// Print one JSON object (runs and rows) on stdout instead of the Markdown.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Runs `validate`: analyses the runs (cached) and prints the paper's targets beside them.
@@ -280,7 +283,30 @@ pub fn cmd_validate(args: ValidateArgs) -> Result<(), CliError> {
             .map_err(|e| CliError::Other(format!("{}: {e}", dir.display())))?;
     }
     std::fs::write(&out, &md).map_err(|e| CliError::Other(format!("{}: {e}", out.display())))?;
-    print!("{md}");
+    if args.json {
+        let rows: Vec<serde_json::Value> = checks
+            .iter()
+            .map(|c| {
+                serde_json::json!({
+                    "target": c.target, "quantity": c.quantity, "paper": c.paper,
+                    "ours": c.ours, "criterion": c.tolerance,
+                    "result": match c.pass {
+                        Some(true) => "pass",
+                        Some(false) => "miss",
+                        None => "not measured",
+                    },
+                })
+            })
+            .collect();
+        let runs: Vec<String> = runs.iter().map(|(id, _)| id.hex()).collect();
+        println!(
+            "{}",
+            serde_json::json!({ "stage": "validate", "runs": runs, "rows": rows,
+                                "markdown": out.display().to_string() })
+        );
+    } else {
+        print!("{md}");
+    }
     eprintln!("written to {}", out.display());
     Ok(())
 }
