@@ -21,7 +21,22 @@ use dragnet::store::{Store, StoreError};
 
 /// Event-sourced DEM pipeline: an intruder dragged through a granular monolayer.
 #[derive(Parser, Debug)]
-#[command(name = "dragnet", version, about, long_about = None)]
+#[command(
+    name = "dragnet",
+    version,
+    about,
+    long_about = None,
+    after_help = "Every command that reads or writes results takes --store DIR (or \
+                  DRAGNET_STORE; default ./dragnet-store).\n\n\
+                  Examples:\n  \
+                  dragnet run data/scenes/paper.toml --set integration.dt=2.56e-5 --set traverse.distance=0.120\n  \
+                  dragnet validate RUN_ID            (RUN_ID or the stage key a stage printed)\n  \
+                  dragnet show RUN_ID                (its stored states, with ids and times)\n  \
+                  dragnet export STATE_ID --format csv\n  \
+                  dragnet run data/scenes/two-grains.toml\n  \
+                  dragnet sweep pipeline/paper.toml --plan\n  \
+                  dragnet verify; dragnet du RUN_ID"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
