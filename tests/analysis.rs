@@ -515,7 +515,7 @@ fn validate_never_overstates_a_short_run() {
 
 /// Runs of two seeds are validated together: each value is their mean ± the seed-to-seed
 /// standard error (checked against the two runs' own numbers), and runs that differ in more
-/// than the seed are refused as bad input (exit 2).
+/// than the seed, or one run given twice, are refused as bad input (exit 2).
 #[test]
 fn validate_over_seeds_reports_the_seed_error() {
     let dir = util::temp_dir("validate-seeds");
@@ -565,6 +565,12 @@ fn validate_over_seeds_reports_the_seed_error() {
     let (x, y) = (fd(&a), fd(&b));
     let expect = format!("{:.4} ± {:.4} N", 0.5 * (x + y), 0.5 * (x - y).abs());
     assert!(r7.contains(&expect), "row 7 {r7} should hold {expect}");
+    let twice = util::run(&["validate", &a, &a, "--store", s], &[]);
+    assert_eq!(
+        twice.status.code(),
+        Some(2),
+        "the same run twice passed for two seeds"
+    );
     let c = tiny_run_id(&store, &["traverse.v0=0.03"]);
     let out = util::run(&["validate", &a, &c, "--store", s], &[]);
     assert_eq!(

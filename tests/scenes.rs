@@ -294,6 +294,12 @@ fn malformed_scenes_name_their_line_and_key() {
         ),
         (None, vec!["pack.phii=3"], vec!["--set pack.phii=3", "pack.phii", "did you mean `phi`"]),
         (None, vec!["pack.phi=3"], vec!["--set pack.phi=3", "pack.phi"]),
+        (None, vec!["trverse.v0=1"], vec!["--set trverse.v0=1", "did you mean `traverse`"]),
+        (
+            Some(b"[traverse]\ndistance = 0.1\nduration = 10\n"),
+            vec![],
+            vec!["traverse.duration", "not both"],
+        ),
         (None, vec!["pack.phi"], vec!["--set", "pack.phi", "section.key=value"]),
         (None, vec!["=3"], vec!["--set", "section.key"]),
         (None, vec!["pack.phi.x=3"], vec!["--set pack.phi.x=3", "is a value"]),

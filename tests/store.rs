@@ -387,7 +387,8 @@ fn store_commands_exit_2_on_bad_ids() {
 
 /// Temporary files left by a writer that died (a SIGKILL between create and rename) are
 /// removed when the store is next opened; one whose writer is alive is kept, since it may
-/// still be renamed into place.
+/// still be renamed into place, and so is one younger than a minute (its writer may run
+/// where this host cannot see it).
 #[test]
 fn dead_writers_temporary_files_are_swept_on_open() {
     let dir = util::temp_dir("sweep-tmp");
@@ -400,10 +401,23 @@ fn dead_writers_temporary_files_are_swept_on_open() {
         .join(format!("abcdef.{}.456", std::process::id()));
     std::fs::write(&dead, b"half an object").unwrap();
     std::fs::write(&alive, b"being written").unwrap();
+    // A minute's grace covers writers this host cannot see: make the dead one older.
+    let old = std::time::SystemTime::now() - std::time::Duration::from_secs(120);
+    for p in [&dead, &alive] {
+        std::fs::File::options()
+            .write(true)
+            .open(p)
+            .unwrap()
+            .set_modified(old)
+            .unwrap();
+    }
+    let young = store.join("tmp").join("abcdef.4194998.789");
+    std::fs::write(&young, b"just created elsewhere").unwrap();
     let out = util::run(&["log", "--store", store.to_str().unwrap()], &[]);
     assert!(out.status.success());
     assert!(!dead.exists(), "a dead writer's temporary file was kept");
     assert!(alive.exists(), "a live writer's temporary file was removed");
+    assert!(young.exists(), "a file younger than a minute was removed");
 }
 
 /// `du` reports a run's bytes per grain per stored state and splits its delta snapshots by

@@ -248,6 +248,20 @@ pub fn cmd_validate(args: ValidateArgs) -> Result<(), CliError> {
             &runs[0].0.hex()[..12]
         )));
     }
+    // … and distinct realisations: the same run twice, or two runs of one seed (a
+    // continuation, say), would pass for independent seeds with a spuriously small error.
+    let mut seen = std::collections::BTreeMap::new();
+    for (id, run) in &runs {
+        if let Some(other) = seen.insert(run.scene.seed, *id) {
+            return Err(CliError::Usage(format!(
+                "validate: runs {} and {} have the same seed {}; the seed-to-seed error needs \
+                 one run per seed",
+                &other.hex()[..12],
+                &id.hex()[..12],
+                run.scene.seed
+            )));
+        }
+    }
     let mut analyses = Vec::new();
     for (id, _) in &runs {
         analyses.push(analyze::run(&store, *id, args.analysis.params())?.analysis);

@@ -94,8 +94,9 @@ pub fn find_override<'a>(overrides: &'a [String], path: &str) -> Option<&'a str>
     let want = components(path);
     overrides.iter().rev().map(String::as_str).find(|o| {
         let key = o.split_once('=').map_or(*o, |(k, _)| k).trim();
-        let have = components(key);
-        have.len() <= want.len() && have.iter().zip(&want).all(|(a, b)| a == b)
+        // The override sets the key, a table above it, or a key below it (an unknown table
+        // `--set trverse.v0=1` is reported at `trverse`).
+        components(key).iter().zip(&want).all(|(a, b)| a == b)
     })
 }
 

@@ -370,6 +370,8 @@ fn listed(scene: &Scene, running: super::Running) -> Result<PackOutcome, StageEr
         walls.map(WallMotion::fixed),
     );
     let state = world.dyn_state();
+    // The energies of the list as given, before a force evaluation lets the basal rule act.
+    let (ke, kr) = world.kinetic_energy();
     world.evaluate_forces();
     let n = world.len().max(1) as f64;
     let small = bodies
@@ -377,7 +379,6 @@ fn listed(scene: &Scene, running: super::Running) -> Result<PackOutcome, StageEr
         .iter()
         .filter(|&&r| (2.0 * r - scene.grains.small_diameter).abs() < 1e-12)
         .count() as u32;
-    let (ke, kr) = world.kinetic_energy();
     let (n_gg, n_gi, n_gw) = world.contact_counts();
     let report = PackReport {
         phi: packing_fraction(scene, &bodies),

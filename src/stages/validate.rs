@@ -123,10 +123,12 @@ impl Measures {
         let roi = (in_roi && roi_frames).then(|| a.roi_average.map(|n| [n.z, n.rho]));
         // The paper's path ends 40 mm from the far wall: judge the regions only on a run
         // whose intruder got past +0.35 L (the last 5 s then lie beyond the ROI).
-        let covers_path = scene
-            .cell
-            .zip(scene.intruder)
-            .is_some_and(|(c, i)| i.start[0] + scene.traverse.distance >= 0.35 * c.lx);
+        // … and that has two disjoint 5 s windows to compare.
+        let covers_path = end >= 10.0
+            && scene
+                .cell
+                .zip(scene.intruder)
+                .is_some_and(|(c, i)| i.start[0] + scene.traverse.distance >= 0.35 * c.lx);
         let regions = covers_path
             .then(|| {
                 let late = (end - 5.0).max(0.0);
@@ -155,7 +157,9 @@ impl Measures {
             roi,
             regions,
             cavity: (in_roi && base_case(run)).then_some(a.cavity_area),
-            reach: in_roi.then(|| a.reach[0] / 4.5e-3),
+            reach: in_roi.then(|| {
+                a.reach[0] / (0.5 * (scene.grains.small_diameter + scene.grains.large_diameter))
+            }),
         }
     }
 }
@@ -405,8 +409,12 @@ fn chain_checks(runs: &[(&Run, &Analysis)]) -> Vec<Check> {
     // The first grain label from which no grain moved 0.01 d_g.
     let still_from = |d: &[f64]| d.iter().rposition(|&v| v >= 0.01).map_or(1, |k| k + 2);
     let mut out = Vec::new();
-    if let Some((c, _)) = transverse.iter().max_by_key(|(c, _)| c.grains.len()) {
-        let k = still_from(&at_break(c).unwrap_or_default());
+    let longest = transverse
+        .iter()
+        .filter_map(|(c, _)| Some((c, at_break(c)?)))
+        .max_by_key(|(c, _)| c.grains.len());
+    if let Some((c, d)) = longest {
+        let k = still_from(&d);
         out.push(row(
             19,
             "longest transverse chain: first grain from which none moved 0.01 d_g by the break",
@@ -449,21 +457,26 @@ fn chain_checks(runs: &[(&Run, &Analysis)]) -> Vec<Check> {
         }
         return out;
     }
-    let worst = transverse
+    let at_breaks: Vec<Vec<f64>> = transverse.iter().filter_map(|(c, _)| at_break(c)).collect();
+    let worst = at_breaks
         .iter()
-        .filter_map(|(c, _)| at_break(c))
         .map(|d| d.iter().skip(14).cloned().fold(0.0, f64::max))
         .fold(0.0, f64::max);
+    let measured = !at_breaks.is_empty();
     out.push(row(
         20,
         &format!(
             "{} transverse chains: largest ΔS_k/d_g for k ≥ 15 at the break",
-            transverse.len()
+            at_breaks.len()
         ),
         "no creep from the 15th grain on (11 chains)",
-        format!("{worst:.4}"),
+        if measured {
+            format!("{worst:.4}")
+        } else {
+            "— (no chain has a stored state at its break)".into()
+        },
         "< 0.01",
-        Some(worst < 0.01),
+        measured.then_some(worst < 0.01),
     ));
     let ratios: Vec<f64> = transverse
         .iter()

@@ -233,8 +233,10 @@ impl Store {
 
     /// Removes the temporary files of writers that no longer run (a SIGKILL or a failed write
     /// between create and rename leaves one behind). A file's name carries its writer's pid
-    /// (`name.PID.suffix`); one whose process is alive may still be renamed and is kept.
-    /// Returns how many were removed. Best effort: a file that cannot be removed stays.
+    /// (`name.PID.suffix`). A file goes once it is a minute old and no process of that pid
+    /// runs here, or once it is an hour old whoever wrote it: a writer on another host or in
+    /// another pid namespace sharing the store is invisible here, and renames its file
+    /// within seconds of creating it. Returns how many were removed; best effort.
     pub fn sweep_tmp(&self) -> usize {
         let Ok(entries) = fs::read_dir(self.root.join("tmp")) else {
             return 0;
@@ -246,7 +248,14 @@ impl Store {
             let alive = pid.is_some_and(|p| {
                 p == std::process::id() || Path::new(&format!("/proc/{p}")).exists()
             });
-            if !alive && fs::remove_file(e.path()).is_ok() {
+            let age = e
+                .metadata()
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| t.elapsed().ok())
+                .map_or(0, |d| d.as_secs());
+            let stale = age > 3600 || (!alive && age > 60);
+            if stale && fs::remove_file(e.path()).is_ok() {
                 removed += 1;
             }
         }
@@ -521,9 +530,19 @@ impl Store {
             .collect();
         let mut reached = journal.clone();
         let mut queue: Vec<ObjectId> = journal.iter().copied().collect();
+        let mut lost = std::collections::BTreeSet::new();
         while let Some(id) = queue.pop() {
-            let Ok((kind, bytes)) = self.read_raw(&id) else {
-                continue;
+            let (kind, bytes) = match self.read_raw(&id) {
+                Ok(r) => r,
+                // A part that a reached object names and that is gone (a corrupt one is
+                // already listed as corrupt).
+                Err(StoreError::NotFound { .. }) => {
+                    if !journal.contains(&id) {
+                        lost.insert(id.hex());
+                    }
+                    continue;
+                }
+                Err(_) => continue,
             };
             for r in references(&kind, &bytes) {
                 if reached.insert(r) {
@@ -544,6 +563,7 @@ impl Store {
             }
         }
         report.orphans = orphans;
+        report.missing.extend(lost);
         Ok(report)
     }
 
