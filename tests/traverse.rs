@@ -227,8 +227,26 @@ fn snapshots_reproduce_the_recorded_drag() {
 /// Δt = 1e-5 s, 0.065 % at 5e-6 s: a discretisation error, first order in Δt).
 #[test]
 fn energy_budget_closes() {
+    // The CI scene's Coulomb-stick, and the default regularized rule, whose creeping grains
+    // have their velocity reset to w ≠ 0 (its ledger terms, DECISIONS.md D21).
+    for sets in [&[][..], &["--set", "basal.variant=regularized"][..]] {
+        energy_budget_closes_with(sets);
+    }
+}
+
+fn energy_budget_closes_with(sets: &[&str]) {
     let dir = util::temp_dir("tr-energy");
-    let v = run_json(&dir.join("s"), &[]);
+    let store = dir.join("s");
+    let tiny = tiny();
+    let mut args = vec!["run", &tiny, "--json", "--store", store.to_str().unwrap()];
+    args.extend_from_slice(sets);
+    let out = util::run(&args, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = util::json(&out);
     let run = load_run(&dir.join("s"), v["traverse"]["artifact"].as_str().unwrap());
     let last = run.series.last().unwrap();
     assert!(last.work_intruder > 1e-3, "W = {}", last.work_intruder);
@@ -240,7 +258,7 @@ fn energy_budget_closes() {
         let err = r.energy_residual.abs() / r.work_intruder;
         assert!(
             err < 0.01,
-            "t = {}: residual {} of W = {}",
+            "{sets:?} t = {}: residual {} of W = {}",
             r.t,
             r.energy_residual,
             r.work_intruder
