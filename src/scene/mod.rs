@@ -1009,6 +1009,16 @@ fn check_resources(scene: &Scene, max_grains: f64, max_steps: f64) -> Result<(),
         GrainSource::Explicit(list) => list.len() as f64,
     };
     let steps = scene.traverse.distance / (scene.traverse.v0 * scene.integration.dt);
+    // The pack stage: the walls travel from the insertion square, L √(φ/φ0) wide, to the
+    // cell at wall_speed (either protocol), then at most relax_max_time of relaxation.
+    let pack_steps = match (&scene.grains.source, scene.cell) {
+        (GrainSource::Packed, Some(c)) => {
+            let travel =
+                0.5 * c.lx.max(c.ly) * ((scene.pack.phi / scene.pack.phi_initial).sqrt() - 1.0);
+            (travel.max(0.0) / scene.pack.wall_speed + scene.pack.relax_max_time) / scene.pack.dt
+        }
+        _ => 0.0,
+    };
     let approx = |v: f64| {
         if v < 1e6 {
             format!("{v:.0}")
@@ -1038,6 +1048,18 @@ fn check_resources(scene: &Scene, max_grains: f64, max_steps: f64) -> Result<(),
                 "the scene would hold {}; set integration.max_grains to at least {} to run it",
                 estimate(steps),
                 approx(grains)
+            ),
+        ));
+    }
+    if pack_steps > max_steps {
+        return Err(resource(
+            "integration.max_steps",
+            show_number(max_steps),
+            format!(
+                "packing would take {} (compression at pack.wall_speed, then up to \
+                 pack.relax_max_time); set integration.max_steps to at least {} to run it",
+                estimate(pack_steps),
+                approx(pack_steps.ceil())
             ),
         ));
     }
