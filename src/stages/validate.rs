@@ -343,7 +343,9 @@ pub fn checks_over_seeds(runs: &[(&Run, &Analysis)]) -> Vec<Check> {
         24,
         "⟨L⟩/d_g",
         "≈ 30 % lower at 0.1 % than at 100 % basal friction",
-        reach.map_or(never_roi.into(), |r| format!("{} at this basal factor", r.show(1))),
+        reach.map_or(never_roi.into(), |r| {
+            format!("{} at this basal factor", r.show(1))
+        }),
         "needs the basal sweep (pipeline/paper.toml)",
         None,
     );
