@@ -11,14 +11,14 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum BasalVariant {
-    /// Coulomb stick (Variant B, default): a slow grain sticks while the resultant of the other
+    /// Coulomb stick (Variant B): a slow grain sticks while the resultant of the other
     /// forces is within μ_s m g and breaks away when it exceeds it.
     CoulombStick,
     /// The paper's sentence taken literally (Variant A): a slow grain gets −μ_s m g û and its
     /// velocity is zeroed, whatever the other forces; Δt-dependent.
     Literal,
-    /// The literal rule's physics at step Δt_ref, written so that it does not depend on the
-    /// integrator's Δt (DECISIONS.md D21): a slow grain sticks while |F_c| ≤ μ_s m g, creeps
+    /// The default (D22): the literal rule's physics at step Δt_ref, written so that it does
+    /// not depend on the integrator's Δt (D21): a slow grain sticks while |F_c| ≤ μ_s m g, creeps
     /// with the overdamped velocity w = Δt_ref (|F_c| − μ_s m g)/m along F_c while w ≤ v', and
     /// breaks away (dynamic friction, free motion) when w > v', i.e. when
     /// |F_c| > μ_s m g + m v'/Δt_ref.
