@@ -358,7 +358,18 @@ pub fn checks(aggs: &[Aggregate]) -> Vec<Check> {
                 r80.map(|r| r <= 0.25 && r83 <= 0.1),
             );
         }
-        _ => {
+        (lo, hi) => {
+            // Say which end of the φ range is missing, not "one of them".
+            let missing: Vec<&str> = [(lo, "0.76"), (hi, "0.83")]
+                .iter()
+                .filter(|(k, _)| k.is_none())
+                .map(|(_, v)| *v)
+                .collect();
+            let why = if phi.is_empty() {
+                "the study has no φ group".to_string()
+            } else {
+                format!("the study's φ group lacks φ = {}", missing.join(" and "))
+            };
             for (t, q, p) in [
                 (
                     9,
@@ -367,14 +378,7 @@ pub fn checks(aggs: &[Aggregate]) -> Vec<Check> {
                 ),
                 (10, "cavity area vs φ", "shrinks as φ rises; absent at 0.83"),
             ] {
-                push(
-                    t,
-                    q,
-                    p,
-                    "the study lacks φ = 0.76 or 0.83".into(),
-                    "—",
-                    None,
-                );
+                push(t, q, p, why.clone(), "—", None);
             }
         }
     }
