@@ -33,9 +33,12 @@ pub struct SweepArgs {
     /// Print what is done, running, failed and left; run nothing.
     #[arg(long)]
     status: bool,
-    /// Print the expanded points as JSON and exit.
+    /// Print the expanded points (a table; one JSON object with --json) and exit.
     #[arg(long)]
     plan: bool,
+    /// With --plan: print the points as one JSON object (what pipeline/Snakefile reads).
+    #[arg(long)]
+    json: bool,
     /// Directory for the study tables (default `dragnet-out/sweep-<file stem>`).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -184,7 +187,25 @@ pub fn cmd_sweep(args: SweepArgs) -> Result<(), CliError> {
             .iter()
             .map(|p| serde_json::json!({"label": p.label, "group": p.group, "seed": p.seed, "overrides": p.overrides, "analyze": p.analyze, "varied": p.varied}))
             .collect();
-        println!("{}", serde_json::json!({"scene": sw.scene, "points": v}));
+        if args.json {
+            println!("{}", serde_json::json!({"scene": sw.scene, "points": v}));
+        } else {
+            println!(
+                "sweep {}: scene {}, {} points",
+                args.file.display(),
+                sw.scene.display(),
+                sw.points.len()
+            );
+            for p in &sw.points {
+                println!(
+                    "  {:<40} group {:<12} seed {:<3} {}",
+                    p.label,
+                    p.group,
+                    p.seed,
+                    p.overrides.join(" ")
+                );
+            }
+        }
         return Ok(());
     }
     if args.status {
