@@ -3,7 +3,7 @@
 //! show that the physics is right (the other tests do), only that nothing changed it.
 //! On a mismatch the test names the stage and the first field that differs. Regenerate with
 //! `DRAGNET_UPDATE_HASHES=1 cargo test --release expected` after a deliberate change (see
-//! README, "Expected hashes").
+//! tests/README.md, "Expected hashes").
 
 use std::collections::BTreeMap;
 
@@ -40,7 +40,7 @@ fn ci_scene_artefacts_match_expected_hashes() {
         let header = "# Golden regression file: artefact ids of the CI scene (data/scenes/tiny.toml),\n\
                       # written by `DRAGNET_UPDATE_HASHES=1 cargo test --release expected`.\n\
                       # They change only with a deliberate change (format or algorithm version bump,\n\
-                      # a physics change); see README, \"Expected hashes\".\n\n";
+                      # a physics change); see tests/README.md, \"Expected hashes\".\n\n";
         std::fs::write(&path, format!("{header}{}", toml::to_string(&got).unwrap())).unwrap();
         eprintln!("wrote {}", path.display());
         return;
