@@ -445,25 +445,7 @@ fn validate_prints_the_target_table() {
 /// Runs `dragnet run` on the tiny scene with `sets` and returns the run id.
 fn tiny_run_id(store: &std::path::Path, sets: &[&str]) -> String {
     let tiny = util::root().join("data/scenes/tiny.toml");
-    let mut args = vec![
-        "run".to_string(),
-        tiny.to_str().unwrap().into(),
-        "--json".into(),
-        "--store".into(),
-        store.to_str().unwrap().into(),
-    ];
-    for s in sets {
-        args.push("--set".into());
-        args.push(s.to_string());
-    }
-    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
-    let out = util::run(&refs, &[]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    util::json(&out)["traverse"]["artifact"]
+    util::run_scene(store, &tiny, sets)["traverse"]["artifact"]
         .as_str()
         .unwrap()
         .to_string()

@@ -509,24 +509,8 @@ fn regularized_rule_is_the_literal_rule_at_any_dt() {
 /// `dragnet run` on a scene of listed grains, no intruder; its final grains from `--json`.
 fn run_listed(scene: &str) -> Vec<serde_json::Value> {
     let dir = util::temp_dir("listed");
-    let store = dir.join("s");
     let path = util::root().join("data/scenes").join(scene);
-    let out = util::run(
-        &[
-            "run",
-            path.to_str().unwrap(),
-            "--json",
-            "--store",
-            store.to_str().unwrap(),
-        ],
-        &[],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v = util::json(&out);
+    let v = util::run_scene(&dir.join("s"), &path, &[]);
     assert!(
         v["analyze"].is_null(),
         "a run without intruder was analysed"

@@ -229,24 +229,14 @@ fn snapshots_reproduce_the_recorded_drag() {
 fn energy_budget_closes() {
     // The CI scene's Coulomb-stick, and the default regularized rule, whose creeping grains
     // have their velocity reset to w ≠ 0 (its ledger terms, DECISIONS.md D21).
-    for sets in [&[][..], &["--set", "basal.variant=regularized"][..]] {
+    for sets in [&[][..], &["basal.variant=regularized"][..]] {
         energy_budget_closes_with(sets);
     }
 }
 
 fn energy_budget_closes_with(sets: &[&str]) {
     let dir = util::temp_dir("tr-energy");
-    let store = dir.join("s");
-    let tiny = tiny();
-    let mut args = vec!["run", &tiny, "--json", "--store", store.to_str().unwrap()];
-    args.extend_from_slice(sets);
-    let out = util::run(&args, &[]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v = util::json(&out);
+    let v = util::run_scene(&dir.join("s"), std::path::Path::new(&tiny()), sets);
     let run = load_run(&dir.join("s"), v["traverse"]["artifact"].as_str().unwrap());
     let last = run.series.last().unwrap();
     assert!(last.work_intruder > 1e-3, "W = {}", last.work_intruder);

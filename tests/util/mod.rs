@@ -122,17 +122,24 @@ pub fn rel(a: f64, b: f64) -> f64 {
 
 /// `dragnet run` on the tiny scene into `store`, asserting success; its `--json` object.
 pub fn run_tiny(store: &Path) -> serde_json::Value {
-    let tiny = root().join("data/scenes/tiny.toml");
-    let out = run(
-        &[
-            "run",
-            tiny.to_str().unwrap(),
-            "--json",
-            "--store",
-            store.to_str().unwrap(),
-        ],
-        &[],
-    );
+    run_scene(store, &root().join("data/scenes/tiny.toml"), &[])
+}
+
+/// `dragnet run SCENE --set S …` into `store`, asserting success; its `--json` object.
+pub fn run_scene(store: &Path, scene: &Path, sets: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "run".to_string(),
+        scene.to_str().unwrap().to_string(),
+        "--json".into(),
+        "--store".into(),
+        store.to_str().unwrap().into(),
+    ];
+    for s in sets {
+        args.push("--set".into());
+        args.push(s.to_string());
+    }
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = run(&refs, &[]);
     assert!(
         out.status.success(),
         "{}",
