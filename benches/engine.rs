@@ -7,9 +7,9 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dragnet::physics::contact::{ContactInput, Elastic, PairLaw, hertz_mindlin};
-use dragnet::physics::model::{self, LawOptions};
 use dragnet::physics::neighbor::CellList;
 use dragnet::rng::Rng;
+use dragnet::stages::build::{self, LawOptions};
 
 /// A jittered triangular lattice of n bidisperse grains whose neighbours overlap slightly.
 fn lattice(n: usize, seed: u64) -> (Vec<[f64; 2]>, Vec<f64>) {
@@ -88,8 +88,8 @@ fn step(c: &mut Criterion) {
         ));
     }
     let scene = dragnet::scene::from_str(&text, "bench", Path::new("."), &[]).expect("scene");
-    let (bodies, kin) = model::listed_bodies(&scene).expect("listed");
-    let mut w = model::world(
+    let (bodies, kin) = build::listed_bodies(&scene).expect("listed");
+    let mut w = build::world(
         &scene,
         &bodies,
         kin,

@@ -23,7 +23,7 @@ chmod 400 /etc/munge/munge.key
 pgrep -x munged > /dev/null || su -s /bin/sh munge -c "munged" || munged --force
 
 # one node, this host, on loopback. The Slurm plugin clears SLURM_* in jobs, so the config
-# must sit at /etc/slurm/slurm.conf (ECOSYSTEM.md §8).
+# must sit at /etc/slurm/slurm.conf (where Debian's slurm-wlm reads it).
 host=$(hostname -s)
 cores=$(nproc)
 mem=$(( $(awk '/MemTotal/ {print $2}' /proc/meminfo) / 1024 - 1024 ))

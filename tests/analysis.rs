@@ -340,23 +340,16 @@ fn analysis_is_reproducible_and_matches_the_live_run() {
     // Live: step the same traverse in memory and compute the fabric where the run stored
     // snapshots; it must equal the stored analysis.
     let st = dragnet::store::Store::open(&ids[0].2).unwrap();
-    let run: dragnet::stages::traverse::Run = st
-        .get(
-            dragnet::stages::traverse::RUN_KIND,
-            &ids[0].1.parse().unwrap(),
-        )
+    let run: dragnet::artifact::Run = st
+        .load::<dragnet::artifact::Run>(&ids[0].1.parse().unwrap())
         .unwrap();
-    let analysis: dragnet::stages::analyze::Analysis = st
-        .get(
-            dragnet::stages::analyze::ANALYSIS_KIND,
-            &ids[0].0.parse().unwrap(),
-        )
+    let analysis: dragnet::artifact::Analysis = st
+        .load::<dragnet::artifact::Analysis>(&ids[0].0.parse().unwrap())
         .unwrap();
-    let packing: dragnet::stages::pack::Packing = st
-        .get(dragnet::stages::pack::PACKING_KIND, &run.packing)
-        .unwrap();
+    let packing: dragnet::artifact::Packing =
+        st.load::<dragnet::artifact::Packing>(&run.packing).unwrap();
     let scene = dragnet::scene::load(&tiny, &[]).unwrap();
-    let mut w = dragnet::physics::model::traverse_world(&scene, &packing);
+    let mut w = dragnet::stages::build::traverse_world(&scene, &packing);
     let steps: std::collections::BTreeSet<u64> = run
         .snapshots
         .iter()
@@ -395,7 +388,7 @@ fn analysis_is_reproducible_and_matches_the_live_run() {
     assert!(compared >= 30, "compared {compared} frames");
 }
 
-/// `validate` lists every target of PHYSICS.md §8 that a run or a sweep can check, with a
+/// `validate` lists every target of docs/PHYSICS.md §8 that a run or a sweep can check, with a
 /// result for each (pass, miss or not measured), and writes the Markdown it prints.
 #[test]
 fn validate_prints_the_target_table() {
@@ -673,11 +666,8 @@ fn replay_reproduces_the_run_and_tracks_chains() {
         .unwrap()
         .to_string();
     let st = dragnet::store::Store::open(&store).unwrap();
-    let run: dragnet::stages::traverse::Run = st
-        .get(
-            dragnet::stages::traverse::RUN_KIND,
-            &run_id.parse().unwrap(),
-        )
+    let run: dragnet::artifact::Run = st
+        .load::<dragnet::artifact::Run>(&run_id.parse().unwrap())
         .unwrap();
     let (a, b) = (&run.snapshots[20], &run.snapshots[21]);
     let mut w = dragnet::stages::traverse::world_at(&st, &run, a).unwrap();
@@ -718,4 +708,76 @@ fn replay_reproduces_the_run_and_tracks_chains() {
             assert!(t.t_break < *t.times.last().unwrap());
         }
     }
+}
+
+/// `run` ends with one self-contained report page: every figure inline (the PNG file's own
+/// bytes), a verdict on every validation row, the artefact chain with the run's ids from the
+/// journal, nothing fetched from elsewhere; `report` rewrites the same page.
+#[test]
+fn run_writes_a_self_contained_report() {
+    let dir = util::temp_dir("report");
+    let store = dir.join("s");
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let v = util::run_scene(&store, &tiny, &[]);
+    let page_path = dir.join(v["report"].as_str().unwrap());
+    let page = std::fs::read_to_string(&page_path).unwrap();
+    let figures: Vec<_> = std::fs::read_dir(page_path.parent().unwrap().join("figures"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "png"))
+        .collect();
+    assert!(figures.len() >= 8, "{figures:?}");
+    for f in &figures {
+        let png = dragnet::output::html::base64(&std::fs::read(f).unwrap());
+        assert!(page.contains(&png), "{f:?} is not inline in the report");
+    }
+    assert_eq!(page.matches("<img ").count(), figures.len());
+    for outside in ["http://", "https://", "<script", "<link"] {
+        assert!(
+            !page.contains(outside),
+            "the page refers outside itself: {outside}"
+        );
+    }
+    for id in [
+        v["pack"]["artifact"].as_str().unwrap(),
+        v["traverse"]["artifact"].as_str().unwrap(),
+        v["analyze"]["artifact"].as_str().unwrap(),
+    ] {
+        assert!(page.contains(id), "id {id} missing from the report");
+    }
+    assert!(page.contains("started on") && page.contains("finished in"));
+    let verdicts = page.matches("<td class=\"pass\">pass</td>").count()
+        + page.matches("<td class=\"miss\">miss</td>").count()
+        + page.matches("<td class=\"\">not measured</td>").count();
+    let rows = page
+        .split("Validation against the paper")
+        .nth(2)
+        .unwrap()
+        .split("</table>")
+        .next()
+        .unwrap()
+        .matches("<tr><td>")
+        .count();
+    assert!(
+        rows >= 10 && verdicts == rows,
+        "{verdicts} verdicts, {rows} rows"
+    );
+    let again = dir.join("again/report.html");
+    let out = util::run(
+        &[
+            "report",
+            v["traverse"]["artifact"].as_str().unwrap(),
+            "--out",
+            again.to_str().unwrap(),
+            "--store",
+            store.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(&again).unwrap(), page);
 }

@@ -5,8 +5,8 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use crate::util;
-use dragnet::physics::model;
-use dragnet::stages::pack::{self, Packing};
+use dragnet::artifact::Packing;
+use dragnet::stages::build;
 use dragnet::store::Store;
 
 fn tiny() -> String {
@@ -115,20 +115,22 @@ fn restored_state_continues_bit_for_bit() {
     let dir = util::temp_dir("det-restore");
     let (id, _) = pack_id(&dir.join("s"), &[], &[]);
     let store = Store::open(&dir.join("s")).unwrap();
-    let packing: Packing = store.get(pack::PACKING_KIND, &id.parse().unwrap()).unwrap();
+    let packing: Packing = store
+        .load::<dragnet::artifact::Packing>(&id.parse().unwrap())
+        .unwrap();
     let scene = dragnet::scene::load(std::path::Path::new(&tiny()), &[]).unwrap();
-    let mut straight = model::traverse_world(&scene, &packing);
+    let mut straight = build::traverse_world(&scene, &packing);
     for _ in 0..600 {
         straight.step();
     }
-    let mut first = model::traverse_world(&scene, &packing);
+    let mut first = build::traverse_world(&scene, &packing);
     for _ in 0..300 {
         first.step();
     }
     let saved = first.dyn_state();
     let encoded = dragnet::store::codec::encode(&saved);
     let decoded = dragnet::store::codec::decode(&encoded).unwrap();
-    let mut second = model::traverse_world(&scene, &packing);
+    let mut second = build::traverse_world(&scene, &packing);
     second.restore(&decoded);
     for _ in 0..300 {
         second.step();
@@ -149,7 +151,7 @@ fn pushed_packing(packing: &Packing, variant: &str, dt: f64, push: f64) -> f64 {
     let variant_text = format!("basal.variant={variant}");
     let scene =
         dragnet::scene::load(std::path::Path::new(&tiny()), &[variant_text, dt_text]).unwrap();
-    let mut w = model::traverse_world(&scene, packing);
+    let mut w = build::traverse_world(&scene, packing);
     if let Some(i) = w.intruder.as_mut() {
         i.motion.velocity = [0.0, 0.0];
     }
@@ -173,7 +175,9 @@ fn regularized_hold_is_dt_independent_on_the_tiny_packing() {
     let dir = util::temp_dir("det-hold");
     let (id, _) = pack_id(&dir.join("s"), &[], &[]);
     let store = Store::open(&dir.join("s")).unwrap();
-    let packing: Packing = store.get(pack::PACKING_KIND, &id.parse().unwrap()).unwrap();
+    let packing: Packing = store
+        .load::<dragnet::artifact::Packing>(&id.parse().unwrap())
+        .unwrap();
     let tau = 3.2e-6;
     let fine = pushed_packing(&packing, "regularized", tau, 10.0);
     let coarse = pushed_packing(&packing, "regularized", 4.0 * tau, 10.0);

@@ -2,12 +2,13 @@
 
 mod util;
 
-mod analysis;
-mod determinism;
-mod expected;
+mod analysis; // fabric on lattices and chains, split, reach, cavity, block averaging, stage
+mod architecture; // the module layering, file sizes and typed errors of ARCHITECTURE.md
+mod determinism; // thread count, skin, kill and resume
+mod expected; // golden artefact ids of the CI scene (data/expected-hashes.toml)
 mod neighbor; // cell list vs brute force (property test)
 mod physics; // contact law check values, restitution, energy, basal law
 mod scenes; // scene defaults, overrides, Eq. 5, bad-scene table
-mod store; // encoding layout, integrity, verify, torn journal // thread count, skin, kill and resume
-mod sweep;
-mod traverse; // kill/resume, threads, SIGTERM, snapshots reproduce the drag // fabric on lattices and chains, split, reach, cavity, block averaging, stage // golden artefact ids of the CI scene (data/expected-hashes.toml) // kill/resume of a tiny study, two sweeps on one store
+mod store; // encoding layout, integrity, verify, torn journal
+mod sweep; // kill/resume of a tiny study, two sweeps on one store
+mod traverse; // kill/resume, threads, SIGTERM, snapshots reproduce the drag

@@ -1,5 +1,5 @@
 //! Physics against analytic and independent values: the contact law's check values
-//! (PHYSICS.md §3.9), restitution of two-grain and grain–wall collisions, energy conservation
+//! (docs/PHYSICS.md §3.9), restitution of two-grain and grain–wall collisions, energy conservation
 //! at e = 1, the basal law's stopping distance and static threshold.
 
 use crate::util::{self, rel};
@@ -16,7 +16,7 @@ fn half_ulp(text: &str) -> f64 {
     0.5 * 10f64.powi(-(digits as i32))
 }
 
-/// PHYSICS.md §3.9, computed there by an independent Python check, at δ = 1e-4 m. The table
+/// docs/PHYSICS.md §3.9, computed there by an independent Python check, at δ = 1e-4 m. The table
 /// prints six significant figures, so the library must agree with each printed value to within
 /// its printing precision: half a unit of the last digit, except that one entry (S_n large–large,
 /// printed 1951.62 for 1951.6147, i.e. 1.5 × the rounded k_n) carries a rounding slip, so the
@@ -113,7 +113,7 @@ fn contact_coefficients_match_check_values() {
         let l = law(g, partner, e);
         let c = l.coefficients(r_eff, m_eff, delta);
         let got = [c.k_n, c.k_n * delta, c.s_n, c.s_t, c.gamma_n, c.gamma_t];
-        // Independent closed forms (PHYSICS.md §3.1–3.2).
+        // Independent closed forms (docs/PHYSICS.md §3.1–3.2).
         let y = 1.0
             / ((1.0 - g.poisson.powi(2)) / g.young
                 + (1.0 - partner.poisson.powi(2)) / partner.young);
@@ -170,7 +170,7 @@ fn contact_coefficients_match_check_values() {
 }
 
 /// The tangential law: a stuck contact's elastic force is −k_t ξ − γ_t v_t, a sliding one is
-/// capped at μ|F_n| and its history truncated to the cap (PHYSICS.md §3.4).
+/// capped at μ|F_n| and its history truncated to the cap (docs/PHYSICS.md §3.4).
 #[test]
 fn tangential_spring_and_coulomb_cap() {
     let g = defaults::GRAIN.elastic();

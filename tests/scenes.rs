@@ -5,7 +5,7 @@ use crate::util;
 use dragnet::stages::pack::grain_counts;
 
 /// Eq. (5): the counts hit φ within 5e-5 with N_l/N_s within 5e-4 of 0.64 (equal areas), and
-/// agree within a rounding with PHYSICS.md §6.1's independent table (whose rounding rule is not
+/// agree within a rounding with docs/PHYSICS.md §6.1's independent table (whose rounding rule is not
 /// stated; ours is N_l = round(φA/2a_l) first, then the best N_s: DECISIONS.md D2).
 #[test]
 fn grain_counts_follow_eq5() {
@@ -171,7 +171,7 @@ fn every_target_phi_packs() {
         assert!((got - phi).abs() < 2e-3, "φ = {phi}: {got}");
         assert_eq!(v["settled"], true, "φ = {phi}: {v}");
         // Overlaps stay below 5 % of a small diameter (a 0.6 N contact force makes 7.5 %,
-        // PHYSICS.md §3.9): compressed, not crushed. Measured: 2.2 % at 0.83 here, 0.6 % at
+        // docs/PHYSICS.md §3.9): compressed, not crushed. Measured: 2.2 % at 0.83 here, 0.6 % at
         // full size.
         assert!(
             v["max_overlap"].as_f64().unwrap() < 0.05 * 0.004,

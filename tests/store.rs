@@ -209,8 +209,8 @@ fn export_round_trips() {
     );
     let id = util::json(&out)["artifact"].as_str().unwrap().to_string();
     let st = Store::open(&store_dir).unwrap();
-    let packing: dragnet::stages::pack::Packing = st
-        .get(dragnet::stages::pack::PACKING_KIND, &id.parse().unwrap())
+    let packing: dragnet::artifact::Packing = st
+        .load::<dragnet::artifact::Packing>(&id.parse().unwrap())
         .unwrap();
     for fmt in ["csv", "parquet"] {
         let path = dir.join(format!("p.{fmt}"));

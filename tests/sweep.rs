@@ -95,6 +95,65 @@ fn killed_sweep_resumes_without_redoing_work() {
         let b = std::fs::read(dir.join("killed-out").join(f)).unwrap();
         assert!(a == b, "{f} differs from the uninterrupted sweep's");
     }
+    // The study's report page: its figures inline, and `report` rewrites the same page.
+    let page = std::fs::read_to_string(dir.join("ref-out/report.html")).unwrap();
+    let figures: Vec<_> = std::fs::read_dir(dir.join("ref-out"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "png"))
+        .collect();
+    for f in &figures {
+        let png = dragnet::output::html::base64(&std::fs::read(f).unwrap());
+        assert!(page.contains(&png), "{f:?} is not inline in the report");
+    }
+    assert!(page.contains("Validation against the paper") && page.contains("Aggregate over seeds"));
+    for run in std::fs::read_to_string(dir.join("ref-out/study.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').find(|c| c.len() == 64))
+    {
+        assert!(page.contains(run), "run {run} is not in the study report");
+    }
+    let again = dir.join("again/report.html");
+    let out = util::run(
+        &[
+            "report",
+            &tiny_sweep(),
+            "--out",
+            again.to_str().unwrap(),
+            "--store",
+            dir.join("ref").to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(&again).unwrap(), page);
+    // `--status` of the finished sweep: every point done, and a speed measured from its runs.
+    let out = util::run(
+        &[
+            "sweep",
+            &tiny_sweep(),
+            "--status",
+            "--json",
+            "--store",
+            dir.join("ref").to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(out.status.success());
+    let st = util::json(&out);
+    assert_eq!(st["done"], 4, "{st}");
+    assert_eq!(st["hours_left"], 0.0);
+    assert!(
+        st["speed_basis"].as_str().unwrap().starts_with("measured"),
+        "{st}"
+    );
+    assert!(st["ns_per_particle_step"].as_f64().unwrap() > 0.0);
 }
 
 #[test]

@@ -5,7 +5,8 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use crate::util;
-use dragnet::stages::traverse::{self, Run};
+use dragnet::artifact::Run;
+use dragnet::stages::traverse;
 use dragnet::store::{Event, Store};
 
 fn tiny() -> String {
@@ -31,7 +32,8 @@ fn run_json(store: &std::path::Path, env: &[(&str, &str)]) -> serde_json::Value 
 
 fn load_run(store: &std::path::Path, id: &str) -> Run {
     let st = Store::open(store).unwrap();
-    st.get(traverse::RUN_KIND, &id.parse().unwrap()).unwrap()
+    st.load::<dragnet::artifact::Run>(&id.parse().unwrap())
+        .unwrap()
 }
 
 #[test]
@@ -219,6 +221,39 @@ fn snapshots_reproduce_the_recorded_drag() {
         "exported drag differs from the recorded one"
     );
     assert!(rows > 250);
+    // The same state exported by run id and time is the same file.
+    let by_time = dir.join("by-time.csv");
+    let out = util::run(
+        &[
+            "export",
+            v["traverse"]["artifact"].as_str().unwrap(),
+            "--at",
+            &format!("{}", snap.t + 1e-4),
+            "--out",
+            by_time.to_str().unwrap(),
+            "--store",
+            dir.join("s").to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(std::fs::read(&by_time).unwrap(), text.as_bytes());
+    // A run id without --at is explained, with exit 2.
+    let out = util::run(
+        &[
+            "export",
+            v["traverse"]["artifact"].as_str().unwrap(),
+            "--store",
+            dir.join("s").to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("pass --at T"));
 }
 
 /// The energy budget the engine keeps closes: work done by the intruder + work of the history
@@ -434,7 +469,8 @@ fn traverses_of_different_lengths_share_their_common_prefix() {
 /// grain count, and a scale that is neither a whole number nor a fraction is refused, naming it.
 #[test]
 fn scaled_cells_for_the_scaling_study() {
-    use dragnet::stages::{pack, scaling};
+    use dragnet::stages::pack;
+    use dragnet::study::scaling;
     let dir = util::temp_dir("scale");
     let tiny = util::root().join("data/scenes/tiny.toml");
     let scene = dragnet::scene::load(&tiny, &[]).unwrap();
@@ -527,7 +563,8 @@ fn scaled_cells_for_the_scaling_study() {
 /// centre near the insertion density, less than 60 % of 0.09 N.
 #[test]
 fn affine_compression_packs_the_centre_as_densely_as_the_cell() {
-    use dragnet::stages::{pack, scaling};
+    use dragnet::stages::pack;
+    use dragnet::study::scaling;
     let dir = util::temp_dir("affine");
     let tiny = util::root().join("data/scenes/tiny.toml");
     let store = Store::create(&dir.join("s")).unwrap();

@@ -1,5 +1,5 @@
 //! Bearing chains from the intruder: selection, presence and creep (paper §IV B 3, Figs. 7–9;
-//! PHYSICS.md §7.9).
+//! docs/PHYSICS.md §7.9).
 //!
 //! A chain is grown greedily from each grain with a bearing contact to the intruder: the next
 //! grain is the unvisited bearing neighbour with the largest |F| among those farther from the
@@ -51,7 +51,7 @@ pub fn bearing_links(frame: &Frame, labels: &[Network]) -> BTreeSet<(u32, u32)> 
     set
 }
 
-/// Selects the chains of at least `min_len` grains (PHYSICS.md §7.9 step 1).
+/// Selects the chains of at least `min_len` grains (docs/PHYSICS.md §7.9 step 1).
 pub fn select(frame: &Frame, labels: &[Network], min_len: usize) -> Vec<Chain> {
     let n = frame.x.len();
     let mut adj: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
@@ -113,7 +113,7 @@ pub fn select(frame: &Frame, labels: &[Network], min_len: usize) -> Vec<Chain> {
     out
 }
 
-/// Whether every link of `chain` is a bearing link of this frame (PHYSICS.md §7.9 step 3).
+/// Whether every link of `chain` is a bearing link of this frame (docs/PHYSICS.md §7.9 step 3).
 pub fn present(links: &BTreeSet<(u32, u32)>, chain: &Chain) -> bool {
     let first = chain.grains[0];
     links.contains(&(first, u32::MAX))

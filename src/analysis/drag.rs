@@ -1,5 +1,5 @@
 //! Drag statistics: the mean over a window with its standard error by block averaging
-//! (Flyvbjerg & Petersen 1989) beside the naive σ/√n (PHYSICS.md §7.1).
+//! (Flyvbjerg & Petersen 1989) beside the naive σ/√n (docs/PHYSICS.md §7.1).
 
 use serde::{Deserialize, Serialize};
 

@@ -1,4 +1,4 @@
-//! Contact networks and their fabric (paper §IV B, Eq. 6; PHYSICS.md §7.3–7.6).
+//! Contact networks and their fabric (paper §IV B, Eq. 6; docs/PHYSICS.md §7.3–7.6).
 //!
 //! A [`Frame`] is one instant: grain centres and radii, the intruder, and every touching contact
 //! with its force. [`split`] divides the pair contacts into the bearing (|F| above the
@@ -67,7 +67,7 @@ pub struct Frame {
     pub contacts: Vec<FrameContact>,
 }
 
-/// Which force measure splits the networks, against its mean over which contacts (PHYSICS.md
+/// Which force measure splits the networks, against its mean over which contacts (docs/PHYSICS.md
 /// §9 item 11; DECISIONS.md D23 chose the default).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -110,7 +110,7 @@ pub enum Network {
     Bearing,
     /// |F| at or below the mean.
     Dissipative,
-    /// A wall contact: in neither network (PHYSICS.md §7.4).
+    /// A wall contact: in neither network (docs/PHYSICS.md §7.4).
     Wall,
 }
 
@@ -171,7 +171,7 @@ impl Region {
 
 /// The whole cell, the ROI (central 40 % each way) and the nine regions of Fig. 1(b), numbered
 /// row-major from the top left (I, II, III along +y's top row; IV–VI middle; VII–IX bottom;
-/// PHYSICS.md §7.6).
+/// docs/PHYSICS.md §7.6).
 pub fn regions(lx: f64, ly: f64) -> Vec<Region> {
     const NAMES: [&str; 9] = ["I", "II", "III", "IV", "V", "VI", "VII", "VIII", "IX"];
     let (hx, hy) = (0.5 * lx, 0.5 * ly);

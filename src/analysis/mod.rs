@@ -1,4 +1,4 @@
-//! Analysis of stored states: pure functions of a [`fabric::Frame`] (PHYSICS.md §7). The
+//! Analysis of stored states: pure functions of a [`fabric::Frame`] (docs/PHYSICS.md §7). The
 //! `analyze` stage ([`crate::stages::analyze`]) builds frames from a run's snapshots by
 //! re-evaluating their forces exactly as the run did.
 
@@ -6,6 +6,7 @@ pub mod chains;
 pub mod drag;
 pub mod fabric;
 pub mod reach;
+pub mod tracking;
 
 use crate::physics::world::{Partner, World};
 use fabric::{Body, Frame, FrameContact};

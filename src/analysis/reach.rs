@@ -1,4 +1,4 @@
-//! The reach of the bearing network from the intruder (paper §IV C, Fig. 11a; PHYSICS.md §7.7)
+//! The reach of the bearing network from the intruder (paper §IV C, Fig. 11a; docs/PHYSICS.md §7.7)
 //! and the cavity behind it (Fig. 1d, 12; §7.8).
 
 use std::collections::VecDeque;
@@ -119,7 +119,7 @@ pub struct CavityMask {
     pub void: Vec<bool>,
 }
 
-/// The cavity by the probe method (PHYSICS.md §7.8): pixels where a disk of radius r_o fits
+/// The cavity by the probe method (docs/PHYSICS.md §7.8): pixels where a disk of radius r_o fits
 /// between the grains, connected (8-neighbours) to the rear half of the intruder, then dilated
 /// by r_o to restore the void (the morphological opening of the free space). The intruder
 /// moves along +x, so "behind" is −x. `walls` are the cell half-widths, if any.

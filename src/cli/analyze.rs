@@ -6,8 +6,9 @@ use clap::Args;
 
 use super::{CliError, StoreArgs, create_store};
 use dragnet::analysis::fabric::SplitMeasure;
-use dragnet::stages::analyze::{self, AnalyzeOutcome, AnalyzeParams};
-use dragnet::stages::traverse::{self, Run};
+use dragnet::artifact::{AnalyzeParams, Run};
+use dragnet::stages::analyze::{self, AnalyzeOutcome};
+use dragnet::stages::traverse;
 use dragnet::store::{ObjectId, Store};
 
 /// Arguments of `analyze`.
@@ -94,12 +95,12 @@ pub fn cmd_analyze(args: AnalyzeArgs) -> Result<(), CliError> {
     };
     let id = run_id(&args, &store)?;
     let out = analyze_and_write(&store, id, params, args.out.clone())?;
-    let run: Run = store.get(traverse::RUN_KIND, &id)?;
+    let run: Run = store.load::<dragnet::artifact::Run>(&id)?;
     if args.vtk_every > 0 {
-        analyze::write_vtk(&store, &run, &out.1, args.vtk_every, params)?;
+        dragnet::output::analysis_tables::write_vtk(&store, &run, &out.1, args.vtk_every, params)?;
     }
     if !args.no_figures {
-        analyze::write_figures(&store, &run, &out.0.analysis, &out.1)?;
+        dragnet::output::analysis_figures::write_figures(&store, &run, &out.0.analysis, &out.1)?;
     }
     report(&out, args.json);
     Ok(())
@@ -112,12 +113,16 @@ pub fn analyze_and_write(
     params: AnalyzeParams,
     out: Option<PathBuf>,
 ) -> Result<(AnalyzeOutcome, PathBuf), CliError> {
-    let run: Run = store.get(traverse::RUN_KIND, &id)?;
+    let run: Run = store.load::<dragnet::artifact::Run>(&id)?;
     no_intruder_refused(&run, &id)?;
     let outcome = analyze::run(store, id, params)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("dragnet-out").join(&id.hex()[..12]));
-    analyze::write_tables(&run, &outcome.analysis, &dir, &outcome.artifact.hex())
-        .map_err(CliError::Other)?;
+    dragnet::output::analysis_tables::write_tables(
+        &run,
+        &outcome.analysis,
+        &dir,
+        &outcome.artifact.hex(),
+    )?;
     Ok((outcome, dir))
 }
 
@@ -229,7 +234,7 @@ pub fn cmd_validate(args: ValidateArgs) -> Result<(), CliError> {
     let mut runs = Vec::new();
     for r in &args.runs {
         let id = store.resolve(r)?;
-        let run: Run = store.get(traverse::RUN_KIND, &id)?;
+        let run: Run = store.load::<dragnet::artifact::Run>(&id)?;
         no_intruder_refused(&run, &id)?;
         runs.push((id, run));
     }
@@ -266,20 +271,20 @@ pub fn cmd_validate(args: ValidateArgs) -> Result<(), CliError> {
     for (id, _) in &runs {
         analyses.push(analyze::run(&store, *id, args.analysis.params())?.analysis);
     }
-    let pairs: Vec<(&Run, &analyze::Analysis)> =
+    let pairs: Vec<(&Run, &dragnet::artifact::Analysis)> =
         runs.iter().map(|(_, r)| r).zip(&analyses).collect();
-    let checks = dragnet::stages::validate::checks_over_seeds(&pairs);
+    let checks = dragnet::study::validate::checks_over_seeds(&pairs);
     let ids: Vec<String> = runs
         .iter()
         .map(|(id, _)| id.hex()[..12].to_string())
         .collect();
     let md = if ids.len() == 1 {
-        dragnet::stages::validate::markdown(&runs[0].0.hex(), &checks)
+        dragnet::study::validate::markdown(&runs[0].0.hex(), &checks)
     } else {
         let seeds: Vec<String> = runs.iter().map(|(_, r)| r.scene.seed.to_string()).collect();
-        dragnet::stages::validate::markdown_titled(
+        dragnet::study::validate::markdown_titled(
             &format!(
-                "Validation of runs `{}` (seeds {}) against the paper (PHYSICS.md §8)",
+                "Validation of runs `{}` (seeds {}) against the paper (docs/PHYSICS.md §8)",
                 ids.join("`, `"),
                 seeds.join(", ")
             ),

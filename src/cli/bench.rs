@@ -6,8 +6,9 @@ use clap::Args;
 
 use super::{CliError, SceneArgs, StoreArgs, create_store, progress_line};
 use dragnet::output::figures::{self, ErrorSeries};
-use dragnet::physics::model;
-use dragnet::stages::{pack, scaling};
+use dragnet::stages::pack;
+use dragnet::study::bench::StepTiming;
+use dragnet::study::scaling;
 
 /// Arguments of `bench`.
 #[derive(Args, Debug)]
@@ -44,7 +45,10 @@ pub struct BenchArgs {
 }
 
 /// The packing of a cell `scale` times the scene's, or an error naming the value.
-fn scaled(packing: &pack::Packing, scale: f64) -> Result<pack::Packing, CliError> {
+fn scaled(
+    packing: &dragnet::artifact::Packing,
+    scale: f64,
+) -> Result<dragnet::artifact::Packing, CliError> {
     let allowed = "an integer ≥ 1 (tiles) or a fraction in (0, 1) (a central crop)";
     if packing.walls.is_none() && scale != 1.0 {
         return Err(CliError::Usage(format!(
@@ -87,34 +91,29 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
                 .num_threads(threads)
                 .build()
                 .map_err(|e| CliError::Other(e.to_string()))?;
-            let (blocks, z, rebuilds, hash) = pool.install(|| {
-                let mut w = model::traverse_world(&scene, packing);
-                for _ in 0..args.warmup {
-                    w.step();
-                }
-                let r0 = w.rebuilds;
-                let mut blocks = Vec::with_capacity(args.repeat as usize);
-                for _ in 0..args.repeat {
-                    let t = std::time::Instant::now();
-                    for _ in 0..args.steps {
-                        w.step();
-                    }
-                    blocks.push(t.elapsed().as_secs_f64());
-                }
-                let (gg, gi, gw) = w.contact_counts();
-                let z = (2 * gg + gi + gw) as f64 / n as f64;
-                progress_line(
-                    "bench",
-                    &format!("{} listed pairs, {gg} touching", w.listed_pairs()),
-                );
-                let state = dragnet::store::Store::canonical_bytes("state", &w.dyn_state());
-                (
-                    blocks,
-                    z,
-                    w.rebuilds - r0,
-                    dragnet::store::ObjectId::of(&state),
+            let timing = pool.install(|| {
+                dragnet::study::bench::time_steps(
+                    &scene,
+                    packing,
+                    args.warmup,
+                    args.repeat,
+                    args.steps,
                 )
             });
+            progress_line(
+                "bench",
+                &format!(
+                    "{} listed pairs, {} touching",
+                    timing.listed_pairs, timing.touching
+                ),
+            );
+            let StepTiming {
+                blocks,
+                z,
+                rebuilds,
+                final_state: hash,
+                ..
+            } = timing;
             let per = |secs: f64| secs * 1e9 / (args.steps as f64 * n as f64);
             let ns: Vec<f64> = blocks.iter().map(|&s| per(s)).collect();
             let k = ns.len() as f64;
@@ -162,8 +161,7 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
             &series,
             true,
             &[],
-        )
-        .map_err(CliError::Other)?;
+        )?;
     }
     let v = serde_json::json!({
         "stage": "bench", "grains": packed.packing.bodies.len(), "steps": args.steps, "packing": packed.artifact.hex(),

@@ -5,6 +5,7 @@ mod analyze;
 mod bench;
 mod du;
 mod pack;
+mod report;
 mod store_cmds;
 mod sweep;
 mod tradeoff;
@@ -18,6 +19,7 @@ use clap::{Args, Parser, Subcommand};
 use dragnet::scene::{self, Scene, SceneError};
 use dragnet::stages::StageError;
 use dragnet::store::{Store, StoreError};
+use dragnet::study::run::StudyError;
 
 /// Event-sourced DEM pipeline: an intruder dragged through a granular monolayer.
 #[derive(Parser, Debug)]
@@ -88,6 +90,8 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Speed–accuracy study: cheaper variants of a reference, errors with error bars, cost.
     Tradeoff(tradeoff::TradeoffArgs),
+    /// One self-contained HTML page for a run or a finished study.
+    Report(report::ReportArgs),
     /// Print the journal.
     Log(store_cmds::LogArgs),
     /// Describe a stored object.
@@ -117,12 +121,27 @@ pub enum CliError {
     /// Stage error.
     #[error(transparent)]
     Stage(#[from] StageError),
+    /// A study that could not be collected or written.
+    #[error(transparent)]
+    Study(#[from] dragnet::study::run::StudyError),
+    /// An output file that could not be written.
+    #[error(transparent)]
+    Output(#[from] dragnet::output::OutputError),
     /// Anything else.
     #[error("{0}")]
     Other(String),
     /// Store damage found by a command that reports it (`log`, `verify`).
     #[error("{0}")]
     Damage(String),
+}
+
+impl From<dragnet::output::WriteError> for CliError {
+    fn from(e: dragnet::output::WriteError) -> Self {
+        match e {
+            dragnet::output::WriteError::Store(e) => CliError::Store(e),
+            dragnet::output::WriteError::Output(e) => CliError::Output(e),
+        }
+    }
 }
 
 impl CliError {
@@ -142,6 +161,8 @@ impl CliError {
         };
         match self {
             CliError::Scene(_) | CliError::Usage(_) => 2,
+            CliError::Study(StudyError::Scene(_)) => 2,
+            CliError::Study(StudyError::Store(e)) => store(e),
             CliError::Store(e) | CliError::Stage(StageError::Store(e)) => store(e),
             CliError::Stage(StageError::Interrupted { .. }) => 130,
             CliError::Damage(_) => 3,
@@ -187,6 +208,7 @@ pub fn main() -> ExitCode {
         // `sweep` and `bench` build a pool per job or per thread count themselves.
         Command::Sweep(a) => sweep::cmd_sweep(a),
         Command::Tradeoff(a) => tradeoff::cmd_tradeoff(a),
+        Command::Report(a) => in_pool(|| report::cmd_report(a)),
         Command::Log(a) => store_cmds::cmd_log(a),
         Command::Show(a) => store_cmds::cmd_show(a),
         Command::Verify(a) => store_cmds::cmd_verify(a),

@@ -5,12 +5,9 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 
 use super::{CliError, StoreArgs};
-use dragnet::stages::analyze;
-use dragnet::stages::pack::{self, Packing};
-use dragnet::stages::snapshot;
-use dragnet::stages::traverse::{self, Run, SnapshotRef};
-use dragnet::store::ObjectId;
-use dragnet::store::{Event, Store};
+use dragnet::artifact::{Analysis, DynState, Packing, Run, SnapshotRef, StateDelta};
+use dragnet::stages::traverse;
+use dragnet::store::{Event, ObjectId, Store, Stored};
 
 /// Arguments of `log`.
 #[derive(Args, Debug)]
@@ -109,8 +106,11 @@ pub fn cmd_log(args: LogArgs) -> Result<(), CliError> {
 /// Arguments of `show`.
 #[derive(Args, Debug)]
 pub struct ShowArgs {
-    /// Object id (or a unique prefix of ≥ 6 hex digits).
+    /// Object id (or a unique prefix of ≥ 6 hex digits, or a stage key).
     id: String,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
     #[command(flatten)]
     store: StoreArgs,
 }
@@ -120,12 +120,11 @@ pub fn cmd_show(args: ShowArgs) -> Result<(), CliError> {
     let store = Store::open(&args.store.store)?;
     let id = store.resolve(&args.id)?;
     let (kind, bytes) = store.read_raw(&id)?;
-    println!(
-        "object {id}\n  kind {kind}\n  {} bytes (canonical encoding)",
-        bytes.len()
-    );
-    if kind == traverse::RUN_KIND {
-        let r: Run = store.get(&kind, &id)?;
+    let mut v = serde_json::json!({
+        "stage": "show", "id": id.hex(), "kind": kind, "canonical_bytes": bytes.len(),
+    });
+    if kind == Run::KIND {
+        let r: Run = store.load(&id)?;
         // ROI averages of a run that never entered the ROI are null, as in `traverse --json`.
         let mut summary = serde_json::to_value(&r.summary).expect("serialises");
         if r.summary.roi_steps == 0 {
@@ -139,40 +138,68 @@ pub fn cmd_show(args: ShowArgs) -> Result<(), CliError> {
                 summary[k] = serde_json::Value::Null;
             }
         }
+        v["packing"] = r.packing.hex().into();
+        v["steps"] = r.steps.into();
+        v["series_rows"] = r.series.len().into();
+        v["summary"] = summary;
+        v["stored_states"] = r
+            .snapshots
+            .iter()
+            .map(|s| serde_json::json!({"t": s.t, "step": s.step, "object": s.object.hex(), "full": s.full}))
+            .collect();
+        v["final_state"] = r.final_state.hex().into();
+        v["last_series_row"] = serde_json::to_value(r.series.last()).expect("serialises");
+    }
+    if kind == Packing::KIND {
+        let p: Packing = store.load(&id)?;
+        v["grains"] = p.bodies.len().into();
+        v["report"] = serde_json::to_value(&p.report).expect("serialises");
+    }
+    if args.json {
+        println!("{v}");
+        return Ok(());
+    }
+    println!(
+        "object {id}\n  kind {kind}\n  {} bytes (canonical encoding)",
+        bytes.len()
+    );
+    if kind == Run::KIND {
         println!(
             "  packing {}\n  {} steps, {} series rows, {} stored states\n  summary {}",
-            r.packing,
-            r.steps,
-            r.series.len(),
-            r.snapshots.len(),
-            serde_json::to_string_pretty(&summary).expect("serialises")
+            v["packing"].as_str().unwrap_or(""),
+            v["steps"],
+            v["series_rows"],
+            v["stored_states"].as_array().map_or(0, Vec::len),
+            serde_json::to_string_pretty(&v["summary"]).expect("serialises")
         );
         println!(
-            "  stored states (`dragnet export ID` writes one as a table; full = a checkpoint):"
+            "  stored states (`dragnet export ID` writes one as a table, or `dragnet export RUN \
+             --at T`; full = a checkpoint):"
         );
-        for snap in &r.snapshots {
+        for snap in v["stored_states"].as_array().into_iter().flatten() {
             println!(
                 "    t = {:>9.4} s  step {:>9}  {}  {}",
-                snap.t,
-                snap.step,
-                snap.object,
-                if snap.full { "full" } else { "delta" }
+                snap["t"].as_f64().unwrap_or(f64::NAN),
+                snap["step"],
+                snap["object"].as_str().unwrap_or(""),
+                if snap["full"] == true {
+                    "full"
+                } else {
+                    "delta"
+                }
             );
         }
-        println!("  final state {}", r.final_state);
-        if let Some(last) = r.series.last() {
-            println!(
-                "  last series row {}",
-                serde_json::to_string_pretty(last).expect("serialises")
-            );
-        }
+        println!("  final state {}", v["final_state"].as_str().unwrap_or(""));
+        println!(
+            "  last series row {}",
+            serde_json::to_string_pretty(&v["last_series_row"]).expect("serialises")
+        );
     }
-    if kind == pack::PACKING_KIND {
-        let p: Packing = store.get(&kind, &id)?;
+    if kind == Packing::KIND {
         println!(
             "  {} grains\n  report {}",
-            p.bodies.len(),
-            serde_json::to_string_pretty(&p.report).expect("serialises")
+            v["grains"],
+            serde_json::to_string_pretty(&v["report"]).expect("serialises")
         );
     }
     Ok(())
@@ -181,6 +208,9 @@ pub fn cmd_show(args: ShowArgs) -> Result<(), CliError> {
 /// Arguments of `verify`.
 #[derive(Args, Debug)]
 pub struct VerifyArgs {
+    /// Print one JSON object on stdout (still exit 3 if the store is damaged).
+    #[arg(long)]
+    json: bool,
     #[command(flatten)]
     store: StoreArgs,
 }
@@ -189,13 +219,42 @@ pub struct VerifyArgs {
 pub fn cmd_verify(args: VerifyArgs) -> Result<(), CliError> {
     let store = Store::open(&args.store.store)?;
     let r = store.verify_with(&|kind, body| {
-        if kind == analyze::ANALYSIS_KIND {
-            dragnet::store::codec::decode::<analyze::Analysis>(body)
+        if kind == Analysis::KIND {
+            dragnet::store::codec::decode::<dragnet::artifact::Analysis>(body)
                 .map_or(Vec::new(), |a| vec![a.run])
         } else {
             traverse::references(kind, body)
         }
     })?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "stage": "verify", "ok": r.ok(), "objects": r.objects,
+                "corrupt": r.corrupt.iter().map(|(id, why)| serde_json::json!({"id": id, "why": why})).collect::<Vec<_>>(),
+                "journal_lines": r.journal_lines, "journal_errors": r.journal_errors,
+                "journal_notes": r.journal_notes, "missing": r.missing, "orphans": r.orphans,
+                "parts": r.parts,
+            })
+        );
+    } else {
+        print_verify(&r);
+    }
+    if r.ok() {
+        Ok(())
+    } else {
+        let first = r
+            .corrupt
+            .first()
+            .map(|(id, why)| format!("object {id} is corrupt: {why}"))
+            .or_else(|| r.journal_errors.first().cloned())
+            .or_else(|| r.missing.first().map(|m| format!("object {m} is missing")))
+            .unwrap_or_default();
+        Err(CliError::Damage(format!("store damaged: {first}")))
+    }
+}
+
+fn print_verify(r: &dragnet::store::VerifyReport) {
     for note in &r.journal_notes {
         println!("note: {note}");
     }
@@ -228,18 +287,6 @@ pub fn cmd_verify(args: VerifyArgs) -> Result<(), CliError> {
         r.orphans.len(),
         r.missing.len()
     );
-    if r.ok() {
-        Ok(())
-    } else {
-        let first = r
-            .corrupt
-            .first()
-            .map(|(id, why)| format!("object {id} is corrupt: {why}"))
-            .or_else(|| r.journal_errors.first().cloned())
-            .or_else(|| r.missing.first().map(|m| format!("object {m} is missing")))
-            .unwrap_or_default();
-        Err(CliError::Damage(format!("store damaged: {first}")))
-    }
 }
 
 /// Export formats.
@@ -258,14 +305,21 @@ pub enum Format {
 /// Arguments of `export`.
 #[derive(Args, Debug)]
 pub struct ExportArgs {
-    /// Object id of a packing or checkpoint (or a unique prefix).
+    /// A packing, a stored state (checkpoint or snapshot), or a run with `--at` (an id, a
+    /// unique prefix or a stage key).
     id: String,
+    /// With a run: export its stored state closest to this time (s), e.g. `--at 53.54`.
+    #[arg(long)]
+    at: Option<f64>,
     /// Output format.
     #[arg(long, value_enum, default_value = "csv")]
     format: Format,
     /// Output file (default `<id prefix>.<format>`).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
     #[command(flatten)]
     store: StoreArgs,
 }
@@ -273,19 +327,51 @@ pub struct ExportArgs {
 /// Exports a grain table.
 pub fn cmd_export(args: ExportArgs) -> Result<(), CliError> {
     let store = Store::open(&args.store.store)?;
-    let id = store.resolve(&args.id)?;
-    let (kind, _) = store.read_raw(&id)?;
+    let mut id = store.resolve(&args.id)?;
+    let (mut kind, _) = store.read_raw(&id)?;
+    if kind == Run::KIND {
+        let run: Run = store.load(&id)?;
+        let (first, last) = match (run.snapshots.first(), run.snapshots.last()) {
+            (Some(a), Some(b)) => (a.t, b.t),
+            _ => return Err(CliError::Usage(format!("run {id} stored no states"))),
+        };
+        let Some(at) = args.at else {
+            return Err(CliError::Usage(format!(
+                "{id} is a run; pass --at T to export its stored state closest to time T (its \
+                 {} stored states span t = {first:.3} … {last:.3} s; `dragnet show {}` lists them)",
+                run.snapshots.len(),
+                &id.hex()[..12]
+            )));
+        };
+        let snap = run
+            .snapshots
+            .iter()
+            .min_by(|a, b| (a.t - at).abs().total_cmp(&(b.t - at).abs()))
+            .expect("not empty");
+        eprintln!(
+            "export: the stored state at t = {:.4} s (step {}), object {}",
+            snap.t,
+            snap.step,
+            &snap.object.hex()[..12]
+        );
+        id = snap.object;
+        kind = store.read_raw(&id)?.0;
+    } else if args.at.is_some() {
+        return Err(CliError::Usage(format!(
+            "--at picks a stored state of a run; {id} is a `{kind}`, not a run"
+        )));
+    }
     if let Format::Liggghts = args.format {
-        return export_liggghts(&store, &id, &kind, args.out);
+        return export_liggghts(&store, &id, &kind, args.out, args.json);
     }
     let table = match kind.as_str() {
-        pack::PACKING_KIND => {
+        Packing::KIND => {
             let p: Packing = store.get(&kind, &id)?;
             dragnet::output::grain_table(&p.bodies, &p.state)
         }
-        snapshot::STATE_KIND | snapshot::SNAPSHOT_KIND => {
+        DynState::KIND | StateDelta::KIND => {
             let (run, snap) = find_run_of(&store, &id)?;
-            let packing: Packing = store.get(pack::PACKING_KIND, &run.packing)?;
+            let packing: Packing = store.load::<dragnet::artifact::Packing>(&run.packing)?;
             let mut world = traverse::world_at(&store, &run, &snap)?;
             let mut table = dragnet::output::grain_table(&packing.bodies, &world.dyn_state());
             world.evaluate_forces();
@@ -295,9 +381,9 @@ pub fn cmd_export(args: ExportArgs) -> Result<(), CliError> {
         other => {
             return Err(CliError::Usage(format!(
                 "object {id} is a `{other}`; export takes a `{}`, `{}` or `{}`",
-                pack::PACKING_KIND,
-                snapshot::STATE_KIND,
-                snapshot::SNAPSHOT_KIND
+                Packing::KIND,
+                DynState::KIND,
+                StateDelta::KIND
             )));
         }
     };
@@ -313,12 +399,18 @@ pub fn cmd_export(args: ExportArgs) -> Result<(), CliError> {
         Format::Csv => table
             .write_csv(&out)
             .map_err(|e| CliError::Other(format!("{}: {e}", out.display())))?,
-        Format::Parquet => table
-            .write_parquet(&out, &id.hex())
-            .map_err(CliError::Other)?,
+        Format::Parquet => table.write_parquet(&out, &id.hex())?,
         Format::Liggghts => unreachable!("handled above"),
     }
-    println!("{} rows → {}", table.rows(), out.display());
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({"stage": "export", "object": id.hex(), "kind": kind,
+                "rows": table.rows(), "out": out.display().to_string()})
+        );
+    } else {
+        println!("{} rows → {}", table.rows(), out.display());
+    }
     Ok(())
 }
 
@@ -332,7 +424,7 @@ fn find_run_of(store: &Store, id: &ObjectId) -> Result<(Run, SnapshotRef), CliEr
             let Some(Ok(run_id)) = outputs.get("artifact").map(|s| s.parse::<ObjectId>()) else {
                 continue;
             };
-            let run: Run = store.get(traverse::RUN_KIND, &run_id)?;
+            let run: Run = store.load::<dragnet::artifact::Run>(&run_id)?;
             if let Some(snap) = run.snapshots.iter().find(|s| s.object == *id) {
                 return Ok((run.clone(), *snap));
             }
@@ -349,59 +441,27 @@ fn export_liggghts(
     id: &ObjectId,
     kind: &str,
     out: Option<PathBuf>,
+    json: bool,
 ) -> Result<(), CliError> {
-    use std::fmt::Write as _;
-    if kind != pack::PACKING_KIND {
+    if kind != Packing::KIND {
         return Err(CliError::Usage(format!(
             "object {id} is a `{kind}`; --format liggghts takes a `{}`",
-            pack::PACKING_KIND
+            Packing::KIND
         )));
     }
-    let p: Packing = store.get(kind, id)?;
-    let defaults = dragnet::scene::defaults::GRAIN;
-    let steel = dragnet::scene::defaults::INTRUDER;
-    let (hx, hy) = p.walls.map_or((0.2, 0.2), |w| (w[0], w[1]));
+    let p: Packing = store.load(id)?;
     let n = p.bodies.len();
-    let mut s = String::new();
-    let _ = writeln!(s, "dragnet packing {id}\n");
-    let _ = writeln!(
-        s,
-        "{} atoms\n4 atom types\n",
-        n + usize::from(p.intruder.is_some())
-    );
-    let _ = writeln!(
-        s,
-        "{:.6} {:.6} xlo xhi\n{:.6} {:.6} ylo yhi\n-0.0025 0.0025 zlo zhi\n\nAtoms\n",
-        -hx, hx, -hy, hy
-    );
-    for g in 0..n {
-        let typ = if p.bodies.kind[g] == dragnet::physics::model::kind::LARGE {
-            2
-        } else {
-            1
-        };
-        let _ = writeln!(
-            s,
-            "{} {typ} {:?} {:?} {:?} {:?} 0.0",
-            g + 1,
-            2.0 * p.bodies.radius[g],
-            defaults.density * p.bodies.thickness[g],
-            p.state.x[g],
-            p.state.y[g]
-        );
-    }
-    if let Some(xi) = p.intruder {
-        let _ = writeln!(
-            s,
-            "{} 3 0.016 {:?} {:?} {:?} 0.0",
-            n + 1,
-            steel.density * 0.0036,
-            xi[0],
-            xi[1]
-        );
-    }
+    let s = dragnet::output::liggghts::data_file(&p, id);
     let out = out.unwrap_or_else(|| PathBuf::from(format!("{}.data", &id.hex()[..12])));
     std::fs::write(&out, s).map_err(|e| CliError::Other(format!("{}: {e}", out.display())))?;
-    println!("{n} grains → {}", out.display());
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({"stage": "export", "object": id.hex(), "kind": kind,
+                "rows": n, "out": out.display().to_string()})
+        );
+    } else {
+        println!("{n} grains → {}", out.display());
+    }
     Ok(())
 }

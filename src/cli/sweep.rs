@@ -4,20 +4,15 @@
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clap::Args;
 
 use super::{CliError, StoreArgs, create_store, progress_line};
-use dragnet::output::figures;
-use dragnet::output::table::{Column, Table};
 use dragnet::stages::analyze;
-use dragnet::stages::study::{self, METRICS, PointResult};
-use dragnet::stages::sweep::{self, Point};
-use dragnet::stages::validate;
-use dragnet::stages::{StageError, pack, stage_key, status, traverse};
-use dragnet::store::{ObjectId, Store};
+use dragnet::stages::{StageError, pack, status, traverse};
+use dragnet::store::Store;
+use dragnet::study::run::{Outcome, key_state, results, run_points, single_run_wall, write_study};
+use dragnet::study::sweep;
 
 /// Arguments of `sweep`.
 #[derive(Args, Debug)]
@@ -36,7 +31,8 @@ pub struct SweepArgs {
     /// Print the expanded points (a table; one JSON object with --json) and exit.
     #[arg(long)]
     plan: bool,
-    /// With --plan: print the points as one JSON object (what pipeline/Snakefile reads).
+    /// Print one JSON object on stdout: with --plan the points (what pipeline/Snakefile
+    /// reads), with --status their states, otherwise the study's outcome.
     #[arg(long)]
     json: bool,
     /// Directory for the study tables (default `dragnet-out/sweep-<file stem>`).
@@ -44,106 +40,6 @@ pub struct SweepArgs {
     out: Option<PathBuf>,
     #[command(flatten)]
     store: StoreArgs,
-}
-
-/// The stage outputs of one finished point.
-#[derive(Debug, Clone)]
-pub(super) struct PointIds {
-    run: ObjectId,
-    analysis: ObjectId,
-    traverse_key: String,
-    analyze_key: String,
-}
-
-/// What happened to one point.
-#[derive(Debug, Clone)]
-pub(super) struct Outcome {
-    point: usize,
-    result: Result<PointIds, String>,
-}
-
-fn run_point(
-    store: &Store,
-    scene_path: &std::path::Path,
-    p: &Point,
-) -> Result<PointIds, StageError> {
-    let failed = |e: dragnet::scene::SceneError| StageError::Failed {
-        stage: "sweep".into(),
-        message: e.to_string(),
-    };
-    let scene = dragnet::scene::load(scene_path, &p.overrides).map_err(failed)?;
-    let params = sweep::analyze_params(p).map_err(failed)?;
-    let packed = pack::run(store, &scene, &mut |_, _, _, _| {})?;
-    let run = traverse::run(store, &scene, packed.artifact, &mut |_, _, _, _| {})?;
-    let a = analyze::run(store, run.artifact, params)?;
-    Ok(PointIds {
-        run: run.artifact,
-        analysis: a.artifact,
-        traverse_key: run.key,
-        analyze_key: a.key,
-    })
-}
-
-/// Runs every point, `jobs` at once with `threads` each; returns the outcomes in point order
-/// (fewer than the points if interrupted).
-pub(super) fn run_points(
-    store: &Store,
-    sw: &sweep::Sweep,
-    jobs: usize,
-    threads: usize,
-) -> Vec<Outcome> {
-    progress_line(
-        "sweep",
-        &format!(
-            "{} points, {jobs} at once × {threads} thread(s)",
-            sw.points.len()
-        ),
-    );
-    let next = AtomicUsize::new(0);
-    let outcomes = Mutex::new(Vec::new());
-    std::thread::scope(|scope| {
-        for _ in 0..jobs {
-            scope.spawn(|| {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .expect("a thread pool");
-                loop {
-                    if dragnet::stages::interrupted() {
-                        break;
-                    }
-                    let k = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(p) = sw.points.get(k) else { break };
-                    let start = std::time::Instant::now();
-                    // One retry for failures that are not interruptions (a transient I/O
-                    // error, say); a physics failure fails the same way twice and is reported.
-                    let mut result = pool.install(|| run_point(store, &sw.scene, p));
-                    if matches!(
-                        result,
-                        Err(StageError::Failed { .. }) | Err(StageError::Store(_))
-                    ) {
-                        result = pool.install(|| run_point(store, &sw.scene, p));
-                    }
-                    progress_line(
-                        "sweep",
-                        &format!(
-                            "{} {} ({:.0} s)",
-                            p.label,
-                            if result.is_ok() { "done" } else { "FAILED" },
-                            start.elapsed().as_secs_f64()
-                        ),
-                    );
-                    outcomes.lock().expect("no panics hold it").push(Outcome {
-                        point: k,
-                        result: result.map_err(|e| e.to_string()),
-                    });
-                }
-            });
-        }
-    });
-    let mut outcomes = outcomes.into_inner().expect("threads joined");
-    outcomes.sort_by_key(|o| o.point);
-    outcomes
 }
 
 /// Reports failed points; an error if any failed or the sweep was interrupted.
@@ -215,7 +111,7 @@ pub fn cmd_sweep(args: SweepArgs) -> Result<(), CliError> {
     let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
     let jobs = args.jobs.unwrap_or(cores.min(sw.points.len()).max(1));
     let threads = args.threads.unwrap_or((cores / jobs).max(1));
-    let outcomes = run_points(&store, &sw, jobs, threads);
+    let outcomes = run_points(&store, &sw, jobs, threads, &|m| progress_line("sweep", m));
     let failed = check_outcomes(&sw, &outcomes, &args.file)?;
     let dir = args
         .out
@@ -223,14 +119,26 @@ pub fn cmd_sweep(args: SweepArgs) -> Result<(), CliError> {
         .unwrap_or_else(|| default_out("sweep", &args.file));
     let rows = results(&store, &sw, &outcomes)?;
     let report = write_study(&rows, &sw.scene_text, &dir)?;
-    println!("{report}");
-    println!(
-        "sweep {}: {} points done, {} failed; study tables, figures and validate.md in {}",
-        args.file.display(),
-        outcomes.len() - failed,
-        failed,
-        dir.display()
-    );
+    let page = super::report::study_report(&store, &args.file, &rows, &dir, None)?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({"stage": "sweep", "file": args.file.display().to_string(),
+                "points": sw.points.len(), "done": outcomes.len() - failed, "failed": failed,
+                "out": dir.display().to_string(), "report": page.display().to_string(),
+                "runs": rows.iter().map(|r| serde_json::json!({"label": r.label, "seed": r.seed, "run": r.run})).collect::<Vec<_>>()})
+        );
+    } else {
+        println!("{report}");
+        println!(
+            "sweep {}: {} points done, {} failed; study tables, figures and validate.md in {}",
+            args.file.display(),
+            outcomes.len() - failed,
+            failed,
+            dir.display()
+        );
+        println!("report: {}", page.display());
+    }
     if failed == 0 {
         Ok(())
     } else {
@@ -238,279 +146,9 @@ pub fn cmd_sweep(args: SweepArgs) -> Result<(), CliError> {
     }
 }
 
-/// The wall time of a stage that ran in one go from its start; `None` if it was resumed or
-/// took over another run's checkpoint (its recorded time is then only a share of the work).
-fn single_run_wall(store: &Store, key: &str) -> Result<Option<f64>, CliError> {
-    let st = status(store, key)?;
-    let from_start = st.checkpoints.first().is_none_or(|(step, _)| *step == 0);
-    Ok(st.wall_s.filter(|_| st.starts == 1 && from_start))
-}
-
-/// The headline results of every point of the file (a point run for two groups appears in
-/// both), in file order.
-pub(super) fn results(
-    store: &Store,
-    sw: &sweep::Sweep,
-    outcomes: &[Outcome],
-) -> Result<Vec<PointResult>, CliError> {
-    let mut rows = Vec::new();
-    for (p, k) in &sw.members {
-        let Some(Ok(ids)) = outcomes.iter().find(|o| o.point == *k).map(|o| &o.result) else {
-            continue;
-        };
-        let scene = dragnet::scene::load(&sw.scene, &p.overrides)?;
-        let a: analyze::Analysis = store.get(analyze::ANALYSIS_KIND, &ids.analysis)?;
-        let run: traverse::Run = store.get(traverse::RUN_KIND, &ids.run)?;
-        let grains = {
-            let c = pack::grain_counts(&scene);
-            (c.small + c.large) as f64
-        };
-        let d_g = 4.5e-3;
-        let values = [
-            a.drag_total.mean,
-            a.drag_contact.mean,
-            a.roi_average[0].z,
-            a.roi_average[0].rho,
-            a.roi_average[1].z,
-            a.roi_average[1].rho,
-            a.roi_average[2].z,
-            a.roi_average[2].rho,
-            a.reach[0] / d_g,
-            a.cavity_area[0],
-        ];
-        rows.push(PointResult {
-            label: p.label.clone(),
-            group: p.group.clone(),
-            varied: p.varied.clone(),
-            seed: p.seed,
-            phi: scene.pack.phi,
-            v0: scene.traverse.v0,
-            basal_scale: scene.basal.scale,
-            dt: scene.integration.dt,
-            young: scene.grain_material.young,
-            run: ids.run.hex(),
-            values,
-            drag_block_se: [a.drag_total.block_se, a.drag_contact.block_se],
-            particle_steps: run.steps as f64 * grains,
-            stability: study::Stability::of(&run.series),
-            wall_s: [
-                single_run_wall(store, &ids.traverse_key)?,
-                single_run_wall(store, &ids.analyze_key)?,
-            ],
-        });
-    }
-    Ok(rows)
-}
-
-/// Writes the study: `study.parquet`/`.csv` (one row per point), `aggregate.csv` (seeds
-/// averaged), the cross-run figures and `validate.md`; returns the validation table.
-pub(super) fn write_study(
-    rows: &[PointResult],
-    origin: &str,
-    dir: &std::path::Path,
-) -> Result<String, CliError> {
-    let io = |e: std::io::Error| CliError::Other(format!("{}: {e}", dir.display()));
-    std::fs::create_dir_all(dir).map_err(io)?;
-    let col = |f: &dyn Fn(&PointResult) -> f64| Column::F64(rows.iter().map(f).collect());
-    let mut t = Table::default();
-    t.push(
-        "label",
-        "point label",
-        Column::Str(rows.iter().map(|r| r.label.clone()).collect()),
-    )
-    .push(
-        "group",
-        "sweep group",
-        Column::Str(rows.iter().map(|r| r.group.clone()).collect()),
-    )
-    .push(
-        "varied",
-        "the varied keys and values",
-        Column::Str(
-            rows.iter()
-                .map(|r| {
-                    r.varied
-                        .iter()
-                        .map(|(k, v)| format!("{k}={v}"))
-                        .collect::<Vec<_>>()
-                        .join(" ")
-                })
-                .collect(),
-        ),
-    )
-    .push(
-        "run",
-        "run artefact id",
-        Column::Str(rows.iter().map(|r| r.run.clone()).collect()),
-    )
-    .push("phi", "target packing fraction", col(&|r| r.phi))
-    .push("v0", "intruder speed (m/s)", col(&|r| r.v0))
-    .push("basal_scale", "Table III factor", col(&|r| r.basal_scale))
-    .push("dt", "time step (s)", col(&|r| r.dt))
-    .push("young", "grain Young's modulus (Pa)", col(&|r| r.young))
-    .push("seed", "seed", col(&|r| r.seed as f64));
-    for (m, metric) in METRICS.iter().enumerate() {
-        t.push(metric.name, metric.doc, col(&|r| r.values[m]));
-    }
-    t.push(
-        "fd_total_block_se",
-        "block-averaged standard error of fd_total (N)",
-        col(&|r| r.drag_block_se[0]),
-    )
-    .push(
-        "fd_contact_block_se",
-        "block-averaged standard error of fd_contact (N)",
-        col(&|r| r.drag_block_se[1]),
-    )
-    .push(
-        "particle_steps",
-        "traverse steps x grains",
-        col(&|r| r.particle_steps),
-    )
-    .push(
-        "work",
-        "work done on the grains by the intruder and walls (J)",
-        col(&|r| r.stability.work),
-    )
-    .push(
-        "energy_residual_end",
-        "energy budget residual at the end over the work: W + H - D - dE, / W",
-        col(&|r| r.stability.residual_end),
-    )
-    .push(
-        "energy_residual_max",
-        "largest |residual|/W once W >= 5 % of its final value",
-        col(&|r| r.stability.residual_max),
-    )
-    .push(
-        "max_overlap",
-        "largest overlap at any series sample (m)",
-        col(&|r| r.stability.max_overlap),
-    );
-    // No wall times here: the study tables are byte-identical however the sweep was run
-    // (interrupted, resumed, on a cluster); `tradeoff` reports the timings.
-    t.write_parquet(&dir.join("study.parquet"), origin)
-        .map_err(CliError::Other)?;
-    t.write_csv(&dir.join("study.csv")).map_err(io)?;
-
-    let aggs = study::aggregate(rows);
-    let acol = |f: &dyn Fn(&study::Aggregate) -> f64| Column::F64(aggs.iter().map(f).collect());
-    let mut at = Table::default();
-    at.push(
-        "group",
-        "sweep group",
-        Column::Str(aggs.iter().map(|a| a.group.clone()).collect()),
-    )
-    .push(
-        "varied",
-        "the varied keys and values",
-        Column::Str(aggs.iter().map(|a| a.varied_text()).collect()),
-    )
-    .push("seeds", "seeds averaged", acol(&|a| a.seeds as f64));
-    for (m, metric) in METRICS.iter().enumerate() {
-        at.push(metric.name, metric.doc, acol(&|a| a.mean[m]));
-        at.push(
-            &format!("{}_se", metric.name),
-            "standard error (seed-to-seed with several seeds, block SE of the drag with one)",
-            acol(&|a| a.se[m]),
-        );
-    }
-    at.write_csv(&dir.join("aggregate.csv")).map_err(io)?;
-    study_figures(&aggs, dir).map_err(CliError::Other)?;
-    let checks = study::checks(&aggs);
-    let md = validate::markdown_titled(
-        &format!("Validation of the study `{origin}` against the paper (PHYSICS.md §8)"),
-        "this study",
-        &checks,
-    );
-    std::fs::write(dir.join("validate.md"), &md).map_err(io)?;
-    Ok(md)
-}
-
-/// The cross-run figures: for every group that varies one scene key, ⟨F_D⟩ (total and
-/// contact), ⟨L⟩/d_g and the cavity area against that key (log axis for a key spanning 20× or
-/// more), with the error bars of [`study::aggregate`].
-fn study_figures(aggs: &[study::Aggregate], dir: &std::path::Path) -> Result<(), String> {
-    let mut groups: Vec<&str> = aggs.iter().map(|a| a.group.as_str()).collect();
-    groups.dedup();
-    for g in groups {
-        let sel: Vec<&study::Aggregate> = aggs.iter().filter(|a| a.group == g).collect();
-        let Some((key, _)) = sel[0].axis() else {
-            continue;
-        };
-        let key = key.to_string();
-        let mut pts: Vec<(f64, &study::Aggregate)> = sel
-            .iter()
-            .filter_map(|a| a.axis().filter(|(k, _)| *k == key).map(|(_, x)| (x, *a)))
-            .collect();
-        if pts.len() < 2 {
-            continue;
-        }
-        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let (lo, hi) = (pts[0].0, pts[pts.len() - 1].0);
-        let log_x = lo > 0.0 && hi / lo >= 20.0;
-        let series = |m: usize, label: &str, scale: f64| figures::ErrorSeries {
-            label: label.into(),
-            points: pts
-                .iter()
-                .map(|(x, a)| (*x, a.mean[m] * scale, a.se[m] * scale))
-                .collect(),
-        };
-        let fd = study::metric("fd_total");
-        let fc = study::metric("fd_contact");
-        let reach = study::metric("reach_over_dg");
-        let cav = study::metric("cavity_area");
-        figures::points_chart(
-            &dir.join(format!("{g}-drag")),
-            &format!("⟨F_D⟩ against {key}"),
-            (&key, "⟨F_D⟩ (N)"),
-            &[
-                series(fd, "total (with the intruder's basal friction)", 1.0),
-                series(fc, "contact", 1.0),
-            ],
-            log_x,
-            &[],
-        )?;
-        figures::points_chart(
-            &dir.join(format!("{g}-reach")),
-            &format!("⟨L⟩/d_g against {key}"),
-            (&key, "⟨L⟩/d_g"),
-            &[series(reach, "bearing chains from the intruder", 1.0)],
-            log_x,
-            &[],
-        )?;
-        figures::points_chart(
-            &dir.join(format!("{g}-cavity")),
-            &format!("cavity behind the intruder against {key}"),
-            (&key, "⟨cavity area⟩ (mm²)"),
-            &[series(cav, "1 mm probe", 1e6)],
-            log_x,
-            &[],
-        )?;
-    }
-    Ok(())
-}
-
-/// The state of one stage key: done, running (its lock is held), failed, or left.
-fn key_state(store: &Store, key: &str) -> Result<&'static str, CliError> {
-    let st = status(store, key)?;
-    if st.finished.is_some() {
-        return Ok("done");
-    }
-    let lock = store.root().join("locks").join(format!("{key}.lock"));
-    if let Ok(f) = std::fs::OpenOptions::new().write(true).open(&lock)
-        && f.try_lock().is_err()
-    {
-        return Ok("running");
-    }
-    Ok(if !st.failures.is_empty() {
-        "failed"
-    } else if st.starts > 0 {
-        "interrupted"
-    } else {
-        "left"
-    })
-}
+/// Nanoseconds per particle-step assumed when the store has timed no traverse of the sweep:
+/// the engine on this project's 2-core reference machine (data/validation/README.md).
+const FALLBACK_NS: f64 = 23.0;
 
 fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
     let store = match Store::open(&args.store.store) {
@@ -520,10 +158,9 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
     };
     let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
     let mut steps_left = 0.0f64;
-    println!(
-        "{:<40} {:<12} {:<12} {:<12}",
-        "point", "pack", "traverse", "analyze"
-    );
+    // Measured speed: the traverses of this sweep that ran in one go in this store.
+    let (mut timed_wall, mut timed_steps, mut timed) = (0.0f64, 0.0f64, 0usize);
+    let mut rows = Vec::new();
     for p in &sw.points {
         let scene = dragnet::scene::load(&sw.scene, &p.overrides)?;
         let grains = {
@@ -531,24 +168,23 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
             (c.small + c.large) as f64
         };
         let cad = traverse::Cadence::of(&scene);
-        let pkey = stage_key("pack", &pack::params(&scene), &[]);
+        let pkey = pack::key(&scene);
         let mut states = ["left"; 3];
         if let Some(store) = &store {
             states[0] = key_state(store, &pkey)?;
             if let Some(out) = status(store, &pkey)?.finished {
-                let packing: ObjectId = out["artifact"].parse().map_err(CliError::Other)?;
-                let canon = traverse::canonical_scene(&scene);
-                let params =
-                    dragnet::stages::canonical_params(&(traverse::TRAVERSE_ALGORITHM, &canon));
-                let tkey = stage_key("traverse", &params, &[packing]);
+                let packing = dragnet::stages::output_id(&out, "artifact", &pkey)?;
+                let tkey = traverse::key(&scene, packing);
                 states[1] = key_state(store, &tkey)?;
                 if let Some(out) = status(store, &tkey)?.finished {
-                    let run: ObjectId = out["artifact"].parse().map_err(CliError::Other)?;
-                    let ap = dragnet::stages::canonical_params(&(
-                        analyze::ANALYZE_ALGORITHM,
-                        &sweep::analyze_params(p)?,
-                    ));
-                    states[2] = key_state(store, &stage_key("analyze", &ap, &[run]))?;
+                    let run = dragnet::stages::output_id(&out, "artifact", &tkey)?;
+                    if let Some(wall) = single_run_wall(store, &tkey)? {
+                        timed_wall += wall;
+                        timed_steps += cad.total as f64 * grains;
+                        timed += 1;
+                    }
+                    let akey = analyze::key(run, &sweep::analyze_params(p)?);
+                    states[2] = key_state(store, &akey)?;
                 }
             }
         }
@@ -565,22 +201,59 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
             "left"
         };
         *counts.entry(overall).or_default() += 1;
-        println!(
-            "{:<40} {:<12} {:<12} {:<12}",
-            p.label, states[0], states[1], states[2]
-        );
+        rows.push((p.label.clone(), states, overall));
     }
-    // 23 ns per particle-step on 2 threads (data/validation/README.md), one point at a time.
-    let eta_h = steps_left * 23e-9 / 3600.0;
+    let (ns, basis) = if timed > 0 && timed_steps > 0.0 {
+        (
+            timed_wall / timed_steps * 1e9,
+            format!("measured over {timed} traverse(s) of this sweep in this store"),
+        )
+    } else {
+        (
+            FALLBACK_NS,
+            "assumed: no traverse of this sweep has been timed in this store yet (the 2-core \
+             reference machine's speed)"
+                .to_string(),
+        )
+    };
+    let eta_h = steps_left * ns * 1e-9 / 3600.0;
+    let count = |k: &str| *counts.get(k).unwrap_or(&0);
+    if args.json {
+        let points: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|(label, s, overall)| {
+                serde_json::json!({"label": label, "pack": s[0], "traverse": s[1], "analyze": s[2], "state": overall})
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::json!({
+                "stage": "sweep-status", "points": points, "done": count("done"),
+                "running": count("running"), "failed": count("failed"), "left": count("left"),
+                "particle_steps_left": steps_left, "ns_per_particle_step": ns,
+                "speed_basis": basis, "hours_left": eta_h,
+            })
+        );
+        return Ok(());
+    }
     println!(
-        "{} points: {} done, {} running, {} failed, {} left; traverse work left ≈ {:.1} h on this \
-         machine (2 threads, 23 ns per particle-step)",
+        "{:<40} {:<12} {:<12} {:<12}",
+        "point", "pack", "traverse", "analyze"
+    );
+    for (label, s, _) in &rows {
+        println!("{:<40} {:<12} {:<12} {:<12}", label, s[0], s[1], s[2]);
+    }
+    println!(
+        "{} points: {} done, {} running, {} failed, {} left; traverse work left {:.2e} \
+         particle-steps ≈ {:.1} h at {:.1} ns per particle-step, one point at a time ({basis})",
         sw.points.len(),
-        counts.get("done").unwrap_or(&0),
-        counts.get("running").unwrap_or(&0),
-        counts.get("failed").unwrap_or(&0),
-        counts.get("left").unwrap_or(&0),
-        eta_h
+        count("done"),
+        count("running"),
+        count("failed"),
+        count("left"),
+        steps_left,
+        eta_h,
+        ns
     );
     Ok(())
 }

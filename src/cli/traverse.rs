@@ -5,11 +5,11 @@ use std::io::IsTerminal;
 use clap::Args;
 
 use super::{CliError, SceneArgs, StoreArgs, create_store, progress_line};
-use dragnet::physics::world::DynState;
+use dragnet::artifact::{DynState, TraverseCheckpoint};
 use dragnet::scene::Scene;
 use dragnet::stages::traverse::{self, TraverseOutcome};
-use dragnet::stages::{StageError, pack, snapshot};
-use dragnet::store::{ObjectId, Store};
+use dragnet::stages::{StageError, pack};
+use dragnet::store::{ObjectId, Store, Stored};
 
 /// Arguments of `traverse`.
 #[derive(Args, Debug)]
@@ -52,7 +52,7 @@ fn drive_from(
     store: &Store,
     scene: &Scene,
     packing: ObjectId,
-    continued: Option<traverse::Continuation>,
+    continued: Option<dragnet::artifact::Continuation>,
 ) -> Result<TraverseOutcome, StageError> {
     let cad = traverse::Cadence::of(scene);
     let dt = scene.integration.dt;
@@ -184,11 +184,11 @@ pub fn cmd_traverse(args: TraverseArgs) -> Result<(), CliError> {
         Some(text) => {
             let id = store.resolve(text)?;
             let (kind, _) = store.read_raw(&id)?;
-            if kind == traverse::CHECKPOINT_KIND {
+            if kind == TraverseCheckpoint::KIND {
                 let (packing, c) = traverse::continuation_of(&store, &id)?;
                 (packing, Some(c))
             } else {
-                store.get::<pack::Packing>(pack::PACKING_KIND, &id)?;
+                store.load::<dragnet::artifact::Packing>(&id)?;
                 (id, None)
             }
         }
@@ -233,7 +233,7 @@ pub fn cmd_run(args: RunArgs) -> Result<(), CliError> {
     if scene.intruder.is_none() {
         // Nothing to analyse without an intruder (no drag, no ROI): the result is the
         // grains' final state, printed here and exportable with `dragnet export`.
-        let state: DynState = store.get(snapshot::STATE_KIND, &out.run.final_state)?;
+        let state: DynState = store.load::<dragnet::artifact::DynState>(&out.run.final_state)?;
         let grains: Vec<serde_json::Value> = (0..state.x.len())
             .map(|k| {
                 serde_json::json!({
@@ -267,20 +267,23 @@ pub fn cmd_run(args: RunArgs) -> Result<(), CliError> {
     let (analysis, dir) = super::analyze::analyze_and_write(
         &store,
         out.artifact,
-        dragnet::stages::analyze::AnalyzeParams::default(),
+        dragnet::artifact::AnalyzeParams::default(),
         args.out.clone(),
     )?;
-    dragnet::stages::analyze::write_figures(&store, &out.run, &analysis.analysis, &dir)?;
+    dragnet::output::analysis_figures::write_figures(&store, &out.run, &analysis.analysis, &dir)?;
+    let page = super::report::run_report(&store, out.artifact, &analysis, &dir, None)?;
     let summary = super::analyze::summary_json(&analysis, &dir);
     let extra = serde_json::json!({
         "stage": "run",
         "pack": { "key": packed.key, "artifact": packed.artifact.hex(), "cached": packed.cached },
         "traverse": { "key": out.key, "artifact": out.artifact.hex(), "cached": out.cached },
         "analyze": summary,
+        "report": page.display().to_string(),
     });
     print(&out, args.json, extra, start.elapsed().as_secs_f64());
     if !args.json {
         println!("{}", super::analyze::summary_text(&analysis, &dir));
+        println!("report: {}", page.display());
     }
     Ok(())
 }

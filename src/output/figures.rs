@@ -8,7 +8,11 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::OutputError;
 use crate::analysis::fabric::{Body, Frame, Network};
+
+/// What a drawing function returns: plotters' error, given its file by the caller.
+type Draw = Result<(), Box<dyn std::error::Error + Send + Sync>>;
 
 static FONT: &[u8] = include_bytes!("../../data/fonts/DejaVuSans.ttf");
 
@@ -25,6 +29,28 @@ pub struct Line {
     pub label: String,
     /// (x, y) points; non-finite y are skipped.
     pub points: Vec<(f64, f64)>,
+    /// Drawn dashed: a reference value (the paper's, or a mean) rather than a measurement.
+    pub dashed: bool,
+}
+
+impl Line {
+    /// A measured line.
+    pub fn new(label: String, points: Vec<(f64, f64)>) -> Self {
+        Line {
+            label,
+            points,
+            dashed: false,
+        }
+    }
+
+    /// A dashed horizontal reference at `y` over `x` (a value the paper reports, say).
+    pub fn reference(label: String, x: [f64; 2], y: f64) -> Self {
+        Line {
+            label,
+            points: vec![(x[0], y), (x[1], y)],
+            dashed: true,
+        }
+    }
 }
 
 const COLOURS: [RGBColor; 9] = [
@@ -45,8 +71,11 @@ fn draw_lines<DB: DrawingBackend>(
     x_label: &str,
     y_label: &str,
     lines: &[Line],
-) -> Result<(), String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
     let pts = lines
         .iter()
         .flat_map(|l| l.points.iter())
@@ -84,23 +113,22 @@ fn draw_lines<DB: DrawingBackend>(
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))?;
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
         .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     for (k, l) in lines.iter().enumerate() {
         let c = COLOURS[k % COLOURS.len()];
-        chart
-            .draw_series(LineSeries::new(
-                l.points.iter().copied().filter(|p| p.1.is_finite()),
-                c.stroke_width(2),
-            ))
-            .map_err(|e| e.to_string())?
+        let points = l.points.iter().copied().filter(|p| p.1.is_finite());
+        let drawn = if l.dashed {
+            chart.draw_series(DashedLineSeries::new(points, 10, 6, c.stroke_width(2)))?
+        } else {
+            chart.draw_series(LineSeries::new(points, c.stroke_width(2)))?
+        };
+        drawn
             .label(l.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
     }
@@ -110,10 +138,10 @@ fn draw_lines<DB: DrawingBackend>(
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(|e| e.to_string())?;
+            .draw()?;
     }
-    root.present().map_err(|e| e.to_string())
+    root.present()?;
+    Ok(())
 }
 
 /// Writes `stem.png` and `stem.svg` with a line chart.
@@ -123,7 +151,7 @@ pub fn line_chart(
     x_label: &str,
     y_label: &str,
     lines: &[Line],
-) -> Result<(), String> {
+) -> Result<(), OutputError> {
     register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
@@ -133,7 +161,8 @@ pub fn line_chart(
         x_label,
         y_label,
         lines,
-    )?;
+    )
+    .map_err(|e| OutputError::new(&png, e))?;
     draw_lines(
         SVGBackend::new(&svg, (900, 540)).into_drawing_area(),
         title,
@@ -141,6 +170,25 @@ pub fn line_chart(
         y_label,
         lines,
     )
+    .map_err(|e| OutputError::new(&svg, e))
+}
+
+/// What a network figure frames: the window (m), the walls' half-widths and the ROI, if any.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NetworkView {
+    /// x range shown (m).
+    pub x: [f64; 2],
+    /// y range shown (m).
+    pub y: [f64; 2],
+    /// Wall half-widths (m): the walls are drawn.
+    pub walls: Option<[f64; 2]>,
+    /// The ROI's x and y ranges (m): drawn dashed.
+    pub roi: Option<[[f64; 2]; 2]>,
+}
+
+/// Line width (px) of a contact carrying |F| = `ratio` × f̄: √ratio × 2, from 1 to 8.
+fn force_width(ratio: f64) -> u32 {
+    (ratio.sqrt() * 2.0).clamp(1.0, 8.0) as u32
 }
 
 fn draw_network<DB: DrawingBackend>(
@@ -148,103 +196,181 @@ fn draw_network<DB: DrawingBackend>(
     frame: &Frame,
     labels: &[Network],
     threshold: f64,
-    half: f64,
-) -> Result<(), String> {
-    root.fill(&RGBColor(20, 20, 30))
-        .map_err(|e| e.to_string())?;
-    let (cx, cy) = (frame.intruder[0], frame.intruder[1]);
+    view: NetworkView,
+) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let mm = |r: [f64; 2]| [r[0] * 1e3, r[1] * 1e3];
+    let (vx, vy) = (mm(view.x), mm(view.y));
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!(
-                "force network, t = {:.2} s (bearing: bright, dissipative: dark)",
-                frame.t
+                "Fig. 1(c): force network at t = {:.2} s; f̄ = {:.2} mN, line width ∝ √(|F|/f̄)",
+                frame.t,
+                threshold * 1e3
             ),
-            ("sans-serif", 18).into_font().color(&WHITE),
+            ("sans-serif", 20),
         )
-        .margin(8)
-        .build_cartesian_2d((cx - half)..(cx + half), (cy - half)..(cy + half))
-        .map_err(|e| e.to_string())?;
-    let (w, _) = root.dim_in_pixel();
-    let px_per_m = f64::from(w) / (2.0 * half);
-    let inside = |p: [f64; 2], r: f64| (p[0] - cx).abs() < half + r && (p[1] - cy).abs() < half + r;
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d(vx[0]..vx[1], vy[0]..vy[1])?;
     chart
-        .draw_series(
-            frame
-                .x
-                .iter()
-                .zip(&frame.radius)
-                .filter(|(p, r)| inside(**p, **r))
-                .map(|(p, r)| {
-                    Circle::new(
-                        (p[0], p[1]),
-                        ((r * px_per_m) as i32).max(1),
-                        RGBColor(70, 70, 90).stroke_width(1),
-                    )
-                }),
-        )
-        .map_err(|e| e.to_string())?;
-    chart
-        .draw_series(std::iter::once(Circle::new(
-            (cx, cy),
-            (frame.intruder_radius * px_per_m) as i32,
-            RGBColor(200, 200, 200).filled(),
-        )))
-        .map_err(|e| e.to_string())?;
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x (mm)")
+        .y_desc("y (mm)")
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    let (w, _) = chart.plotting_area().dim_in_pixel();
+    let px_per_mm = f64::from(w) / (vx[1] - vx[0]);
+    let inside = |p: [f64; 2]| {
+        (vx[0]..=vx[1]).contains(&(p[0] * 1e3)) && (vy[0]..=vy[1]).contains(&(p[1] * 1e3))
+    };
+    let grey = RGBColor(190, 190, 190);
+    chart.draw_series(
+        frame
+            .x
+            .iter()
+            .zip(&frame.radius)
+            .filter(|(p, _)| inside(**p))
+            .map(|(p, r)| {
+                Circle::new(
+                    (p[0] * 1e3, p[1] * 1e3),
+                    ((r * 1e3 * px_per_mm) as i32).max(1),
+                    grey.stroke_width(1),
+                )
+            }),
+    )?;
+    chart.draw_series(std::iter::once(Circle::new(
+        (frame.intruder[0] * 1e3, frame.intruder[1] * 1e3),
+        (frame.intruder_radius * 1e3 * px_per_mm) as i32,
+        RGBColor(90, 90, 90).filled(),
+    )))?;
     let scale = if threshold > 0.0 {
         1.0 / threshold
     } else {
         1.0
     };
-    let segments = frame.contacts.iter().zip(labels).filter_map(|(c, l)| {
-        let a = frame.x[c.i as usize];
-        let b = match c.partner {
-            Body::Grain(j) => frame.x[j as usize],
-            Body::Intruder => frame.intruder,
-            Body::Wall(_) => return None,
-        };
-        if !inside(a, 0.0) && !inside(b, 0.0) {
-            return None;
-        }
-        let width = ((c.magnitude() * scale).sqrt() * 2.0).clamp(1.0, 8.0) as u32;
-        let colour = match l {
-            Network::Bearing => RGBColor(255, 220, 90),
-            _ => RGBColor(190, 60, 40),
-        };
-        Some(PathElement::new(
-            vec![(a[0], a[1]), (b[0], b[1])],
-            colour.stroke_width(width),
-        ))
-    });
-    chart.draw_series(segments).map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    let bearing = RGBColor(20, 20, 20);
+    let dissipative = RGBColor(214, 39, 40);
+    for (net, colour, label) in [
+        (Network::Dissipative, dissipative, "dissipative: |F| ≤ f̄"),
+        (Network::Bearing, bearing, "bearing: |F| > f̄"),
+    ] {
+        let segments = frame.contacts.iter().zip(labels).filter_map(|(c, l)| {
+            let is_bearing = *l == Network::Bearing;
+            if is_bearing != (net == Network::Bearing) {
+                return None;
+            }
+            let a = frame.x[c.i as usize];
+            let b = match c.partner {
+                Body::Grain(j) => frame.x[j as usize],
+                Body::Intruder => frame.intruder,
+                Body::Wall(_) => return None,
+            };
+            if !inside(a) && !inside(b) {
+                return None;
+            }
+            Some(PathElement::new(
+                vec![(a[0] * 1e3, a[1] * 1e3), (b[0] * 1e3, b[1] * 1e3)],
+                colour.stroke_width(force_width(c.magnitude() * scale)),
+            ))
+        });
+        chart
+            .draw_series(segments)?
+            .label(label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
+            });
+    }
+    // The width key: contacts at 1, 4 and 16 times the mean force.
+    for ratio in [1.0, 4.0, 16.0] {
+        chart
+            .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
+            .label(format!("|F| = {ratio} f̄"))
+            .legend(move |(x, y)| {
+                PathElement::new(
+                    vec![(x, y), (x + 24, y)],
+                    BLACK.stroke_width(force_width(ratio)),
+                )
+            });
+    }
+    if let Some(h) = view.walls {
+        let (hx, hy) = (h[0] * 1e3, h[1] * 1e3);
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(-hx, -hy), (hx, hy)],
+                BLACK.stroke_width(4),
+            )))?
+            .label("walls")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(4)));
+    }
+    if let Some(r) = view.roi {
+        let (x, y) = (mm(r[0]), mm(r[1]));
+        let blue = RGBColor(31, 119, 180);
+        chart
+            .draw_series(std::iter::once(plotters::element::DashedPathElement::new(
+                vec![
+                    (x[0], y[0]),
+                    (x[1], y[0]),
+                    (x[1], y[1]),
+                    (x[0], y[1]),
+                    (x[0], y[0]),
+                ],
+                10,
+                6,
+                blue.stroke_width(2),
+            )))?
+            .label("ROI")
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], blue.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
+    root.present()?;
+    Ok(())
 }
 
-/// Writes `stem.png` and `stem.svg`: the contact network in a square of half-side `half`
-/// around the intruder, line width growing with |F|/f̄.
+/// Writes `stem.png` and `stem.svg`: the contact network in `view` (the cell, its walls and
+/// ROI), bearing contacts black and dissipative red, line width growing with |F|/f̄, with
+/// axes in mm and a key.
 pub fn network(
     stem: &Path,
     frame: &Frame,
     labels: &[Network],
     threshold: f64,
-    half: f64,
-) -> Result<(), String> {
+    view: NetworkView,
+) -> Result<(), OutputError> {
     register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
+    let aspect = (view.y[1] - view.y[0]) / (view.x[1] - view.x[0]);
+    let size = (1100, (1000.0 * aspect + 100.0).round() as u32);
     draw_network(
-        BitMapBackend::new(&png, (1000, 1040)).into_drawing_area(),
+        BitMapBackend::new(&png, size).into_drawing_area(),
         frame,
         labels,
         threshold,
-        half,
-    )?;
-    draw_network(
-        SVGBackend::new(&svg, (1000, 1040)).into_drawing_area(),
-        frame,
-        labels,
-        threshold,
-        half,
+        view,
     )
+    .map_err(|e| OutputError::new(&png, e))?;
+    draw_network(
+        SVGBackend::new(&svg, size).into_drawing_area(),
+        frame,
+        labels,
+        threshold,
+        view,
+    )
+    .map_err(|e| OutputError::new(&svg, e))
 }
 
 /// A named series of points with error bars: (x, y, ±err); a NaN err draws no bar.
@@ -301,8 +427,11 @@ fn draw_points<DB: DrawingBackend>(
     series: &[ErrorSeries],
     log_x: bool,
     annotations: &[(f64, f64, String)],
-) -> Result<(), String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
     let tx = |x: f64| if log_x { x.log10() } else { x };
     let all = || series.iter().flat_map(|s| s.points.iter());
     let (x0, x1) = finite_range(all().map(|p| tx(p.0)));
@@ -316,8 +445,7 @@ fn draw_points<DB: DrawingBackend>(
         .margin(14)
         .x_label_area_size(40)
         .y_label_area_size(70)
-        .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))?;
     let plain = |v: &f64| format!("{}", (v * 1e4).round() / 1e4);
     chart
         .configure_mesh()
@@ -325,8 +453,7 @@ fn draw_points<DB: DrawingBackend>(
         .y_desc(labels.1)
         .x_label_formatter(if log_x { &log_tick } else { &plain })
         .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     for (k, s) in series.iter().enumerate() {
         let c = COLOURS[k % COLOURS.len()];
         let pts: Vec<(f64, f64, f64)> = s
@@ -339,40 +466,33 @@ fn draw_points<DB: DrawingBackend>(
             .draw_series(LineSeries::new(
                 pts.iter().map(|p| (p.0, p.1)),
                 c.stroke_width(1),
-            ))
-            .map_err(|e| e.to_string())?
+            ))?
             .label(s.label.clone())
             .legend(move |(x, y)| Circle::new((x + 9, y), 4, c.filled()));
-        chart
-            .draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 4, c.filled())))
-            .map_err(|e| e.to_string())?;
-        chart
-            .draw_series(
-                pts.iter()
-                    .filter(|p| p.2.is_finite() && p.2 > 0.0)
-                    .map(|p| {
-                        ErrorBar::new_vertical(p.0, p.1 - p.2, p.1, p.1 + p.2, c.stroke_width(1), 8)
-                    }),
-            )
-            .map_err(|e| e.to_string())?;
+        chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 4, c.filled())))?;
+        chart.draw_series(
+            pts.iter()
+                .filter(|p| p.2.is_finite() && p.2 > 0.0)
+                .map(|p| {
+                    ErrorBar::new_vertical(p.0, p.1 - p.2, p.1, p.1 + p.2, c.stroke_width(1), 8)
+                }),
+        )?;
     }
-    chart
-        .draw_series(
-            annotations.iter().map(|(x, y, t)| {
-                Text::new(t.clone(), (tx(*x), *y), ("sans-serif", 12).into_font())
-            }),
-        )
-        .map_err(|e| e.to_string())?;
+    chart.draw_series(
+        annotations
+            .iter()
+            .map(|(x, y, t)| Text::new(t.clone(), (tx(*x), *y), ("sans-serif", 12).into_font())),
+    )?;
     if series.len() > 1 {
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(|e| e.to_string())?;
+            .draw()?;
     }
-    root.present().map_err(|e| e.to_string())
+    root.present()?;
+    Ok(())
 }
 
 /// Writes `stem.png` and `stem.svg`: points with error bars against x (log-scaled if `log_x`,
@@ -384,7 +504,7 @@ pub fn points_chart(
     series: &[ErrorSeries],
     log_x: bool,
     annotations: &[(f64, f64, String)],
-) -> Result<(), String> {
+) -> Result<(), OutputError> {
     register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
@@ -395,7 +515,8 @@ pub fn points_chart(
         series,
         log_x,
         annotations,
-    )?;
+    )
+    .map_err(|e| OutputError::new(&png, e))?;
     draw_points(
         SVGBackend::new(&svg, (900, 560)).into_drawing_area(),
         title,
@@ -404,6 +525,7 @@ pub fn points_chart(
         log_x,
         annotations,
     )
+    .map_err(|e| OutputError::new(&svg, e))
 }
 
 fn draw_cavity<DB: DrawingBackend>(
@@ -411,17 +533,18 @@ fn draw_cavity<DB: DrawingBackend>(
     frame: &Frame,
     mask: &crate::analysis::reach::CavityMask,
     title: &str,
-) -> Result<(), String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
     let (cx, cy) = (frame.intruder[0], frame.intruder[1]);
     let (title_area, area) = root.split_vertically(36);
-    title_area
-        .draw(&Text::new(
-            title.to_string(),
-            (10, 8),
-            ("sans-serif", 18).into_font(),
-        ))
-        .map_err(|e| e.to_string())?;
+    title_area.draw(&Text::new(
+        title.to_string(),
+        (10, 8),
+        ("sans-serif", 18).into_font(),
+    ))?;
     // Equal scales on both axes, so that grains are circles of their true size: the y range
     // follows from the plotting area's aspect.
     let (margin, x_labels, y_labels) = (10u32, 36u32, 56u32);
@@ -439,57 +562,50 @@ fn draw_cavity<DB: DrawingBackend>(
         .margin(margin)
         .x_label_area_size(x_labels)
         .y_label_area_size(y_labels)
-        .build_cartesian_2d(x0 * 1e3..x1 * 1e3, y0 * 1e3..y1 * 1e3)
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(x0 * 1e3..x1 * 1e3, y0 * 1e3..y1 * 1e3)?;
     chart
         .configure_mesh()
         .disable_mesh()
         .x_desc("x (mm)")
         .y_desc("y (mm)")
         .label_style(("sans-serif", 13))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     let p = mask.pixel * 1e3;
-    chart
-        .draw_series((0..mask.ny).flat_map(|iy| {
-            (0..mask.nx)
-                .filter(move |ix| mask.void[iy * mask.nx + ix])
-                .map(move |ix| {
-                    let a = (
-                        mask.origin[0] * 1e3 + ix as f64 * p,
-                        mask.origin[1] * 1e3 + iy as f64 * p,
-                    );
-                    Rectangle::new([a, (a.0 + p, a.1 + p)], RGBColor(90, 160, 230).filled())
-                })
-        }))
-        .map_err(|e| e.to_string())?;
+    chart.draw_series((0..mask.ny).flat_map(|iy| {
+        (0..mask.nx)
+            .filter(move |ix| mask.void[iy * mask.nx + ix])
+            .map(move |ix| {
+                let a = (
+                    mask.origin[0] * 1e3 + ix as f64 * p,
+                    mask.origin[1] * 1e3 + iy as f64 * p,
+                );
+                Rectangle::new([a, (a.0 + p, a.1 + p)], RGBColor(90, 160, 230).filled())
+            })
+    }))?;
     let px_per_m = pw / (x1 - x0);
-    chart
-        .draw_series(
-            frame
-                .x
-                .iter()
-                .zip(&frame.radius)
-                .filter(|(q, r)| {
-                    q[0] + **r > x0 && q[0] - **r < x1 && q[1] + **r > y0 && q[1] - **r < y1
-                })
-                .map(|(q, r)| {
-                    Circle::new(
-                        (q[0] * 1e3, q[1] * 1e3),
-                        ((r * px_per_m) as i32).max(1),
-                        RGBColor(60, 60, 60).stroke_width(1),
-                    )
-                }),
-        )
-        .map_err(|e| e.to_string())?;
-    chart
-        .draw_series(std::iter::once(Circle::new(
-            (cx * 1e3, cy * 1e3),
-            (frame.intruder_radius * px_per_m) as i32,
-            RGBColor(150, 150, 150).filled(),
-        )))
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    chart.draw_series(
+        frame
+            .x
+            .iter()
+            .zip(&frame.radius)
+            .filter(|(q, r)| {
+                q[0] + **r > x0 && q[0] - **r < x1 && q[1] + **r > y0 && q[1] - **r < y1
+            })
+            .map(|(q, r)| {
+                Circle::new(
+                    (q[0] * 1e3, q[1] * 1e3),
+                    ((r * px_per_m) as i32).max(1),
+                    RGBColor(60, 60, 60).stroke_width(1),
+                )
+            }),
+    )?;
+    chart.draw_series(std::iter::once(Circle::new(
+        (cx * 1e3, cy * 1e3),
+        (frame.intruder_radius * px_per_m) as i32,
+        RGBColor(150, 150, 150).filled(),
+    )))?;
+    root.present()?;
+    Ok(())
 }
 
 /// Writes `stem.png` and `stem.svg`: the grains behind the intruder with the cavity of
@@ -499,7 +615,7 @@ pub fn cavity(
     frame: &Frame,
     mask: &crate::analysis::reach::CavityMask,
     title: &str,
-) -> Result<(), String> {
+) -> Result<(), OutputError> {
     register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
@@ -508,11 +624,13 @@ pub fn cavity(
         frame,
         mask,
         title,
-    )?;
+    )
+    .map_err(|e| OutputError::new(&png, e))?;
     draw_cavity(
         SVGBackend::new(&svg, (1000, 880)).into_drawing_area(),
         frame,
         mask,
         title,
     )
+    .map_err(|e| OutputError::new(&svg, e))
 }

@@ -9,13 +9,57 @@
 //! the force the grain exerts on the intruder; summed in row order they are the drag the run
 //! recorded at that step, bit for bit).
 
+pub mod analysis_figures;
+pub mod analysis_tables;
 pub mod figures;
+pub mod html;
+pub mod liggghts;
 pub mod table;
 pub mod vtk;
 
-use crate::physics::model::Bodies;
+use std::path::{Path, PathBuf};
+
+use crate::artifact::Bodies;
 use crate::physics::world::{DynState, World};
 use table::{Column, Table};
+
+/// An output that could not be written: which file, and why.
+#[derive(Debug)]
+pub struct OutputError {
+    /// The file (or directory) being written.
+    pub path: PathBuf,
+    /// What went wrong.
+    pub what: String,
+}
+
+impl OutputError {
+    /// The error `what` while writing `path`.
+    pub fn new(path: &Path, what: impl std::fmt::Display) -> Self {
+        OutputError {
+            path: path.to_path_buf(),
+            what: what.to_string(),
+        }
+    }
+}
+
+impl std::fmt::Display for OutputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "cannot write {}: {}", self.path.display(), self.what)
+    }
+}
+
+impl std::error::Error for OutputError {}
+
+/// Why a writer that replays stored states (figures, VTK) failed: the store, or the file.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    /// A stored state could not be read.
+    #[error(transparent)]
+    Store(#[from] crate::store::StoreError),
+    /// A file could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
 
 /// The grain table of a stored state (one row per grain).
 pub fn grain_table(bodies: &Bodies, state: &DynState) -> Table {

@@ -1,5 +1,6 @@
 //! A small column table written to Parquet (zstd) or CSV; the shape of every analysis output.
 
+use super::OutputError;
 use std::fs::File;
 use std::path::Path;
 use std::sync::Arc;
@@ -55,7 +56,8 @@ impl Table {
 
     /// Writes Parquet with zstd; each column's description is stored as field metadata
     /// (`doc`), and `source` (the artefact id) in the file metadata.
-    pub fn write_parquet(&self, path: &Path, source: &str) -> Result<(), String> {
+    pub fn write_parquet(&self, path: &Path, source: &str) -> Result<(), OutputError> {
+        let fail = |e: &dyn std::fmt::Display| OutputError::new(path, e);
         let mut fields = Vec::new();
         let mut arrays: Vec<ArrayRef> = Vec::new();
         for (name, doc, col) in &self.columns {
@@ -71,20 +73,20 @@ impl Table {
             arrays.push(arr);
         }
         let schema = Arc::new(Schema::new(fields));
-        let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(|e| e.to_string())?;
+        let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(|e| fail(&e))?;
         let props = WriterProperties::builder()
             .set_compression(Compression::ZSTD(
-                ZstdLevel::try_new(3).map_err(|e| e.to_string())?,
+                ZstdLevel::try_new(3).map_err(|e| fail(&e))?,
             ))
             .set_key_value_metadata(Some(vec![parquet::file::metadata::KeyValue::new(
                 "dragnet.source".to_string(),
                 source.to_string(),
             )]))
             .build();
-        let file = File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut w = ArrowWriter::try_new(file, schema, Some(props)).map_err(|e| e.to_string())?;
-        w.write(&batch).map_err(|e| e.to_string())?;
-        w.close().map_err(|e| e.to_string())?;
+        let file = File::create(path).map_err(|e| fail(&e))?;
+        let mut w = ArrowWriter::try_new(file, schema, Some(props)).map_err(|e| fail(&e))?;
+        w.write(&batch).map_err(|e| fail(&e))?;
+        w.close().map_err(|e| fail(&e))?;
         Ok(())
     }
 

@@ -1,10 +1,10 @@
 //! Basal (bottom-plate) friction with static and dynamic coefficients and a threshold speed
-//! (paper §II; PHYSICS.md §4). Applied as a post-force modifier on the half-step velocity
+//! (paper §II; docs/PHYSICS.md §4). Applied as a post-force modifier on the half-step velocity
 //! (§4.2), exactly where a LIGGGHTS fix adds its force.
 
 use serde::{Deserialize, Serialize};
 
-/// Which reading of the paper's rule is used (PHYSICS.md §4, DECISIONS.md D17, D21).
+/// Which reading of the paper's rule is used (docs/PHYSICS.md §4, DECISIONS.md D17, D21).
 ///
 /// New variants go at the end: the scene's canonical encoding (and so every artefact id)
 /// carries the variant's index and name, and the unit variants must keep theirs.
@@ -61,7 +61,7 @@ pub struct BasalOutcome {
 }
 
 /// Applies the basal rule to a grain with half-step velocity `u` and in-plane contact force
-/// resultant `f_contact` (PHYSICS.md §4.3 for [`BasalVariant::CoulombStick`], §4.4 for
+/// resultant `f_contact` (docs/PHYSICS.md §4.3 for [`BasalVariant::CoulombStick`], §4.4 for
 /// [`BasalVariant::Literal`], D21 for [`BasalVariant::Regularized`]); `v_threshold` is v' and
 /// `inv_mass` the grain's 1/m.
 #[inline(always)]

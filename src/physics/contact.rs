@@ -1,5 +1,5 @@
 //! Hertz–Mindlin contact with tangential history and restitution damping, exactly as LIGGGHTS
-//! `model hertz tangential history` (PHYSICS.md §3; Di Renzo & Di Maio 2005).
+//! `model hertz tangential history` (docs/PHYSICS.md §3; Di Renzo & Di Maio 2005).
 //!
 //! Everything here is a pure function of the pair geometry, the kinematics and the tangential
 //! history. The engine calls [`hertz_mindlin`] for grain–grain, grain–intruder and grain–wall
@@ -8,7 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Elastic constants of one material (PHYSICS.md Table I).
+/// Elastic constants of one material (docs/PHYSICS.md Table I).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Elastic {
     /// Young's modulus E (Pa).
@@ -17,19 +17,19 @@ pub struct Elastic {
     pub poisson: f64,
 }
 
-/// `Y*` of a pair: 1/Y* = (1 − ν_i²)/E_i + (1 − ν_j²)/E_j (PHYSICS.md §3.1).
+/// `Y*` of a pair: 1/Y* = (1 − ν_i²)/E_i + (1 − ν_j²)/E_j (docs/PHYSICS.md §3.1).
 pub fn effective_young(a: Elastic, b: Elastic) -> f64 {
     1.0 / ((1.0 - a.poisson * a.poisson) / a.young + (1.0 - b.poisson * b.poisson) / b.young)
 }
 
 /// `G*` of a pair, the LIGGGHTS (Di Renzo) tangential modulus:
-/// 1/G* = 2(2 − ν_i)(1 + ν_i)/E_i + 2(2 − ν_j)(1 + ν_j)/E_j (PHYSICS.md §3.1).
+/// 1/G* = 2(2 − ν_i)(1 + ν_i)/E_i + 2(2 − ν_j)(1 + ν_j)/E_j (docs/PHYSICS.md §3.1).
 pub fn effective_shear(a: Elastic, b: Elastic) -> f64 {
     let term = |m: Elastic| 2.0 * (2.0 - m.poisson) * (1.0 + m.poisson) / m.young;
     1.0 / (term(a) + term(b))
 }
 
-/// β = ln e / √(ln² e + π²), negative for e < 1 and 0 for e = 1 (PHYSICS.md §3.1).
+/// β = ln e / √(ln² e + π²), negative for e < 1 and 0 for e = 1 (docs/PHYSICS.md §3.1).
 pub fn damping_beta(restitution: f64) -> f64 {
     let l = restitution.ln();
     l / (l * l + std::f64::consts::PI * std::f64::consts::PI).sqrt()
@@ -47,7 +47,7 @@ pub struct PairLaw {
     pub restitution: f64,
     /// Coulomb cap μ of the tangential force.
     pub friction: f64,
-    /// −2√(5/6) β ≥ 0: the prefactor of γ = −2√(5/6) β √(S m*) (PHYSICS.md §3.2).
+    /// −2√(5/6) β ≥ 0: the prefactor of γ = −2√(5/6) β √(S m*) (docs/PHYSICS.md §3.2).
     pub damping_prefactor: f64,
     /// Clamp attractive normal forces to zero (LIGGGHTS `limitForce`, default off, §3.4).
     pub limit_force: bool,
@@ -76,7 +76,7 @@ impl PairLaw {
     }
 
     /// Stiffnesses and damping coefficients at overlap `delta` for a pair with effective radius
-    /// `r_eff` and effective mass `m_eff` (PHYSICS.md §3.2). Used by tests, reports and the
+    /// `r_eff` and effective mass `m_eff` (docs/PHYSICS.md §3.2). Used by tests, reports and the
     /// time-step estimate; the kernel inlines the same arithmetic.
     pub fn coefficients(&self, r_eff: f64, m_eff: f64, delta: f64) -> Coefficients {
         let root = (r_eff * delta).sqrt();
@@ -93,7 +93,7 @@ impl PairLaw {
     }
 }
 
-/// Stiffness and damping of one contact at one overlap (PHYSICS.md §3.2).
+/// Stiffness and damping of one contact at one overlap (docs/PHYSICS.md §3.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Coefficients {
     /// Normal spring k_n = (4/3) Y* √(R* δ) (N/m), so that F_n,el = k_n δ.
@@ -111,7 +111,7 @@ pub struct Coefficients {
 }
 
 /// Elastic energy stored in a contact (J): the Hertz normal part (8/15) Y* √R* δ^{5/2} =
-/// (2/5) k_n δ², plus the tangential spring ½ k_t |ξ|² (PHYSICS.md §3.2).
+/// (2/5) k_n δ², plus the tangential spring ½ k_t |ξ|² (docs/PHYSICS.md §3.2).
 pub fn elastic_energy(law: &PairLaw, sqrt_r_eff: f64, delta: f64, xi: [f64; 2]) -> f64 {
     let root = sqrt_r_eff * delta.sqrt();
     let k_n = 4.0 / 3.0 * law.y_eff * root;
@@ -160,7 +160,7 @@ pub struct ContactOutput {
     pub history_work: f64,
 }
 
-/// One Hertz–Mindlin evaluation (PHYSICS.md §3.2–3.4), updating the tangential history `xi` in
+/// One Hertz–Mindlin evaluation (docs/PHYSICS.md §3.2–3.4), updating the tangential history `xi` in
 /// place. `dt` is the time step used to integrate the history.
 #[inline(always)]
 pub fn hertz_mindlin(law: &PairLaw, c: &ContactInput, xi: &mut [f64; 2], dt: f64) -> ContactOutput {

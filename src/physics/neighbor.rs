@@ -1,4 +1,4 @@
-//! Cell list for the Verlet neighbour list (PHYSICS.md §2.3).
+//! Cell list for the Verlet neighbour list (docs/PHYSICS.md §2.3).
 //!
 //! [`CellList::pairs_within`] finds every pair (i < j) with |x_i − x_j| < r_i + r_j + skin,
 //! sorted by (i, j). The sort makes the list a canonical function of the positions, so contact

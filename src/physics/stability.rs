@@ -1,8 +1,8 @@
-//! The time-step stability estimate for the Hertz contacts of a scene (PHYSICS.md §5.3, made
+//! The time-step stability estimate for the Hertz contacts of a scene (docs/PHYSICS.md §5.3, made
 //! conservative for grains in many contacts; DECISIONS.md D15).
 //!
 //! For a damped linear oscillator of frequency ω and damping ratio ζ, velocity Verlet is stable
-//! for Δt < (2/ω)(√(1 + ζ²) − ζ). PHYSICS.md §5.3 takes ω from one contact between two bodies
+//! for Δt < (2/ω)(√(1 + ζ²) − ζ). docs/PHYSICS.md §5.3 takes ω from one contact between two bodies
 //! (ω_n² = S_n/m*, and the tangential–rotational ω_t² = 3 S_t/m*). A grain in a dense packing
 //! is held by several contacts at once, and its fastest modes are collective:
 //!
@@ -26,7 +26,6 @@
 //! contact the scene has is checked; the smallest bound wins.
 
 use crate::physics::contact::PairLaw;
-use crate::scene::{GrainSource, Scene};
 
 /// Overlap at which the stiffness is evaluated, as a fraction of the smallest grain diameter
 /// (10 %: an intruder pushing a dense packing reaches it; S ∝ √δ, so ω ∝ δ^¼).
@@ -36,7 +35,7 @@ pub const REFERENCE_OVERLAP: f64 = 0.10;
 pub const COORDINATION_MAX: f64 = 6.0;
 
 /// Stability bound of one isolated contact with effective radius `r_eff` and mass `m_eff`
-/// (PHYSICS.md §5.3; two-body collisions, not dense packings).
+/// (docs/PHYSICS.md §5.3; two-body collisions, not dense packings).
 pub fn contact_dt_bound(law: &PairLaw, r_eff: f64, m_eff: f64, delta: f64) -> f64 {
     let c = law.coefficients(r_eff, m_eff, delta);
     let omega_n = (c.s_n / m_eff).sqrt();
@@ -58,55 +57,4 @@ pub fn packed_dt_bound(law: &PairLaw, r_eff: f64, m: f64, delta: f64) -> f64 {
     let omega_n = (COORDINATION_MAX * c.s_n / m).sqrt();
     let omega_t = (4.0 * COORDINATION_MAX * c.s_t / m).sqrt();
     2.0 / omega_n.max(omega_t) * damping_factor(law)
-}
-
-/// The largest stable Δt estimated for `scene` (s).
-pub fn critical_dt(scene: &Scene) -> f64 {
-    let (d, h) = match &scene.grains.source {
-        GrainSource::Packed => (scene.grains.small_diameter, scene.grains.thickness),
-        GrainSource::Explicit(list) if !list.is_empty() => list
-            .iter()
-            .map(|g| (g.diameter, g.thickness))
-            .fold((f64::INFINITY, 0.0), |a, b| if b.0 < a.0 { b } else { a }),
-        GrainSource::Explicit(_) => return f64::INFINITY,
-    };
-    let r = 0.5 * d;
-    let m = scene.grain_material.density * std::f64::consts::PI * r * r * h;
-    let delta = REFERENCE_OVERLAP * d;
-    let c = &scene.contact;
-    let gm = scene.grain_material.elastic();
-    let gg = PairLaw::new(
-        gm,
-        gm,
-        c.grain_grain.restitution,
-        c.grain_grain.friction,
-        false,
-    );
-    let mut bound = packed_dt_bound(&gg, 0.5 * r, m, delta);
-    if scene.cell.is_some_and(|c| c.walls) {
-        let wm = scene.wall_material.elastic();
-        let gw = PairLaw::new(
-            gm,
-            wm,
-            c.grain_wall.restitution,
-            c.grain_wall.friction,
-            false,
-        );
-        bound = bound.min(packed_dt_bound(&gw, r, m, delta));
-    }
-    if let Some(intr) = scene.intruder {
-        let im = scene.intruder_material.elastic();
-        let gi = PairLaw::new(
-            gm,
-            im,
-            c.grain_intruder.restitution,
-            c.grain_intruder.friction,
-            false,
-        );
-        let ri = 0.5 * intr.diameter;
-        // The grain's mass, not the reduced one: the intruder is kinematic (PHYSICS.md §3.5),
-        // and the collective modes involve the grain's inertia only.
-        bound = bound.min(packed_dt_bound(&gi, r * ri / (r + ri), m, delta));
-    }
-    bound
 }

@@ -6,10 +6,8 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
-use super::analyze::{ANALYSIS_KIND, Analysis};
-use super::pack::{PACKING_KIND, Packing};
-use super::traverse::{RUN_KIND, Run};
-use crate::store::{ObjectId, Store, StoreError, hex};
+use crate::artifact::{Analysis, Packing, Run};
+use crate::store::{ObjectId, Store, StoreError, Stored, hex};
 
 fn fields_of<T: Serialize>(value: &T) -> Vec<(String, String)> {
     let v = serde_json::to_value(value).expect("artefacts serialise");
@@ -27,9 +25,9 @@ fn fields_of<T: Serialize>(value: &T) -> Vec<(String, String)> {
 pub fn fingerprint(store: &Store, id: &ObjectId) -> Result<BTreeMap<String, String>, StoreError> {
     let (kind, _) = store.read_raw(id)?;
     let fields = match kind.as_str() {
-        PACKING_KIND => fields_of(&store.get::<Packing>(&kind, id)?),
-        RUN_KIND => fields_of(&store.get::<Run>(&kind, id)?),
-        ANALYSIS_KIND => fields_of(&store.get::<Analysis>(&kind, id)?),
+        Packing::KIND => fields_of(&store.load::<Packing>(id)?),
+        Run::KIND => fields_of(&store.load::<Run>(id)?),
+        Analysis::KIND => fields_of(&store.load::<Analysis>(id)?),
         _ => vec![(".".into(), id.hex())],
     };
     Ok(fields.into_iter().collect())

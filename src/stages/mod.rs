@@ -1,4 +1,4 @@
-//! Stages: pure functions of their key (DESIGN.md, "Data flow").
+//! Stages: pure functions of their key (ARCHITECTURE.md, "Data flow").
 //!
 //! `key = sha256(stage name, canonical resolved parameters, input artefact ids, format
 //! version)`. [`begin`] folds the journal: a finished key is returned as cached; otherwise it
@@ -7,14 +7,10 @@
 //! [`Running::checkpoint`] as it goes and [`Running::finish`] at the end.
 
 pub mod analyze;
+pub mod build;
 pub mod fingerprint;
 pub mod pack;
-pub mod scaling;
-pub mod snapshot;
-pub mod study;
-pub mod sweep;
 pub mod traverse;
-pub mod validate;
 
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
@@ -25,7 +21,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
-use crate::store::{Event, FORMAT_VERSION, ObjectId, Store, StoreError, hex};
+use crate::store::{Event, FORMAT_VERSION, ObjectId, Store, StoreError, Stored, hex};
 
 /// A stage key.
 pub fn stage_key(stage: &str, params: &serde_json::Value, inputs: &[ObjectId]) -> String {
@@ -177,7 +173,27 @@ pub enum StageError {
         /// Step of the checkpoint.
         step: u64,
     },
-    /// The physics failed (instability, NaN, a packing that cannot be made).
+    /// The integration became unstable: what went wrong and when, and the last good
+    /// checkpoint to continue from with a smaller step.
+    #[error(
+        "stage traverse: unstable: {what}. integration.dt is too large for these contacts (or \
+         the scene is extreme). The last good checkpoint is {last_good} at t = {last_good_t:.5} \
+         s; continue from it with a smaller step: dragnet traverse SCENE --from {last_good} \
+         --set integration.dt=<smaller>"
+    )]
+    Unstable {
+        /// Step at which it was detected.
+        step: u64,
+        /// Time at which it was detected (s).
+        t: f64,
+        /// What was seen (non-finite state, energy from nowhere, an overlap too deep).
+        what: String,
+        /// The last checkpoint written before it.
+        last_good: ObjectId,
+        /// Its time (s).
+        last_good_t: f64,
+    },
+    /// The physics failed (a packing that cannot be made, a non-finite packing).
     #[error("stage {stage}: {message}")]
     Failed {
         /// Stage name.
@@ -185,6 +201,20 @@ pub enum StageError {
         /// What happened, where, and what to change.
         message: String,
     },
+}
+
+/// The artefact id a finished stage recorded under `name` in its outputs; a value that is not
+/// an id is journal damage.
+pub fn output_id(
+    outputs: &BTreeMap<String, String>,
+    name: &str,
+    key: &str,
+) -> Result<ObjectId, StoreError> {
+    let text = outputs.get(name).map_or("", String::as_str);
+    text.parse().map_err(|e| StoreError::Corrupt {
+        id: key.to_string(),
+        reason: format!("the journal's `{name}` output of this stage key: {e}"),
+    })
 }
 
 /// Starts or resumes `stage` with canonical `params` and `inputs`, or returns its cached
@@ -259,15 +289,14 @@ impl Running {
     }
 
     /// Stores `value` as a checkpoint (`label = "checkpoint"`) or snapshot and journals it.
-    pub fn checkpoint<T: Serialize>(
+    pub fn checkpoint<T: Stored>(
         &self,
         label: &str,
-        kind: &str,
         step: u64,
         t: f64,
         value: &T,
     ) -> Result<ObjectId, StoreError> {
-        let id = self.store.put(kind, value)?;
+        let id = self.store.save(value)?;
         self.store.journal().append(Event::Checkpoint {
             key: self.key.clone(),
             label: label.to_string(),
@@ -300,7 +329,8 @@ impl Running {
     }
 }
 
-fn hostname() -> String {
+/// This machine's host name, as the journal records it.
+pub fn hostname() -> String {
     std::fs::read_to_string("/proc/sys/kernel/hostname")
         .map(|s| s.trim().to_string())
         .unwrap_or_else(|_| "unknown".into())

@@ -1,5 +1,6 @@
-//! `pack`: the paper's preparation (§III; PHYSICS.md §6). Grain numbers from Eq. (5), random
-//! sequential insertion in a larger square, compression by the four walls to the cell, then
+//! `pack`: the paper's preparation (§III; docs/PHYSICS.md §6). Grain numbers from Eq. (5), random
+//! sequential insertion in a larger square, compression to the cell (by default affine: the
+//! space and the walls shrink together, D20 and D22; or pushed by the four walls, D3), then
 //! relaxation with basal friction until every grain is at rest.
 //!
 //! The packing depends on the scene's geometry, materials, contact coefficients, the basal
@@ -9,20 +10,16 @@
 
 use std::collections::BTreeMap;
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use super::{Begin, StageError, begin, canonical_params, interrupted};
+use crate::artifact::{Bodies, PackCheckpoint, PackReport, Packing, kind};
 use crate::physics::basal::BasalVariant;
-use crate::physics::model::{self, Bodies, LawOptions, kind};
-use crate::physics::world::{DynState, IntruderMotion, Kin, WallMotion, World};
+use crate::physics::world::{IntruderMotion, Kin, WallMotion, World};
 use crate::rng::Rng;
 use crate::scene::{Compression, GrainSource, Scene};
+use crate::stages::build::{self, LawOptions};
 use crate::store::{ObjectId, Store};
-
-/// Object kind of a finished packing.
-pub const PACKING_KIND: &str = "packing";
-/// Object kind of a packing checkpoint.
-pub const CHECKPOINT_KIND: &str = "pack-checkpoint";
 
 pub use crate::scene::{GrainCounts, grain_counts};
 
@@ -38,64 +35,6 @@ pub fn packing_fraction(scene: &Scene, bodies: &Bodies) -> f64 {
         .map(|r| std::f64::consts::PI * r * r)
         .sum();
     grains / (cell.lx * cell.ly - a_int)
-}
-
-/// What `pack` reports about its result.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PackReport {
-    /// Achieved φ (Eq. 5).
-    pub phi: f64,
-    /// N_s.
-    pub n_small: u32,
-    /// N_l.
-    pub n_large: u32,
-    /// Mean contacts per grain, 2 N_gg / N (grain–grain only).
-    pub z_grains: f64,
-    /// Mean contacts per grain counting intruder and wall contacts, (2 N_gg + N_gi + N_gw)/N.
-    pub z_all: f64,
-    /// Grain–grain contacts.
-    pub n_contacts: u64,
-    /// Largest overlap (m).
-    pub max_overlap: f64,
-    /// Translational kinetic energy (J).
-    pub kinetic_energy: f64,
-    /// Rotational kinetic energy (J).
-    pub rotational_energy: f64,
-    /// Fraction of grains with the basal `stuck` flag.
-    pub stuck_fraction: f64,
-    /// Whether every grain came to rest before `pack.relax_max_time`.
-    pub settled: bool,
-    /// Simulated compression time (s).
-    pub compress_time: f64,
-    /// Simulated relaxation time (s).
-    pub relax_time: f64,
-    /// Steps taken.
-    pub steps: u64,
-}
-
-/// A finished packing: bodies, the state at rest, where the walls and intruder are.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Packing {
-    /// Grains.
-    pub bodies: Bodies,
-    /// Wall half-widths (m), if the scene has walls.
-    pub walls: Option<[f64; 2]>,
-    /// Intruder position (m), if the scene has one.
-    pub intruder: Option<[f64; 2]>,
-    /// The state at rest.
-    pub state: DynState,
-    /// The report.
-    pub report: PackReport,
-}
-
-/// A packing in progress.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-struct PackCheckpoint {
-    bodies: Bodies,
-    walls: WallMotion,
-    state: DynState,
-    /// Step at which the walls arrived and relaxation began, once known.
-    relax_start: Option<u64>,
 }
 
 /// Version of the packing algorithm, part of the stage key: bump it with any change that
@@ -141,6 +80,11 @@ pub fn params(scene: &Scene) -> serde_json::Value {
     })
 }
 
+/// The stage key of the packing of `scene`.
+pub fn key(scene: &Scene) -> String {
+    super::stage_key("pack", &params(scene), &[])
+}
+
 /// What [`run`] returns.
 #[derive(Debug, Clone)]
 pub struct PackOutcome {
@@ -170,10 +114,11 @@ pub fn run(
     let params = params(scene);
     let running = match begin(store, "pack", &params, &[])? {
         Begin::Cached(outputs) => {
-            let id: ObjectId = outputs["artifact"].parse().map_err(fail)?;
-            let packing = store.get(PACKING_KIND, &id)?;
+            let key = key(scene);
+            let id = super::output_id(&outputs, "artifact", &key)?;
+            let packing = store.load::<crate::artifact::Packing>(&id)?;
             return Ok(PackOutcome {
-                key: super::stage_key("pack", &params, &[]),
+                key,
                 artifact: id,
                 cached: true,
                 packing,
@@ -186,15 +131,15 @@ pub fn run(
     }
 
     let dt = scene.pack.dt;
-    let target = model::cell_half_widths(scene).expect("validated: packing needs walls");
+    let target = build::cell_half_widths(scene).expect("validated: packing needs walls");
     let intruder_motion = scene.intruder.map(|i| IntruderMotion {
         origin: i.start,
         velocity: [0.0, 0.0],
     });
     let (bodies, walls, mut world, mut relax_start) = match running.resume {
         Some(id) => {
-            let cp: PackCheckpoint = store.get(CHECKPOINT_KIND, &id)?;
-            let mut w = model::world(
+            let cp: PackCheckpoint = store.load::<crate::artifact::PackCheckpoint>(&id)?;
+            let mut w = build::world(
                 scene,
                 &cp.bodies,
                 vec![Kin::default(); cp.bodies.len()],
@@ -207,13 +152,13 @@ pub fn run(
             (cp.bodies, cp.walls, w, cp.relax_start)
         }
         None => {
-            let (bodies, kin, start) = insert(scene).map_err(fail)?;
+            let (bodies, kin, start) = insert(scene)?;
             let walls = WallMotion {
                 start,
                 target,
                 speed: scene.pack.wall_speed,
             };
-            let w = model::world(
+            let w = build::world(
                 scene,
                 &bodies,
                 kin,
@@ -236,7 +181,6 @@ pub fn run(
     let save = |world: &World, relax_start: Option<u64>| {
         running.checkpoint(
             "checkpoint",
-            CHECKPOINT_KIND,
             world.step,
             world.time(),
             &PackCheckpoint {
@@ -339,7 +283,7 @@ pub fn run(
         state: world.dyn_state(),
         report,
     };
-    let artifact = store.put(PACKING_KIND, &packing)?;
+    let artifact = store.save(&packing)?;
     let key = running.key.clone();
     running.finish(BTreeMap::from([("artifact".to_string(), artifact.hex())]))?;
     Ok(PackOutcome {
@@ -354,18 +298,18 @@ pub fn run(
 /// moving as it says, with the walls at the cell and the intruder at its start. Nothing is
 /// simulated (`steps` = 0 and both phase times 0 record that); the traverse starts from it.
 fn listed(scene: &Scene, running: super::Running) -> Result<PackOutcome, StageError> {
-    let (bodies, kin) = model::listed_bodies(scene).expect("the scene lists its grains");
-    let walls = model::cell_half_widths(scene);
+    let (bodies, kin) = build::listed_bodies(scene).expect("the scene lists its grains");
+    let walls = build::cell_half_widths(scene);
     let intruder_motion = scene.intruder.map(|i| IntruderMotion {
         origin: i.start,
         velocity: [0.0, 0.0],
     });
-    let mut world = model::world(
+    let mut world = build::world(
         scene,
         &bodies,
         kin,
         scene.pack.dt,
-        model::LawOptions::traverse(scene),
+        build::LawOptions::traverse(scene),
         intruder_motion,
         walls.map(WallMotion::fixed),
     );
@@ -403,7 +347,7 @@ fn listed(scene: &Scene, running: super::Running) -> Result<PackOutcome, StageEr
         state,
         report,
     };
-    let artifact = running.store().put(PACKING_KIND, &packing)?;
+    let artifact = running.store().save(&packing)?;
     let key = running.key.clone();
     running.finish(BTreeMap::from([("artifact".to_string(), artifact.hex())]))?;
     Ok(PackOutcome {
@@ -423,7 +367,7 @@ fn compress_laws(scene: &Scene) -> LawOptions {
 }
 
 fn relax_laws(scene: &Scene) -> crate::physics::world::Laws {
-    model::laws(
+    build::laws(
         scene,
         LawOptions {
             friction_factor: 1.0,
@@ -433,11 +377,11 @@ fn relax_laws(scene: &Scene) -> crate::physics::world::Laws {
     )
 }
 
-/// Random sequential insertion (PHYSICS.md §6.2 steps 2–3): large grains first, then small,
+/// Random sequential insertion (docs/PHYSICS.md §6.2 steps 2–3): large grains first, then small,
 /// uniform in a square of side L0 = √(A_grains/φ0 + A_I) scaled to the cell's aspect, kept one
 /// radius from the edges, rejecting overlaps with placed grains and the intruder. Returns the
 /// bodies, their kinematics and the initial wall half-widths.
-fn insert(scene: &Scene) -> Result<(Bodies, Vec<Kin>, [f64; 2]), String> {
+fn insert(scene: &Scene) -> Result<(Bodies, Vec<Kin>, [f64; 2]), StageError> {
     let cell = scene.cell.expect("validated");
     let counts = grain_counts(scene);
     let rs = 0.5 * scene.grains.small_diameter;
@@ -511,12 +455,15 @@ fn insert(scene: &Scene) -> Result<(Bodies, Vec<Kin>, [f64; 2]), String> {
             break;
         }
         if !placed {
-            return Err(format!(
-                "random insertion failed after {MAX_TRIES} tries for grain {} of {n}: lower \
-                 pack.phi_initial (now {})",
-                pos.len() + 1,
-                scene.pack.phi_initial
-            ));
+            return Err(StageError::Failed {
+                stage: "pack".into(),
+                message: format!(
+                    "random insertion failed after {MAX_TRIES} tries for grain {} of {n}: lower \
+                     pack.phi_initial (now {})",
+                    pos.len() + 1,
+                    scene.pack.phi_initial
+                ),
+            });
         }
     }
     // Number the grains along horizontal bands two large diameters high, left to right

@@ -11,194 +11,20 @@
 
 use std::collections::BTreeMap;
 
-use serde::{Deserialize, Serialize};
-
-use super::pack::{self, Packing};
-use super::snapshot::{self, SNAPSHOT_KIND, STATE_KIND, StateDelta};
 use super::{Begin, Running, StageError, begin, canonical_params, interrupted, stage_key};
-use crate::physics::model;
+use crate::artifact::delta as snapshot;
+use crate::artifact::{
+    Continuation, DragStats, Packing, Run, RunSummary, SeriesRow, SnapshotRef, StateDelta,
+    TraverseCheckpoint,
+};
 use crate::physics::world::{DynState, World};
 use crate::scene::Scene;
-use crate::store::{Event, ObjectId, Store, StoreError};
-
-/// Object kind of a finished run.
-pub const RUN_KIND: &str = "run";
-/// Object kind of a traverse checkpoint.
-pub const CHECKPOINT_KIND: &str = "traverse-checkpoint";
-/// Object kind of a chunk of the time series.
-pub const SERIES_KIND: &str = "series-chunk";
+use crate::stages::build;
+use crate::store::{Event, ObjectId, Store, StoreError, Stored};
 
 /// The ROI is the central 40 % of the cell in each direction (160 × 160 mm of 400 × 400 mm,
-/// paper Fig. 1a; PHYSICS.md §7.2).
+/// paper Fig. 1a; docs/PHYSICS.md §7.2).
 pub const ROI_FRACTION: f64 = 0.4;
-
-/// One sample of the time series (SI units).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-pub struct SeriesRow {
-    /// Step.
-    pub step: u64,
-    /// Time since the start of the traverse (s).
-    pub t: f64,
-    /// Intruder position x (m).
-    pub x_intruder: f64,
-    /// Contact force on the intruder, x (N).
-    pub fc_x: f64,
-    /// Contact force on the intruder, y (N).
-    pub fc_y: f64,
-    /// |F_D,contact| (N).
-    pub fc: f64,
-    /// Intruder basal friction, x (N) (PHYSICS.md §4.5; never moves the intruder).
-    pub fb_x: f64,
-    /// |F_D,total| = |F_contact + F_basal| (N) (§7.1).
-    pub ft: f64,
-    /// Mean |F_D,contact| over the steps since the previous sample (N).
-    pub fc_mean: f64,
-    /// Mean |F_D,total| over the steps since the previous sample (N).
-    pub ft_mean: f64,
-    /// Grain–grain contacts.
-    pub contacts: u32,
-    /// Grain–intruder contacts.
-    pub intruder_contacts: u32,
-    /// Grain–wall contacts.
-    pub wall_contacts: u32,
-    /// Fraction of grains with the basal `stuck` flag.
-    pub stuck_fraction: f64,
-    /// Translational kinetic energy (J).
-    pub kinetic_energy: f64,
-    /// Rotational kinetic energy (J).
-    pub rotational_energy: f64,
-    /// Largest overlap (m).
-    pub max_overlap: f64,
-    /// Elastic energy in the contacts (J).
-    pub elastic_energy: f64,
-    /// Work done on the grains by the intruder since the start (J).
-    pub work_intruder: f64,
-    /// Energy dissipated in the contacts since the start (J).
-    pub dissipated_contacts: f64,
-    /// Energy dissipated by basal friction since the start (J).
-    pub dissipated_basal: f64,
-    /// Energy added by the tangential history model since the start (J).
-    pub history_work: f64,
-    /// The budget's residual W + H − D − Δ(K + U) (J); its ratio to W is the closure error.
-    pub energy_residual: f64,
-}
-
-/// Drag statistics accumulated every step (checkpointed, so a resume continues them).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-pub struct DragStats {
-    /// Steps in the ROI window.
-    pub roi_steps: u64,
-    /// Σ |F_contact| over the ROI window.
-    pub roi_sum_fc: f64,
-    /// Σ |F_contact|².
-    pub roi_sum_fc2: f64,
-    /// Σ |F_total|.
-    pub roi_sum_ft: f64,
-    /// Σ |F_total|².
-    pub roi_sum_ft2: f64,
-    /// Largest |F_total| in the ROI window.
-    pub roi_max_ft: f64,
-    /// Steps in the whole run.
-    pub steps: u64,
-    /// Σ |F_contact| over the run.
-    pub sum_fc: f64,
-    /// Σ |F_total| over the run.
-    pub sum_ft: f64,
-    /// Work by the intruder (J).
-    pub work: f64,
-    /// Contact dissipation (J).
-    pub dissipated_contacts: f64,
-    /// Basal dissipation (J).
-    pub dissipated_basal: f64,
-    /// History-model work (J).
-    pub history_work: f64,
-    /// K + U at step 0 (J).
-    pub energy0: f64,
-    interval_steps: u64,
-    interval_fc: f64,
-    interval_ft: f64,
-}
-
-/// A stored state of the run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct SnapshotRef {
-    /// Step.
-    pub step: u64,
-    /// Time (s).
-    pub t: f64,
-    /// Object: a full `state` (at checkpoints) or a `snapshot` delta.
-    pub object: ObjectId,
-    /// Whether `object` is a full state.
-    pub full: bool,
-}
-
-/// A traverse in progress.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-struct TraverseCheckpoint {
-    /// The state to resume from.
-    state: ObjectId,
-    /// The state of the latest regular (cadence) checkpoint, the base of later snapshot
-    /// deltas. It differs from `state` only for a checkpoint written on a signal, whose timing
-    /// must not leak into any stored object.
-    base: ObjectId,
-    stats: DragStats,
-    series: Vec<ObjectId>,
-    snapshots: Vec<SnapshotRef>,
-}
-
-/// Summary of a finished run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunSummary {
-    /// ROI window [t_in, t_out] (s): the intruder centre inside the ROI.
-    pub roi_window: [f64; 2],
-    /// ⟨F_D,contact⟩ over the ROI window, every step (N).
-    pub mean_fd_contact: f64,
-    /// ⟨F_D,total⟩ over the ROI window (N).
-    pub mean_fd_total: f64,
-    /// Per-step standard deviation of F_D,contact in the window (N).
-    pub std_fd_contact: f64,
-    /// Per-step standard deviation of F_D,total (N).
-    pub std_fd_total: f64,
-    /// Largest F_D,total in the window over its mean.
-    pub peak_to_mean_total: f64,
-    /// Steps in the window.
-    pub roi_steps: u64,
-    /// ⟨F_D,contact⟩ over the whole run (N).
-    pub mean_fd_contact_all: f64,
-    /// ⟨F_D,total⟩ over the whole run (N).
-    pub mean_fd_total_all: f64,
-}
-
-/// Where a continued traverse starts: a state of another run, at its time.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Continuation {
-    /// The state object (kind `state`) it starts from.
-    pub state: ObjectId,
-    /// The simulated time of that state (s).
-    pub t0: f64,
-}
-
-/// A finished traverse: the artefact.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Run {
-    /// The packing it started from.
-    pub packing: ObjectId,
-    /// Set when the run continues another run's state (e.g. with a smaller Δt after an
-    /// instability); its series and snapshots then start at `t0`.
-    pub continued: Option<Continuation>,
-    /// The scene as it determines the run (skin zeroed: it never changes a result).
-    pub scene: Scene,
-    /// Steps taken.
-    pub steps: u64,
-    /// The time series, in order.
-    pub series: Vec<SeriesRow>,
-    /// Stored states in order (checkpoints are full states).
-    pub snapshots: Vec<SnapshotRef>,
-    /// The final state (full).
-    pub final_state: ObjectId,
-    /// Drag summary.
-    pub summary: RunSummary,
-}
 
 /// Version of the traverse algorithm, part of the stage key: bump it with any change that
 /// changes a run's bytes (2: energy budget columns in the series; 3: `Run::continued`; 4: the
@@ -245,24 +71,24 @@ impl Cadence {
     }
 }
 
-/// Records an instability and builds the error: what happened, when, what to change, and the
-/// checkpoint to continue from.
+/// Records an instability and builds the error: what happened, when, and the checkpoint to
+/// continue from (its message says what to change).
 fn unstable(
     running: &Running,
-    what: &str,
+    world: &World,
+    t0: f64,
+    what: String,
     last_good: (f64, ObjectId),
 ) -> Result<StageError, StoreError> {
-    let msg = format!(
-        "unstable: {what}. integration.dt is too large for these contacts (or the scene is \
-         extreme). The last good checkpoint is {} at t = {:.5} s; continue from it with a \
-         smaller step: dragnet traverse SCENE --from {} --set integration.dt=<smaller>",
-        last_good.1, last_good.0, last_good.1
-    );
-    running.fail(&msg)?;
-    Ok(StageError::Failed {
-        stage: "traverse".into(),
-        message: msg,
-    })
+    let err = StageError::Unstable {
+        step: world.step,
+        t: t0 + world.time(),
+        what,
+        last_good: last_good.1,
+        last_good_t: last_good.0,
+    };
+    running.fail(&err.to_string())?;
+    Ok(err)
 }
 
 /// Progress report: (step, total steps, intruder x, latest |F_D,total|).
@@ -284,22 +110,22 @@ pub struct TraverseOutcome {
 /// Reads a stored state (full or delta).
 pub fn load_state(store: &Store, r: &SnapshotRef) -> Result<DynState, StoreError> {
     if r.full {
-        return store.get(STATE_KIND, &r.object);
+        return store.load::<crate::artifact::DynState>(&r.object);
     }
-    let delta: StateDelta = store.get(SNAPSHOT_KIND, &r.object)?;
-    let base: DynState = store.get(STATE_KIND, &delta.base)?;
-    snapshot::decode(&delta, &base).map_err(|reason| StoreError::Corrupt {
+    let delta: StateDelta = store.load::<crate::artifact::StateDelta>(&r.object)?;
+    let base: DynState = store.load::<crate::artifact::DynState>(&delta.base)?;
+    snapshot::decode(&delta, &base).map_err(|e| StoreError::Corrupt {
         id: r.object.hex(),
-        reason,
+        reason: e.to_string(),
     })
 }
 
 /// A world in the state of a stored snapshot of `run`, ready to evaluate or continue.
 pub fn world_at(store: &Store, run: &Run, r: &SnapshotRef) -> Result<World, StoreError> {
-    let packing: Packing = store.get(pack::PACKING_KIND, &run.packing)?;
+    let packing: Packing = store.load::<crate::artifact::Packing>(&run.packing)?;
     let mut scene = run.scene.clone();
     scene.integration.skin = crate::scene::Integration::DEFAULT_SKIN;
-    let mut w = model::traverse_world_at(&scene, &packing, run.continued.map_or(0.0, |c| c.t0));
+    let mut w = build::traverse_world_at(&scene, &packing, run.continued.map_or(0.0, |c| c.t0));
     w.restore(&load_state(store, r)?);
     Ok(w)
 }
@@ -324,7 +150,7 @@ pub fn continuation_of(
         stage: "traverse".into(),
         message,
     };
-    let cp: TraverseCheckpoint = store.get(CHECKPOINT_KIND, id)?;
+    let cp: TraverseCheckpoint = store.load::<crate::artifact::TraverseCheckpoint>(id)?;
     let entries = store.journal().read()?;
     let (key, t0) = entries
         .iter()
@@ -440,10 +266,16 @@ fn adopt_prefix(
     if own.is_some_and(|own| own >= step) {
         return Ok(None);
     }
-    let cp: TraverseCheckpoint = store.get(CHECKPOINT_KIND, &id)?;
-    let same = running.checkpoint("checkpoint", CHECKPOINT_KIND, step, t, &cp)?;
+    let cp: TraverseCheckpoint = store.load::<crate::artifact::TraverseCheckpoint>(&id)?;
+    let same = running.checkpoint("checkpoint", step, t, &cp)?;
     debug_assert_eq!(same, id);
     Ok(Some(id))
+}
+
+/// The stage key of the traverse of `scene` from packing `packing_id` (not a continuation).
+pub fn key(scene: &Scene, packing_id: ObjectId) -> String {
+    let params = canonical_params(&(TRAVERSE_ALGORITHM, &canonical_scene(scene)));
+    stage_key("traverse", &params, &[packing_id])
 }
 
 /// Runs a traverse from `packing_id`, or, with `continued`, from another run's state.
@@ -454,10 +286,6 @@ pub fn run_from(
     continued: Option<Continuation>,
     progress: Progress<'_>,
 ) -> Result<TraverseOutcome, StageError> {
-    let fail = |message: String| StageError::Failed {
-        stage: "traverse".into(),
-        message,
-    };
     let canon = canonical_scene(scene);
     let t0 = continued.map_or(0.0, |c| c.t0);
     let mut inputs = vec![packing_id];
@@ -471,8 +299,8 @@ pub fn run_from(
     let key = stage_key("traverse", &params, &inputs);
     let running = match begin(store, "traverse", &params, &inputs)? {
         Begin::Cached(outputs) => {
-            let id: ObjectId = outputs["artifact"].parse().map_err(fail)?;
-            let run = store.get(RUN_KIND, &id)?;
+            let id = super::output_id(&outputs, "artifact", &key)?;
+            let run = store.load::<crate::artifact::Run>(&id)?;
             return Ok(TraverseOutcome {
                 key,
                 artifact: id,
@@ -482,11 +310,11 @@ pub fn run_from(
         }
         Begin::Run(r) => r,
     };
-    let packing: Packing = store.get(pack::PACKING_KIND, &packing_id)?;
+    let packing: Packing = store.load::<crate::artifact::Packing>(&packing_id)?;
     let mut cad = Cadence::of(scene);
-    let mut world = model::traverse_world_at(scene, &packing, t0);
+    let mut world = build::traverse_world_at(scene, &packing, t0);
     if let Some(c) = continued {
-        let mut state: DynState = store.get(STATE_KIND, &c.state)?;
+        let mut state: DynState = store.load::<crate::artifact::DynState>(&c.state)?;
         state.step = 0;
         world.restore(&state);
         let left = scene.traverse.distance - scene.traverse.v0 * t0;
@@ -503,15 +331,15 @@ pub fn run_from(
     let (mut stats, mut chunks, mut snapshots, mut base) = match resume {
         Some(id) => {
             last_good.1 = id;
-            let cp: TraverseCheckpoint = store.get(CHECKPOINT_KIND, &id)?;
-            let state: DynState = store.get(STATE_KIND, &cp.state)?;
+            let cp: TraverseCheckpoint = store.load::<crate::artifact::TraverseCheckpoint>(&id)?;
+            let state: DynState = store.load::<crate::artifact::DynState>(&cp.state)?;
             world.restore(&state);
-            let base: DynState = store.get(STATE_KIND, &cp.base)?;
+            let base: DynState = store.load::<crate::artifact::DynState>(&cp.base)?;
             (cp.stats, cp.series, cp.snapshots, (cp.base, base))
         }
         None => {
             let state = world.dyn_state();
-            let id = store.put(STATE_KIND, &state)?;
+            let id = store.save(&state)?;
             let snaps = vec![SnapshotRef {
                 step: 0,
                 t: t0,
@@ -525,7 +353,7 @@ pub fn run_from(
                 series: Vec::new(),
                 snapshots: snaps.clone(),
             };
-            let cp_id = running.checkpoint("checkpoint", CHECKPOINT_KIND, 0, t0, &cp)?;
+            let cp_id = running.checkpoint("checkpoint", 0, t0, &cp)?;
             last_good = (t0, cp_id);
             (DragStats::default(), Vec::new(), snaps, (id, state))
         }
@@ -644,7 +472,7 @@ pub fn run_from(
             }
         });
         if let Some(what) = bad {
-            return Err(unstable(&running, &what, last_good)?);
+            return Err(unstable(&running, &world, t0, what, last_good)?);
         }
         let m = world.step;
         let stop = interrupted();
@@ -656,12 +484,12 @@ pub fn run_from(
                      than half a small diameter",
                     t0 + world.time()
                 );
-                return Err(unstable(&running, &what, last_good)?);
+                return Err(unstable(&running, &world, t0, what, last_good)?);
             }
             let state = world.dyn_state();
-            let id = store.put(STATE_KIND, &state)?;
+            let id = store.save(&state)?;
             if !pending.is_empty() {
-                chunks.push(store.put(SERIES_KIND, &pending)?);
+                chunks.push(store.save(&pending)?);
                 pending.clear();
             }
             if regular {
@@ -678,7 +506,7 @@ pub fn run_from(
                 snapshots.push(SnapshotRef {
                     step: m,
                     t: t0 + world.time(),
-                    object: store.put(SNAPSHOT_KIND, &delta)?,
+                    object: store.save(&delta)?,
                     full: false,
                 });
             }
@@ -689,8 +517,7 @@ pub fn run_from(
                 series: chunks.clone(),
                 snapshots: snapshots.clone(),
             };
-            let cp_id =
-                running.checkpoint("checkpoint", CHECKPOINT_KIND, m, t0 + world.time(), &cp)?;
+            let cp_id = running.checkpoint("checkpoint", m, t0 + world.time(), &cp)?;
             last_good = (t0 + world.time(), cp_id);
             if stop && m < cad.total {
                 running.fail("interrupted by a signal; checkpoint written")?;
@@ -702,7 +529,7 @@ pub fn run_from(
             }
         } else if m.is_multiple_of(cad.snapshot) {
             let delta = snapshot::encode(&world.dyn_state(), &base.1, base.0);
-            let id = store.put(SNAPSHOT_KIND, &delta)?;
+            let id = store.save(&delta)?;
             snapshots.push(SnapshotRef {
                 step: m,
                 t: t0 + world.time(),
@@ -753,7 +580,7 @@ fn finish(
     } = pieces;
     let mut series = Vec::new();
     for c in &chunks {
-        let rows: Vec<SeriesRow> = store.get(SERIES_KIND, c)?;
+        let rows: Vec<SeriesRow> = store.load::<Vec<crate::artifact::SeriesRow>>(c)?;
         series.extend(rows);
     }
     let cell = scene.cell.expect("validated");
@@ -795,7 +622,7 @@ fn finish(
         final_state,
         summary,
     };
-    let artifact = store.put(RUN_KIND, &run)?;
+    let artifact = store.save(&run)?;
     let key = running.key.clone();
     running.finish(BTreeMap::from([("artifact".to_string(), artifact.hex())]))?;
     Ok(TraverseOutcome {
@@ -813,19 +640,21 @@ pub fn references(kind: &str, body: &[u8]) -> Vec<ObjectId> {
     use crate::store::codec::decode;
     let states = |s: &[SnapshotRef]| s.iter().map(|r| r.object).collect::<Vec<_>>();
     match kind {
-        RUN_KIND => decode::<Run>(body).map_or(Vec::new(), |r| {
+        Run::KIND => decode::<Run>(body).map_or(Vec::new(), |r| {
             let mut v = states(&r.snapshots);
             v.extend([r.packing, r.final_state]);
             v.extend(r.continued.map(|c| c.state));
             v
         }),
-        CHECKPOINT_KIND => decode::<TraverseCheckpoint>(body).map_or(Vec::new(), |c| {
+        TraverseCheckpoint::KIND => decode::<TraverseCheckpoint>(body).map_or(Vec::new(), |c| {
             let mut v = states(&c.snapshots);
             v.extend([c.state, c.base]);
             v.extend(c.series);
             v
         }),
-        SNAPSHOT_KIND => decode::<snapshot::StateDelta>(body).map_or(Vec::new(), |d| vec![d.base]),
+        StateDelta::KIND => {
+            decode::<snapshot::StateDelta>(body).map_or(Vec::new(), |d| vec![d.base])
+        }
         _ => Vec::new(),
     }
 }

@@ -1,4 +1,4 @@
-//! The content-addressed, event-sourced store (DESIGN.md, "The store").
+//! The content-addressed, event-sourced store (ARCHITECTURE.md, "The store").
 //!
 //! ```text
 //! STORE/
@@ -33,10 +33,17 @@ pub use journal::{Event, Journal, JournalEntry};
 /// every stage key. Bump it on purpose when an encoding changes.
 pub const FORMAT_VERSION: u32 = 2;
 
-/// zstd level: levels above 3 buy ≤ 2 % for 30–60× the time (ECOSYSTEM.md §1b).
+/// zstd level: levels above 3 buy ≤ 2 % for 30–60× the time (measured on this project's objects when the store was built).
 const ZSTD_LEVEL: i32 = 3;
 
 const MAGIC: &[u8; 4] = b"DRGN";
+
+/// A type stored as objects of one kind: the kind is part of the object's header and of its
+/// hashed bytes, so two types never share an id and a read of the wrong kind is refused.
+pub trait Stored: Serialize + DeserializeOwned {
+    /// The object kind (a short, stable name: changing it changes every id of the kind).
+    const KIND: &'static str;
+}
 
 /// A sha256 content address.
 #[derive(
@@ -79,15 +86,26 @@ impl fmt::Debug for ObjectId {
     }
 }
 
+/// Text that is not an object id.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("`{text}` is not a 64-digit hex sha256")]
+pub struct ParseIdError {
+    /// The text.
+    pub text: String,
+}
+
 impl FromStr for ObjectId {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
+    type Err = ParseIdError;
+    fn from_str(s: &str) -> std::result::Result<Self, ParseIdError> {
+        let bad = || ParseIdError {
+            text: s.to_string(),
+        };
         if s.len() != 64 || !s.bytes().all(|b| b.is_ascii_hexdigit()) {
-            return Err(format!("`{s}` is not a 64-digit hex sha256"));
+            return Err(bad());
         }
         let mut out = [0u8; 32];
         for (k, o) in out.iter_mut().enumerate() {
-            *o = u8::from_str_radix(&s[2 * k..2 * k + 2], 16).map_err(|e| e.to_string())?;
+            *o = u8::from_str_radix(&s[2 * k..2 * k + 2], 16).map_err(|_| bad())?;
         }
         Ok(ObjectId(out))
     }
@@ -418,6 +436,16 @@ impl Store {
             id: id.hex(),
             reason: format!("does not decode as `{kind}`: {reason}"),
         })
+    }
+
+    /// Stores a value under its type's kind ([`Stored::KIND`]); returns its id.
+    pub fn save<T: Stored>(&self, value: &T) -> Result<ObjectId> {
+        self.put(T::KIND, value)
+    }
+
+    /// Reads an object as a `T`, refusing an object of another kind.
+    pub fn load<T: Stored>(&self, id: &ObjectId) -> Result<T> {
+        self.get(T::KIND, id)
     }
 
     /// Whether an object file exists (not verified).

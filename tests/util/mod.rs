@@ -5,9 +5,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use dragnet::physics::model::{self, LawOptions};
 use dragnet::physics::world::{IntruderMotion, WallMotion, World};
 use dragnet::scene::{self, Scene};
+use dragnet::stages::build::{self, LawOptions};
 
 /// A scene from TOML text (no CSV paths).
 pub fn scene(text: &str) -> Scene {
@@ -17,13 +17,13 @@ pub fn scene(text: &str) -> Scene {
 /// A world of the listed grains of `scene`, with its walls fixed at the cell, its intruder at
 /// rest at its start, Δt = integration.dt, and the scene's basal law.
 pub fn world(scene: &Scene) -> World {
-    let (bodies, kin) = model::listed_bodies(scene).expect("listed grains");
+    let (bodies, kin) = build::listed_bodies(scene).expect("listed grains");
     let intruder = scene.intruder.map(|i| IntruderMotion {
         origin: i.start,
         velocity: [0.0, 0.0],
     });
-    let walls = model::cell_half_widths(scene).map(WallMotion::fixed);
-    model::world(
+    let walls = build::cell_half_widths(scene).map(WallMotion::fixed);
+    build::world(
         scene,
         &bodies,
         kin,

@@ -1,16 +1,24 @@
 //! The study level: one result row per point of a sweep, the rows aggregated over seeds, the
-//! study's targets of PHYSICS.md §8 (rows 7, 9, 10, 24, 25, 26: the ones a single run cannot
+//! study's targets of docs/PHYSICS.md §8 (rows 7, 9, 10, 24, 25, 26: the ones a single run cannot
 //! test) and the speed–accuracy comparison of cheaper variants against a reference
 //! (`dragnet tradeoff`).
 //!
 //! Error bars: with several seeds, the standard error of the seed mean (sample standard
 //! deviation / √n), which contains both the time-series noise and the packing-to-packing
-//! spread; with one seed, the block-averaged standard error of that run's drag (PHYSICS.md
-//! §7.2) and none for the other quantities.
+//! spread; with one seed, the block-averaged standard error of that run's drag (docs/PHYSICS.md
+//! §7.1) and none for the other quantities.
+
+pub mod bench;
+pub mod report;
+pub mod run;
+pub mod scaling;
+pub mod sweep;
+pub mod tradeoff;
+pub mod validate;
 
 use std::collections::BTreeMap;
 
-use super::validate::Check;
+use self::validate::Check;
 
 /// The headline results of one point.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,9 +71,9 @@ pub struct Stability {
 
 impl Stability {
     /// From a run's series.
-    pub fn of(series: &[super::traverse::SeriesRow]) -> Stability {
+    pub fn of(series: &[crate::artifact::SeriesRow]) -> Stability {
         let w_end = series.last().map_or(0.0, |r| r.work_intruder);
-        let rel = |r: &super::traverse::SeriesRow| r.energy_residual / r.work_intruder;
+        let rel = |r: &crate::artifact::SeriesRow| r.energy_residual / r.work_intruder;
         Stability {
             residual_end: series.last().map_or(f64::NAN, rel),
             residual_max: series
@@ -141,7 +149,7 @@ pub fn metric(name: &str) -> usize {
 }
 
 /// The points of one group that differ only by seed, averaged.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Aggregate {
     /// Sweep group.
     pub group: String,
@@ -268,7 +276,7 @@ fn at(v: &[(f64, &Aggregate)], x: f64) -> Option<usize> {
         .position(|(k, _)| (k - x).abs() <= 1e-9 * x.abs().max(1e-12))
 }
 
-/// The study's targets (PHYSICS.md §8 rows 7, 9, 10, 24, 25, 26) from its aggregates. A target
+/// The study's targets (docs/PHYSICS.md §8 rows 7, 9, 10, 24, 25, 26) from its aggregates. A target
 /// whose points the study lacks is reported as not measured.
 pub fn checks(aggs: &[Aggregate]) -> Vec<Check> {
     let fd = metric("fd_total");
@@ -445,7 +453,7 @@ pub fn checks(aggs: &[Aggregate]) -> Vec<Check> {
 }
 
 /// One variant of a speed–accuracy study beside its reference.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct TradeRow {
     /// The variant.
     pub variant: Aggregate,

@@ -1,50 +1,14 @@
 //! From a resolved scene to a [`World`]: grain constants (disk mass ρπr²h and I = ½ m r²,
-//! PHYSICS.md §1.2), pair laws (§3.1), basal thresholds (§4), the intruder and the walls. Only
+//! docs/PHYSICS.md §1.2), pair laws (§3.1), basal thresholds (§4), the intruder and the walls. Only
 //! what the scene contains is built: no intruder, no walls or no basal friction cost nothing.
 
-use serde::{Deserialize, Serialize};
-
+use crate::artifact::{Bodies, Packing, kind};
 use crate::physics::basal::{BasalGrain, BasalVariant};
 use crate::physics::contact::PairLaw;
 use crate::physics::world::{
     BasalLaw, GrainProps, IntruderBody, IntruderMotion, Kin, Laws, WallMotion, World,
 };
 use crate::scene::{GrainSource, IntruderMass, Scene};
-
-/// Grain kinds as stored.
-pub mod kind {
-    /// A small grain of a packed scene.
-    pub const SMALL: u8 = 0;
-    /// A large grain of a packed scene.
-    pub const LARGE: u8 = 1;
-    /// An explicitly listed grain.
-    pub const LISTED: u8 = 2;
-}
-
-/// The static description of the grains, stored with every packing.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Bodies {
-    /// Radius of each grain (m).
-    pub radius: Vec<f64>,
-    /// Thickness of each grain (m).
-    pub thickness: Vec<f64>,
-    /// Kind of each grain ([`kind`]).
-    pub kind: Vec<u8>,
-    /// Steady applied force of each grain (N); empty when none has one.
-    pub applied: Vec<[f64; 2]>,
-}
-
-impl Bodies {
-    /// Number of grains.
-    pub fn len(&self) -> usize {
-        self.radius.len()
-    }
-
-    /// Whether there are none.
-    pub fn is_empty(&self) -> bool {
-        self.radius.is_empty()
-    }
-}
 
 /// Which laws act: the stages switch friction and basal friction between phases.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -214,14 +178,14 @@ pub fn cell_half_widths(scene: &Scene) -> Option<[f64; 2]> {
 /// The world of a traverse starting from a packing: the intruder moves at `traverse.v0` along
 /// +x from where the packing left it, the walls are fixed, the scene's basal law acts, Δt is
 /// `integration.dt`, and the step counter restarts at 0.
-pub fn traverse_world(scene: &Scene, packing: &crate::stages::pack::Packing) -> World {
+pub fn traverse_world(scene: &Scene, packing: &Packing) -> World {
     traverse_world_at(scene, packing, 0.0)
 }
 
 /// [`traverse_world`] with the clock started at `t0`: the intruder is where it is at t0
 /// (x0 + V0 t0, the same value the run that reached t0 computed) and the step counter is 0.
 /// A continuation restores its state on top.
-pub fn traverse_world_at(scene: &Scene, packing: &crate::stages::pack::Packing, t0: f64) -> World {
+pub fn traverse_world_at(scene: &Scene, packing: &Packing, t0: f64) -> World {
     let v0 = scene.traverse.v0;
     let intruder = packing.intruder.map(|origin| IntruderMotion {
         origin: [origin[0] + v0 * t0, origin[1]],

@@ -1,4 +1,4 @@
-//! `validate`: the paper's targets (PHYSICS.md §8) beside one run's values, or beside the mean
+//! `validate`: the paper's targets (docs/PHYSICS.md §8) beside one run's values, or beside the mean
 //! of several runs that differ only by seed with its seed-to-seed standard error, with the
 //! criterion used and pass / miss / not measured, as a Markdown table.
 //!
@@ -8,14 +8,14 @@
 //! measured" and why, never a number from another window. Targets that need a sweep
 //! (⟨F_D⟩ vs V0 or φ, basal factors) are listed as such, never silently dropped.
 
-use super::analyze::{Analysis, ChainTrack};
-use super::traverse::Run;
 use crate::analysis::chains::Orientation;
+use crate::artifact::Run;
+use crate::artifact::{Analysis, ChainTrack};
 
 /// One row of the table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Check {
-    /// PHYSICS.md §8 row number.
+    /// docs/PHYSICS.md §8 row number.
     pub target: u32,
     /// What is compared.
     pub quantity: String,
@@ -511,7 +511,7 @@ fn chain_checks(runs: &[(&Run, &Analysis)]) -> Vec<Check> {
 pub fn markdown(run_id: &str, checks: &[Check]) -> String {
     markdown_titled(
         &format!(
-            "Validation of run `{}` against the paper (PHYSICS.md §8)",
+            "Validation of run `{}` against the paper (docs/PHYSICS.md §8)",
             &run_id[..12.min(run_id.len())]
         ),
         "this run",

@@ -25,8 +25,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::artifact::AnalyzeParams;
 use crate::scene::{self, Scene, SceneError};
-use crate::stages::analyze::AnalyzeParams;
 
 /// A sweep file as written.
 #[derive(Debug, Clone, Deserialize)]

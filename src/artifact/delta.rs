@@ -11,15 +11,10 @@ use serde::{Deserialize, Serialize};
 use crate::physics::world::{BodyHistory, DynState, PairHistory};
 use crate::store::ObjectId;
 
-/// Object kind of a full state.
-pub const STATE_KIND: &str = "state";
-/// Object kind of a delta snapshot.
-pub const SNAPSHOT_KIND: &str = "snapshot";
-
 /// A state stored relative to a base state.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StateDelta {
-    /// The base state object (kind [`STATE_KIND`]).
+    /// The base state object (kind `state`).
     pub base: ObjectId,
     /// Step of this state.
     pub step: u64,
@@ -103,13 +98,31 @@ pub fn encode(state: &DynState, base: &DynState, base_id: ObjectId) -> StateDelt
     }
 }
 
+/// Why a delta does not apply to a base state.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DeltaError {
+    /// Its columns are not one value per grain of the base.
+    #[error("delta has columns of the wrong length for {grains} grains")]
+    WrongLength {
+        /// Grains of the base.
+        grains: usize,
+    },
+    /// It flips the stuck flag of a grain the base does not have.
+    #[error("stuck index {index} out of range")]
+    OutOfRange {
+        /// The grain index.
+        index: u32,
+    },
+    /// It removes contacts the base does not have.
+    #[error("delta removes pairs its base does not have")]
+    AbsentPairs,
+}
+
 /// Rebuilds the state from its delta and base.
-pub fn decode(delta: &StateDelta, base: &DynState) -> Result<DynState, String> {
+pub fn decode(delta: &StateDelta, base: &DynState) -> Result<DynState, DeltaError> {
     let n = base.x.len();
     if delta.columns.iter().any(|c| c.len() != n) {
-        return Err(format!(
-            "delta has columns of the wrong length for {n} grains"
-        ));
+        return Err(DeltaError::WrongLength { grains: n });
     }
     let bcols = columns(base);
     let col = |k: usize| -> Vec<f64> {
@@ -123,7 +136,7 @@ pub fn decode(delta: &StateDelta, base: &DynState) -> Result<DynState, String> {
     for &k in &delta.stuck_flipped {
         let s = stuck
             .get_mut(k as usize)
-            .ok_or_else(|| format!("stuck index {k} out of range"))?;
+            .ok_or(DeltaError::OutOfRange { index: k })?;
         *s = !*s;
     }
     let mut pairs = Vec::with_capacity(base.pairs.len() + delta.pairs_set.len());
@@ -156,7 +169,7 @@ pub fn decode(delta: &StateDelta, base: &DynState) -> Result<DynState, String> {
         }
     }
     if r != delta.pairs_removed.len() {
-        return Err("delta removes pairs its base does not have".into());
+        return Err(DeltaError::AbsentPairs);
     }
     Ok(DynState {
         step: delta.step,

@@ -8,9 +8,9 @@
 //! that lie wholly inside its central quarter. The seams where two copies meet carry the
 //! packing's wall layers, slightly looser than the bulk; the cost is per grain either way.
 
-use crate::physics::model::Bodies;
+use crate::artifact::Bodies;
+use crate::artifact::Packing;
 use crate::physics::world::{BodyHistory, DynState, PairHistory};
-use crate::stages::pack::Packing;
 
 /// `tiles × tiles` copies of a walled packing in a cell `tiles` times wider and taller. Grain
 /// `k` of copy `(a, b)` (column `a` from the left, row `b` from the bottom) is grain

@@ -1,0 +1,343 @@
+//! The force passes of a step: grain–grain pairs in parallel, grain–intruder and grain–wall
+//! contacts, then the per-grain gather with basal friction and the second half-kick.
+
+use rayon::prelude::*;
+
+use super::*;
+use crate::physics::basal::{BasalGrain, basal_friction};
+use crate::physics::contact::{ContactInput, hertz_mindlin};
+
+impl World {
+    pub(super) fn pair_forces(&mut self) {
+        let kin = &self.kin;
+        let law = self.laws.grain_grain;
+        let dt = self.dt;
+        let eval = |(p, o): (&mut Pair, &mut PairOut)| {
+            let a = &kin[p.i as usize];
+            let b = &kin[p.j as usize];
+            let dx = a.x[0] - b.x[0];
+            let dy = a.x[1] - b.x[1];
+            let r2 = dx * dx + dy * dy;
+            if r2 >= p.r_sum * p.r_sum || r2 == 0.0 {
+                // Only a contact that just opened has anything to clear.
+                if p.touching {
+                    p.touching = false;
+                    p.xi = [0.0; 2];
+                    *o = PairOut::default();
+                }
+                return;
+            }
+            let r = r2.sqrt();
+            let delta = p.r_sum - r;
+            let inv = 1.0 / r;
+            let n = [dx * inv, dy * inv];
+            let c_i = p.r_i - 0.5 * delta;
+            let c_j = p.r_j - 0.5 * delta;
+            let input = ContactInput {
+                n,
+                delta,
+                sqrt_r_eff: p.sqrt_r_eff,
+                sqrt_m_eff: p.sqrt_m_eff,
+                v_rel: [a.v[0] - b.v[0], a.v[1] - b.v[1]],
+                spin: c_i * a.omega + c_j * b.omega,
+            };
+            let out = hertz_mindlin(&law, &input, &mut p.xi, dt);
+            p.touching = true;
+            *o = PairOut {
+                force: out.force,
+                torque_i: -c_i * out.n_cross_ft,
+                torque_j: -c_j * out.n_cross_ft,
+                dissipation: out.dissipation,
+                history_work: out.history_work,
+            };
+        };
+        debug_assert_eq!(self.pair_out.len(), self.pairs.len());
+        if self.parallel() {
+            self.pairs
+                .par_chunks_mut(self.split.pair_chunk)
+                .zip(self.pair_out.par_chunks_mut(self.split.pair_chunk))
+                .for_each(|(c, o)| c.iter_mut().zip(o.iter_mut()).for_each(eval));
+        } else {
+            self.pairs
+                .iter_mut()
+                .zip(self.pair_out.iter_mut())
+                .for_each(eval);
+        }
+    }
+
+    /// Grain–intruder and grain–wall contact forces (few, sequential), each stored on its
+    /// contact for the per-grain pass; the intruder's total is summed here in grain order.
+    pub(super) fn body_forces(&mut self) {
+        let dt = self.dt;
+        self.intruder_force = [0.0; 2];
+        let mut work = 0.0;
+        if let (Some(body), Some((pos, vel))) = (self.intruder, self.intruder_state()) {
+            let law = self.laws.grain_intruder;
+            let mut total = [0.0; 2];
+            for c in self.intruder_contacts.iter_mut() {
+                let g = c.grain as usize;
+                let p = &self.props[g];
+                let k = &self.kin[g];
+                let dx = k.x[0] - pos[0];
+                let dy = k.x[1] - pos[1];
+                let r2 = dx * dx + dy * dy;
+                let r_sum = p.radius + body.radius;
+                if r2 >= r_sum * r_sum || r2 == 0.0 {
+                    c.touching = false;
+                    c.xi = [0.0; 2];
+                    continue;
+                }
+                let r = r2.sqrt();
+                let delta = r_sum - r;
+                let n = [dx / r, dy / r];
+                let c_i = p.radius - 0.5 * delta;
+                let m_eff = if body.infinite_mass {
+                    p.mass
+                } else {
+                    p.mass * body.mass / (p.mass + body.mass)
+                };
+                let input = ContactInput {
+                    n,
+                    delta,
+                    sqrt_r_eff: (p.radius * body.radius / r_sum).sqrt(),
+                    sqrt_m_eff: m_eff.sqrt(),
+                    v_rel: [k.v[0] - vel[0], k.v[1] - vel[1]],
+                    spin: c_i * k.omega,
+                };
+                let out = hertz_mindlin(&law, &input, &mut c.xi, dt);
+                c.touching = true;
+                c.force = out.force;
+                c.torque = -c_i * out.n_cross_ft;
+                c.dissipation = out.dissipation;
+                c.history_work = out.history_work;
+                total[0] -= out.force[0];
+                total[1] -= out.force[1];
+                work += (out.force[0] * vel[0] + out.force[1] * vel[1]) * dt;
+            }
+            self.intruder_force = total;
+        }
+        if let Some((h, s)) = self.wall_state() {
+            let law = self.laws.grain_wall;
+            for c in self.wall_contacts.iter_mut() {
+                let g = c.grain as usize;
+                let w = c.wall as usize;
+                let p = &self.props[g];
+                let k = &self.kin[g];
+                let gap = wall_gaps(k.x, h)[w];
+                let delta = p.radius - gap;
+                if delta <= 0.0 {
+                    c.touching = false;
+                    c.xi = [0.0; 2];
+                    continue;
+                }
+                let n = WALL_NORMALS[w];
+                // A wall moving inward moves along its normal at the inward speed.
+                let speed = s[w / 2];
+                let vw = [n[0] * speed, n[1] * speed];
+                let c_i = p.radius - 0.5 * delta;
+                let input = ContactInput {
+                    n,
+                    delta,
+                    sqrt_r_eff: p.radius.sqrt(),
+                    sqrt_m_eff: p.mass.sqrt(),
+                    v_rel: [k.v[0] - vw[0], k.v[1] - vw[1]],
+                    spin: c_i * k.omega,
+                };
+                let out = hertz_mindlin(&law, &input, &mut c.xi, dt);
+                c.touching = true;
+                c.force = out.force;
+                c.torque = -c_i * out.n_cross_ft;
+                c.dissipation = out.dissipation;
+                c.history_work = out.history_work;
+                work += (out.force[0] * vw[0] + out.force[1] * vw[1]) * dt;
+            }
+        }
+        self.step_energy.boundary_work = work;
+    }
+
+    /// The per-grain pass: the sum of the grain's contact forces in a fixed order (grain
+    /// partners by id, then the intruder, then the walls by index), the post-force modifiers
+    /// (viscous drag, basal friction, §4.2) and, if `kick`, the second half-kick.
+    pub(super) fn gather_post_force_kick(&mut self, kick: bool) {
+        let half = 0.5 * self.dt;
+        let basal = self.laws.basal;
+        let viscous = self.laws.viscous;
+        let pairs = &self.pair_out;
+        let start = &self.incidence_start;
+        let inc = &self.incidence;
+        let body_start = &self.body_start;
+        let body_refs = &self.body_refs;
+        let intruder_contacts = &self.intruder_contacts;
+        let wall_contacts = &self.wall_contacts;
+        let dt = self.dt;
+        let finish =
+            |g: usize, k: &mut Kin, p: &GrainProps, stuck: &mut bool, lost: &mut [f64; 3]| {
+                // `applied` is normalised to +0.0 when zero (see `stages::build::grain_props`).
+                let mut f = p.applied;
+                let mut t = 0.0;
+                // Energy ledger: contact dissipation (each pair booked on its first grain) and
+                // basal + viscous losses of this grain.
+                let mut d_contact = 0.0;
+                let mut h_work = 0.0;
+                for &e in &inc[start[g] as usize..start[g + 1] as usize] {
+                    let pair = &pairs[(e & !SECOND) as usize];
+                    if e & SECOND == 0 {
+                        f[0] += pair.force[0];
+                        f[1] += pair.force[1];
+                        t += pair.torque_i;
+                        d_contact += pair.dissipation;
+                        h_work += pair.history_work;
+                    } else {
+                        f[0] -= pair.force[0];
+                        f[1] -= pair.force[1];
+                        t += pair.torque_j;
+                    }
+                }
+                for &b in &body_refs[body_start[g] as usize..body_start[g + 1] as usize] {
+                    let c = if b & SECOND == 0 {
+                        &intruder_contacts[b as usize]
+                    } else {
+                        &wall_contacts[(b & !SECOND) as usize]
+                    };
+                    if c.touching {
+                        f[0] += c.force[0];
+                        f[1] += c.force[1];
+                        t += c.torque;
+                        d_contact += c.dissipation;
+                        h_work += c.history_work;
+                    }
+                }
+                // Non-contact forces, whose work over the step is booked below as F · v^n Δt
+                // (v^n = u + ½Δt F/m is the mean of the velocities before and after the step).
+                let mut f_loss = [0.0; 2];
+                let mut zeroed = 0.0;
+                // Half the drift velocity of a grain whose velocity is zeroed (see below).
+                let mut zeroed_drift = None;
+                if viscous > 0.0 {
+                    f_loss[0] -= viscous * p.mass * k.v[0];
+                    f_loss[1] -= viscous * p.mass * k.v[1];
+                    f[0] += f_loss[0];
+                    f[1] += f_loss[1];
+                }
+                if let Some(b) = basal {
+                    let grain = BasalGrain {
+                        static_force: p.basal.static_force * b.scale,
+                        dynamic_force: p.basal.dynamic_force * b.scale,
+                    };
+                    let out = basal_friction(b.variant, grain, b.v_threshold, p.inv_mass, k.v, f);
+                    if let Some(w) = out.set_velocity {
+                        // Kinetic energy the reset removes, ½m(|u|² − |w|²), and half the
+                        // change of drift velocity, ½(u − w) (both exact for w = 0).
+                        let u2 = k.v[0] * k.v[0] + k.v[1] * k.v[1];
+                        zeroed = 0.5 * p.mass * (u2 - (w[0] * w[0] + w[1] * w[1]));
+                        zeroed_drift = Some([0.5 * (k.v[0] - w[0]), 0.5 * (k.v[1] - w[1])]);
+                        k.v = w;
+                    }
+                    f[0] += out.force[0];
+                    f[1] += out.force[1];
+                    f_loss[0] += out.force[0];
+                    f_loss[1] += out.force[1];
+                    *stuck = out.stuck;
+                }
+                k.f = f;
+                k.torque = t;
+                let v_mid = [
+                    k.v[0] + half * f[0] * p.inv_mass,
+                    k.v[1] + half * f[1] * p.inv_mass,
+                ];
+                // Leapfrog bookkeeping pairs each force with the mean of the drift velocities
+                // before and after it; for a free grain that is v^n = u + ½Δt F/m, and the
+                // contact side of the budget (ΔU from positions, W, D) is paired that way. A
+                // zeroed grain drifted at u but leaves at v^n, so the contact forces F_c on it
+                // are paired with v^n + ½u there: the kinetic energy misses F_c · ½u Δt, the
+                // work the contacts did on the grain during its last drift, which the base
+                // dissipates. Without this term the budget lost 17 % of the intruder's work at
+                // V0 = 0.1 mm/s, where grains stick and unstick all the time (issue: trade).
+                let mut basal_loss = zeroed - (f_loss[0] * v_mid[0] + f_loss[1] * v_mid[1]) * dt;
+                if let Some(u) = zeroed_drift {
+                    let f_contact = [f[0] - f_loss[0], f[1] - f_loss[1]];
+                    basal_loss += (f_contact[0] * u[0] + f_contact[1] * u[1]) * dt;
+                }
+                *lost = [d_contact, basal_loss, h_work];
+                if kick {
+                    k.v[0] += half * k.f[0] * p.inv_mass;
+                    k.v[1] += half * k.f[1] * p.inv_mass;
+                    k.omega += half * k.torque * p.inv_inertia;
+                }
+            };
+        let chunk = self.split.grain_chunk;
+        self.losses.resize(self.kin.len(), [0.0; 3]);
+        if self.parallel() {
+            self.kin
+                .par_chunks_mut(chunk)
+                .zip(self.props.par_chunks(chunk))
+                .zip(self.stuck.par_chunks_mut(chunk))
+                .zip(self.losses.par_chunks_mut(chunk))
+                .enumerate()
+                .for_each(|(c, (((ks, ps), ss), ls))| {
+                    for (o, (((k, p), s), l)) in ks
+                        .iter_mut()
+                        .zip(ps)
+                        .zip(ss.iter_mut())
+                        .zip(ls.iter_mut())
+                        .enumerate()
+                    {
+                        finish(c * chunk + o, k, p, s, l);
+                    }
+                });
+        } else {
+            for (g, (((k, p), s), l)) in self
+                .kin
+                .iter_mut()
+                .zip(&self.props)
+                .zip(self.stuck.iter_mut())
+                .zip(self.losses.iter_mut())
+                .enumerate()
+            {
+                finish(g, k, p, s, l);
+            }
+        }
+        // Fixed-chunk sums in grain order, the partials combined in order: the same bits on
+        // any thread count.
+        let block = |part: &[[f64; 3]]| {
+            let mut sum = [0.0; 3];
+            for l in part {
+                for a in 0..3 {
+                    sum[a] += l[a];
+                }
+            }
+            sum
+        };
+        self.partials
+            .resize(self.losses.len().div_ceil(REDUCE_CHUNK), [0.0; 3]);
+        if self.parallel() {
+            self.losses
+                .par_chunks(REDUCE_CHUNK)
+                .zip(self.partials.par_iter_mut())
+                .for_each(|(part, out)| *out = block(part));
+        } else {
+            for (part, out) in self
+                .losses
+                .chunks(REDUCE_CHUNK)
+                .zip(self.partials.iter_mut())
+            {
+                *out = block(part);
+            }
+        }
+        let mut total = [0.0; 3];
+        for p in &self.partials {
+            for a in 0..3 {
+                total[a] += p[a];
+            }
+        }
+        self.step_energy.contact_dissipation = total[0];
+        self.step_energy.basal_dissipation = total[1];
+        self.step_energy.history_work = total[2];
+    }
+}
+
+/// Distances from a centre to the four walls (left, right, bottom, top) at half-widths h.
+#[inline]
+pub(super) fn wall_gaps(x: [f64; 2], h: [f64; 2]) -> [f64; 4] {
+    [x[0] + h[0], h[0] - x[0], x[1] + h[1], h[1] - x[1]]
+}

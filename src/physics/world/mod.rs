@@ -1,0 +1,291 @@
+//! The DEM engine: grains, optional walls and intruder, and the velocity-Verlet step
+//! (docs/PHYSICS.md §5.1).
+//!
+//! One [`World::step`]:
+//! 1. first half-kick and drift of every grain; kinematic bodies move to t_{n+1};
+//! 2. Verlet-list rebuild if some grain, wall or the intruder moved more than the skin allows;
+//! 3. grain–grain contact forces, in parallel, one slot per listed pair;
+//! 4. per grain, in parallel: the sum of its pair forces in partner-id order;
+//! 5. grain–intruder then grain–wall contacts (few, sequential, in grain order);
+//! 6. per grain, in parallel: basal friction and viscous drag (post-force), second half-kick.
+//!
+//! Floating-point sums are always taken in an order fixed by grain ids, never by thread
+//! scheduling or by when the neighbour list was built, so a run is bitwise identical on any
+//! thread count and across a checkpoint/resume. The step does no I/O and, once the buffers
+//! have grown to the scene, no allocation.
+
+use rayon::prelude::*;
+
+mod forces;
+mod neighbours;
+mod observe;
+mod types;
+
+pub use types::*;
+
+use crate::physics::neighbor::CellList;
+
+/// How the per-grain and per-pair passes are split into parallel work items.
+///
+/// No pass reduces floating-point values across items, so the split never changes a result;
+/// it is fixed (never derived from the thread count) all the same. Setting the environment
+/// variable `DRAGNET_PARALLEL_TEST=1` makes even a tiny scene use small parallel chunks, so that
+/// tests exercise the threaded path on scenes that run in seconds.
+#[derive(Debug, Clone, Copy)]
+struct Split {
+    grain_chunk: usize,
+    pair_chunk: usize,
+    parallel_min_grains: usize,
+}
+
+/// Chunk of every floating-point reduction over grains (partial sums combined in order): a
+/// constant, unlike [`Split`], because it does shape the rounding.
+pub(crate) const REDUCE_CHUNK: usize = 512;
+
+fn split() -> Split {
+    static SPLIT: std::sync::OnceLock<Split> = std::sync::OnceLock::new();
+    *SPLIT.get_or_init(|| {
+        if std::env::var_os("DRAGNET_PARALLEL_TEST").is_some_and(|v| v == "1") {
+            Split {
+                grain_chunk: 64,
+                pair_chunk: 64,
+                parallel_min_grains: 0,
+            }
+        } else {
+            Split {
+                grain_chunk: 512,
+                pair_chunk: 1024,
+                parallel_min_grains: 2048,
+            }
+        }
+    })
+}
+
+/// The engine state and its scratch buffers.
+#[derive(Debug, Clone)]
+pub struct World {
+    /// Per-grain constants.
+    pub props: Vec<GrainProps>,
+    /// Per-grain kinematics.
+    pub kin: Vec<Kin>,
+    /// Basal stuck flags.
+    pub stuck: Vec<bool>,
+    /// The intruder, if the scene has one.
+    pub intruder: Option<IntruderBody>,
+    /// The walls, if the scene has them.
+    pub walls: Option<WallMotion>,
+    /// Laws in force.
+    pub laws: Laws,
+    /// Δt (s).
+    pub dt: f64,
+    /// Verlet skin (m).
+    pub skin: f64,
+    /// Steps since the motion origin.
+    pub step: u64,
+    /// Contact force on the intruder at the last step (N): −Σ F_ij over its contacts.
+    pub intruder_force: [f64; 2],
+    /// The energy ledger of the last step.
+    pub step_energy: StepEnergy,
+    losses: Vec<[f64; 3]>,
+    partials: Vec<[f64; 3]>,
+
+    pairs: Vec<Pair>,
+    pair_out: Vec<PairOut>,
+    spare_pairs: Vec<Pair>,
+    incidence_start: Vec<u32>,
+    incidence: Vec<u32>,
+    /// Per grain (CSR), its entries in the intruder list (plain index) and the wall list
+    /// (index | [`SECOND`]), intruder first, walls by index.
+    body_start: Vec<u32>,
+    body_refs: Vec<u32>,
+    intruder_contacts: Vec<BodyContact>,
+    wall_contacts: Vec<BodyContact>,
+    spare_bodies: Vec<BodyContact>,
+    cells: CellList,
+    pair_ids: Vec<(u32, u32)>,
+    fill: Vec<u32>,
+    /// Largest squared displacement since the last list build, measured by the drift.
+    max_disp2: f64,
+    positions: Vec<[f64; 2]>,
+    radii: Vec<f64>,
+    ref_x: Vec<[f64; 2]>,
+    ref_intruder: [f64; 2],
+    ref_walls: [f64; 2],
+    list_valid: bool,
+    split: Split,
+    /// Whether the first force evaluation (LIGGGHTS `setup()`) has happened.
+    started: bool,
+    /// Neighbour-list rebuilds so far (a performance counter, not state).
+    pub rebuilds: u64,
+}
+
+/// Bit marking an incidence entry in which the grain is the second member j of the pair.
+pub(crate) const SECOND: u32 = 1 << 31;
+
+impl World {
+    /// A world of grains with the given constants and kinematics.
+    pub fn new(props: Vec<GrainProps>, kin: Vec<Kin>, laws: Laws, dt: f64, skin: f64) -> Self {
+        let n = props.len();
+        assert_eq!(n, kin.len());
+        assert!(n < (SECOND as usize), "too many grains");
+        World {
+            props,
+            kin,
+            stuck: vec![false; n],
+            intruder: None,
+            walls: None,
+            laws,
+            dt,
+            skin,
+            step: 0,
+            intruder_force: [0.0; 2],
+            step_energy: StepEnergy::default(),
+            losses: Vec::new(),
+            partials: Vec::new(),
+            pairs: Vec::new(),
+            pair_out: Vec::new(),
+            spare_pairs: Vec::new(),
+            incidence_start: Vec::new(),
+            incidence: Vec::new(),
+            body_start: Vec::new(),
+            body_refs: Vec::new(),
+            intruder_contacts: Vec::new(),
+            wall_contacts: Vec::new(),
+            spare_bodies: Vec::new(),
+            cells: CellList::default(),
+            pair_ids: Vec::new(),
+            fill: Vec::new(),
+            max_disp2: 0.0,
+            positions: Vec::new(),
+            radii: Vec::new(),
+            ref_x: Vec::new(),
+            ref_intruder: [0.0; 2],
+            ref_walls: [0.0; 2],
+            list_valid: false,
+            split: split(),
+            started: false,
+            rebuilds: 0,
+        }
+    }
+
+    fn parallel(&self) -> bool {
+        self.kin.len() >= self.split.parallel_min_grains && rayon::current_num_threads() > 1
+    }
+
+    /// Number of grains.
+    pub fn len(&self) -> usize {
+        self.kin.len()
+    }
+
+    /// Whether there are no grains.
+    pub fn is_empty(&self) -> bool {
+        self.kin.is_empty()
+    }
+
+    /// Simulated time since the motion origin, n Δt (s).
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.dt
+    }
+
+    /// Intruder position and velocity at the current step.
+    pub fn intruder_state(&self) -> Option<([f64; 2], [f64; 2])> {
+        self.intruder.map(|b| {
+            let t = self.time();
+            let m = b.motion;
+            (
+                [
+                    m.origin[0] + m.velocity[0] * t,
+                    m.origin[1] + m.velocity[1] * t,
+                ],
+                m.velocity,
+            )
+        })
+    }
+
+    /// Wall half-widths and inward speeds at the current step.
+    pub fn wall_state(&self) -> Option<([f64; 2], [f64; 2])> {
+        self.walls.map(|w| w.at(self.time()))
+    }
+
+    /// Marks the neighbour list stale, e.g. after the stage moved bodies by hand.
+    pub fn invalidate_neighbours(&mut self) {
+        self.list_valid = false;
+    }
+
+    /// Advances the world by one step.
+    pub fn step(&mut self) {
+        self.step_observed(&mut |_| {});
+    }
+
+    /// Advances the world by one step, showing `observe` the full-step state of step n
+    /// (x^n, v^n, ω^n, the forces F^n and the intruder force of step n) before the first
+    /// half-kick and drift of step n + 1.
+    ///
+    /// Between calls the world holds the *pre-force state* of its current step n: positions
+    /// x^n, half-step velocities v^{n−½}, ω^{n−½} and the histories ξ^{n−1}, exactly the
+    /// inputs of the next force evaluation. That is what a checkpoint stores, so a resumed
+    /// run and an analysis that re-evaluates the forces of a snapshot get the very bits the
+    /// run computed.
+    pub fn step_observed(&mut self, observe: &mut dyn FnMut(&World)) {
+        // The first evaluation of a new world is LIGGGHTS's `setup()`: forces, no half-kick.
+        self.forces_then_kick(self.started);
+        self.started = true;
+        observe(self);
+        self.kick_drift();
+        self.step += 1;
+    }
+
+    /// Evaluates every force of the current pre-force state: contacts (updating the
+    /// tangential histories as the step does) and the post-force rules (basal friction, which
+    /// may zero a velocity, and viscous drag). Forces land in `kin[..].f` and `intruder_force`.
+    pub fn evaluate_forces(&mut self) {
+        self.forces_then_kick(false);
+    }
+
+    fn forces_then_kick(&mut self, kick: bool) {
+        if !self.list_valid || self.needs_rebuild() {
+            self.rebuild();
+        }
+        self.pair_forces();
+        self.body_forces();
+        self.gather_post_force_kick(kick);
+    }
+
+    /// First half-kick and drift; also measures the largest displacement since the last
+    /// Verlet-list build (a max, exact in any order, so the parallel reduction is
+    /// deterministic; it only decides when to rebuild anyway).
+    fn kick_drift(&mut self) {
+        let dt = self.dt;
+        let half = 0.5 * dt;
+        let kick_drift = |m: f64, ((k, p), r): ((&mut Kin, &GrainProps), &[f64; 2])| {
+            k.v[0] += half * k.f[0] * p.inv_mass;
+            k.v[1] += half * k.f[1] * p.inv_mass;
+            k.omega += half * k.torque * p.inv_inertia;
+            k.x[0] += dt * k.v[0];
+            k.x[1] += dt * k.v[1];
+            let dx = k.x[0] - r[0];
+            let dy = k.x[1] - r[1];
+            m.max(dx * dx + dy * dy)
+        };
+        let chunk = self.split.grain_chunk;
+        assert_eq!(
+            self.ref_x.len(),
+            self.kin.len(),
+            "drift before the first list build"
+        );
+        self.max_disp2 = if self.parallel() {
+            self.kin
+                .par_chunks_mut(chunk)
+                .zip(self.props.par_chunks(chunk))
+                .zip(self.ref_x.par_chunks(chunk))
+                .map(|((k, p), r)| k.iter_mut().zip(p).zip(r).fold(0.0, kick_drift))
+                .reduce(|| 0.0, f64::max)
+        } else {
+            self.kin
+                .iter_mut()
+                .zip(&self.props)
+                .zip(&self.ref_x)
+                .fold(0.0, kick_drift)
+        };
+    }
+}

@@ -1,0 +1,450 @@
+//! Running a sweep and writing its study: every point through pack → traverse → analyze,
+//! several at once with one retry for a failure that is not physics, then the study tables
+//! (`study.parquet`/`.csv`, `aggregate.csv`), the cross-run figures and `validate.md`.
+
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use super::sweep::{self, Point};
+use super::validate;
+use super::{self as study, METRICS, PointResult};
+use crate::output::table::{Column, Table};
+use crate::output::{OutputError, figures};
+use crate::scene::SceneError;
+use crate::stages::{StageError, analyze, pack, status, traverse};
+use crate::store::{ObjectId, Store, StoreError};
+
+/// Why a study could not be collected or written.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// A point's scene does not load.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The store failed.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// An output could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// The stage outputs of one finished point.
+#[derive(Debug, Clone)]
+pub struct PointIds {
+    /// The run.
+    pub run: ObjectId,
+    /// Its analysis.
+    pub analysis: ObjectId,
+    /// The traverse stage key.
+    pub traverse_key: String,
+    /// The analyze stage key.
+    pub analyze_key: String,
+}
+
+/// What happened to one point.
+#[derive(Debug)]
+pub struct Outcome {
+    /// Index into the sweep's points.
+    pub point: usize,
+    /// The point's ids, or why it failed.
+    pub result: Result<PointIds, StageError>,
+}
+
+/// Runs one point through pack → traverse → analyze (each stage cached and resumable).
+pub fn run_point(
+    store: &Store,
+    scene_path: &std::path::Path,
+    p: &Point,
+) -> Result<PointIds, StageError> {
+    let failed = |e: crate::scene::SceneError| StageError::Failed {
+        stage: "sweep".into(),
+        message: e.to_string(),
+    };
+    let scene = crate::scene::load(scene_path, &p.overrides).map_err(failed)?;
+    let params = sweep::analyze_params(p).map_err(failed)?;
+    let packed = pack::run(store, &scene, &mut |_, _, _, _| {})?;
+    let run = traverse::run(store, &scene, packed.artifact, &mut |_, _, _, _| {})?;
+    let a = analyze::run(store, run.artifact, params)?;
+    Ok(PointIds {
+        run: run.artifact,
+        analysis: a.artifact,
+        traverse_key: run.key,
+        analyze_key: a.key,
+    })
+}
+
+/// The ids of point `p` if all three of its stages have finished in `store`; runs nothing.
+pub fn finished_point(
+    store: &Store,
+    scene_path: &std::path::Path,
+    p: &Point,
+) -> Result<Option<PointIds>, StudyError> {
+    let scene = crate::scene::load(scene_path, &p.overrides)?;
+    let done = |key: &str| -> Result<Option<ObjectId>, StoreError> {
+        match status(store, key)?.finished {
+            Some(out) => Ok(Some(crate::stages::output_id(&out, "artifact", key)?)),
+            None => Ok(None),
+        }
+    };
+    let Some(packing) = done(&pack::key(&scene))? else {
+        return Ok(None);
+    };
+    let traverse_key = traverse::key(&scene, packing);
+    let Some(run) = done(&traverse_key)? else {
+        return Ok(None);
+    };
+    let analyze_key = analyze::key(run, &sweep::analyze_params(p)?);
+    let Some(analysis) = done(&analyze_key)? else {
+        return Ok(None);
+    };
+    Ok(Some(PointIds {
+        run,
+        analysis,
+        traverse_key,
+        analyze_key,
+    }))
+}
+
+/// Runs every point, `jobs` at once with `threads` each; returns the outcomes in point order
+/// (fewer than the points if interrupted).
+pub fn run_points(
+    store: &Store,
+    sw: &sweep::Sweep,
+    jobs: usize,
+    threads: usize,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Vec<Outcome> {
+    progress(&format!(
+        "{} points, {jobs} at once × {threads} thread(s)",
+        sw.points.len()
+    ));
+    let next = AtomicUsize::new(0);
+    let outcomes = Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .expect("a thread pool");
+                loop {
+                    if crate::stages::interrupted() {
+                        break;
+                    }
+                    let k = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(p) = sw.points.get(k) else { break };
+                    let start = std::time::Instant::now();
+                    // One retry for failures that are not interruptions (a transient I/O
+                    // error, say); a physics failure fails the same way twice and is reported.
+                    let mut result = pool.install(|| run_point(store, &sw.scene, p));
+                    if matches!(
+                        result,
+                        Err(StageError::Failed { .. }) | Err(StageError::Store(_))
+                    ) {
+                        result = pool.install(|| run_point(store, &sw.scene, p));
+                    }
+                    progress(&format!(
+                        "{} {} ({:.0} s)",
+                        p.label,
+                        if result.is_ok() { "done" } else { "FAILED" },
+                        start.elapsed().as_secs_f64()
+                    ));
+                    outcomes
+                        .lock()
+                        .expect("no panics hold it")
+                        .push(Outcome { point: k, result });
+                }
+            });
+        }
+    });
+    let mut outcomes = outcomes.into_inner().expect("threads joined");
+    outcomes.sort_by_key(|o| o.point);
+    outcomes
+}
+
+/// The wall time of a stage that ran in one go from its start; `None` if it was resumed or
+/// took over another run's checkpoint (its recorded time is then only a share of the work).
+pub fn single_run_wall(store: &Store, key: &str) -> Result<Option<f64>, StoreError> {
+    let st = status(store, key)?;
+    let from_start = st.checkpoints.first().is_none_or(|(step, _)| *step == 0);
+    Ok(st.wall_s.filter(|_| st.starts == 1 && from_start))
+}
+
+/// The headline results of every point of the file (a point run for two groups appears in
+/// both), in file order.
+pub fn results(
+    store: &Store,
+    sw: &sweep::Sweep,
+    outcomes: &[Outcome],
+) -> Result<Vec<PointResult>, StudyError> {
+    let mut rows = Vec::new();
+    for (p, k) in &sw.members {
+        let Some(Ok(ids)) = outcomes.iter().find(|o| o.point == *k).map(|o| &o.result) else {
+            continue;
+        };
+        let scene = crate::scene::load(&sw.scene, &p.overrides)?;
+        let a: crate::artifact::Analysis =
+            store.load::<crate::artifact::Analysis>(&ids.analysis)?;
+        let run: crate::artifact::Run = store.load::<crate::artifact::Run>(&ids.run)?;
+        let grains = {
+            let c = pack::grain_counts(&scene);
+            (c.small + c.large) as f64
+        };
+        let d_g = 4.5e-3;
+        let values = [
+            a.drag_total.mean,
+            a.drag_contact.mean,
+            a.roi_average[0].z,
+            a.roi_average[0].rho,
+            a.roi_average[1].z,
+            a.roi_average[1].rho,
+            a.roi_average[2].z,
+            a.roi_average[2].rho,
+            a.reach[0] / d_g,
+            a.cavity_area[0],
+        ];
+        rows.push(PointResult {
+            label: p.label.clone(),
+            group: p.group.clone(),
+            varied: p.varied.clone(),
+            seed: p.seed,
+            phi: scene.pack.phi,
+            v0: scene.traverse.v0,
+            basal_scale: scene.basal.scale,
+            dt: scene.integration.dt,
+            young: scene.grain_material.young,
+            run: ids.run.hex(),
+            values,
+            drag_block_se: [a.drag_total.block_se, a.drag_contact.block_se],
+            particle_steps: run.steps as f64 * grains,
+            stability: study::Stability::of(&run.series),
+            wall_s: [
+                single_run_wall(store, &ids.traverse_key)?,
+                single_run_wall(store, &ids.analyze_key)?,
+            ],
+        });
+    }
+    Ok(rows)
+}
+
+/// Writes the study: `study.parquet`/`.csv` (one row per point), `aggregate.csv` (seeds
+/// averaged), the cross-run figures and `validate.md`; returns the validation table.
+pub fn write_study(
+    rows: &[PointResult],
+    origin: &str,
+    dir: &std::path::Path,
+) -> Result<String, StudyError> {
+    let io = |e: std::io::Error| OutputError::new(dir, e);
+    std::fs::create_dir_all(dir).map_err(io)?;
+    let col = |f: &dyn Fn(&PointResult) -> f64| Column::F64(rows.iter().map(f).collect());
+    let mut t = Table::default();
+    t.push(
+        "label",
+        "point label",
+        Column::Str(rows.iter().map(|r| r.label.clone()).collect()),
+    )
+    .push(
+        "group",
+        "sweep group",
+        Column::Str(rows.iter().map(|r| r.group.clone()).collect()),
+    )
+    .push(
+        "varied",
+        "the varied keys and values",
+        Column::Str(
+            rows.iter()
+                .map(|r| {
+                    r.varied
+                        .iter()
+                        .map(|(k, v)| format!("{k}={v}"))
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                })
+                .collect(),
+        ),
+    )
+    .push(
+        "run",
+        "run artefact id",
+        Column::Str(rows.iter().map(|r| r.run.clone()).collect()),
+    )
+    .push("phi", "target packing fraction", col(&|r| r.phi))
+    .push("v0", "intruder speed (m/s)", col(&|r| r.v0))
+    .push("basal_scale", "Table III factor", col(&|r| r.basal_scale))
+    .push("dt", "time step (s)", col(&|r| r.dt))
+    .push("young", "grain Young's modulus (Pa)", col(&|r| r.young))
+    .push(
+        "seed",
+        "seed",
+        Column::U64(rows.iter().map(|r| r.seed).collect()),
+    );
+    for (m, metric) in METRICS.iter().enumerate() {
+        t.push(metric.name, metric.doc, col(&|r| r.values[m]));
+    }
+    t.push(
+        "fd_total_block_se",
+        "block-averaged standard error of fd_total (N)",
+        col(&|r| r.drag_block_se[0]),
+    )
+    .push(
+        "fd_contact_block_se",
+        "block-averaged standard error of fd_contact (N)",
+        col(&|r| r.drag_block_se[1]),
+    )
+    .push(
+        "particle_steps",
+        "traverse steps x grains",
+        // Integers, written as such (a product of two integers, exact in an f64).
+        Column::U64(
+            rows.iter()
+                .map(|r| r.particle_steps.round() as u64)
+                .collect(),
+        ),
+    )
+    .push(
+        "work",
+        "work done on the grains by the intruder and walls (J)",
+        col(&|r| r.stability.work),
+    )
+    .push(
+        "energy_residual_end",
+        "energy budget residual at the end over the work: W + H - D - dE, / W",
+        col(&|r| r.stability.residual_end),
+    )
+    .push(
+        "energy_residual_max",
+        "largest |residual|/W once W >= 5 % of its final value",
+        col(&|r| r.stability.residual_max),
+    )
+    .push(
+        "max_overlap",
+        "largest overlap at any series sample (m)",
+        col(&|r| r.stability.max_overlap),
+    );
+    // No wall times here: the study tables are byte-identical however the sweep was run
+    // (interrupted, resumed, on a cluster); `tradeoff` reports the timings.
+    t.write_parquet(&dir.join("study.parquet"), origin)?;
+    t.write_csv(&dir.join("study.csv")).map_err(io)?;
+
+    let aggs = study::aggregate(rows);
+    let acol = |f: &dyn Fn(&study::Aggregate) -> f64| Column::F64(aggs.iter().map(f).collect());
+    let mut at = Table::default();
+    at.push(
+        "group",
+        "sweep group",
+        Column::Str(aggs.iter().map(|a| a.group.clone()).collect()),
+    )
+    .push(
+        "varied",
+        "the varied keys and values",
+        Column::Str(aggs.iter().map(|a| a.varied_text()).collect()),
+    )
+    .push(
+        "seeds",
+        "seeds averaged",
+        Column::U64(aggs.iter().map(|a| a.seeds as u64).collect()),
+    );
+    for (m, metric) in METRICS.iter().enumerate() {
+        at.push(metric.name, metric.doc, acol(&|a| a.mean[m]));
+        at.push(
+            &format!("{}_se", metric.name),
+            "standard error (seed-to-seed with several seeds, block SE of the drag with one)",
+            acol(&|a| a.se[m]),
+        );
+    }
+    at.write_csv(&dir.join("aggregate.csv")).map_err(io)?;
+    study_figures(&aggs, dir)?;
+    let checks = study::checks(&aggs);
+    let md = validate::markdown_titled(
+        &format!("Validation of the study `{origin}` against the paper (docs/PHYSICS.md §8)"),
+        "this study",
+        &checks,
+    );
+    std::fs::write(dir.join("validate.md"), &md).map_err(io)?;
+    Ok(md)
+}
+
+/// The cross-run figures: for every group that varies one scene key, ⟨F_D⟩ (total and
+/// contact), ⟨L⟩/d_g and the cavity area against that key (log axis for a key spanning 20× or
+/// more), with the error bars of [`study::aggregate`].
+pub fn study_figures(aggs: &[study::Aggregate], dir: &std::path::Path) -> Result<(), OutputError> {
+    let mut groups: Vec<&str> = aggs.iter().map(|a| a.group.as_str()).collect();
+    groups.dedup();
+    for g in groups {
+        let sel: Vec<&study::Aggregate> = aggs.iter().filter(|a| a.group == g).collect();
+        let Some((key, _)) = sel[0].axis() else {
+            continue;
+        };
+        let key = key.to_string();
+        let mut pts: Vec<(f64, &study::Aggregate)> = sel
+            .iter()
+            .filter_map(|a| a.axis().filter(|(k, _)| *k == key).map(|(_, x)| (x, *a)))
+            .collect();
+        if pts.len() < 2 {
+            continue;
+        }
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (lo, hi) = (pts[0].0, pts[pts.len() - 1].0);
+        let log_x = lo > 0.0 && hi / lo >= 20.0;
+        let series = |m: usize, label: &str, scale: f64| figures::ErrorSeries {
+            label: label.into(),
+            points: pts
+                .iter()
+                .map(|(x, a)| (*x, a.mean[m] * scale, a.se[m] * scale))
+                .collect(),
+        };
+        let fd = study::metric("fd_total");
+        let fc = study::metric("fd_contact");
+        let reach = study::metric("reach_over_dg");
+        let cav = study::metric("cavity_area");
+        figures::points_chart(
+            &dir.join(format!("{g}-drag")),
+            &format!("⟨F_D⟩ against {key}"),
+            (&key, "⟨F_D⟩ (N)"),
+            &[
+                series(fd, "total (with the intruder's basal friction)", 1.0),
+                series(fc, "contact", 1.0),
+            ],
+            log_x,
+            &[],
+        )?;
+        figures::points_chart(
+            &dir.join(format!("{g}-reach")),
+            &format!("⟨L⟩/d_g against {key}"),
+            (&key, "⟨L⟩/d_g"),
+            &[series(reach, "bearing chains from the intruder", 1.0)],
+            log_x,
+            &[],
+        )?;
+        figures::points_chart(
+            &dir.join(format!("{g}-cavity")),
+            &format!("cavity behind the intruder against {key}"),
+            (&key, "⟨cavity area⟩ (mm²)"),
+            &[series(cav, "1 mm probe", 1e6)],
+            log_x,
+            &[],
+        )?;
+    }
+    Ok(())
+}
+
+/// The state of one stage key: done, running (its lock is held), failed, or left.
+pub fn key_state(store: &Store, key: &str) -> Result<&'static str, StoreError> {
+    let st = status(store, key)?;
+    if st.finished.is_some() {
+        return Ok("done");
+    }
+    let lock = store.root().join("locks").join(format!("{key}.lock"));
+    if let Ok(f) = std::fs::OpenOptions::new().write(true).open(&lock)
+        && f.try_lock().is_err()
+    {
+        return Ok("running");
+    }
+    Ok(if !st.failures.is_empty() {
+        "failed"
+    } else if st.starts > 0 {
+        "interrupted"
+    } else {
+        "left"
+    })
+}
