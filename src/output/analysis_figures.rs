@@ -39,10 +39,11 @@ pub fn write_figures(
     // paper averages, when the run has one.
     let roi = run.summary.roi_window;
     let in_roi = run.summary.roi_steps > 0;
-    let with_paper = |mut lines: Vec<Line>, refs: &[(&str, f64)]| {
+    // Each reference is drawn in the colour of the measured line (its index) it compares with.
+    let with_paper = |mut lines: Vec<Line>, refs: &[(&str, f64, usize)]| {
         if in_roi {
-            for (label, y) in refs {
-                lines.push(Line::reference((*label).to_string(), roi, *y));
+            for (label, y, like) in refs {
+                lines.push(Line::reference((*label).to_string(), roi, *y).like(*like));
             }
         }
         lines
@@ -58,20 +59,24 @@ pub fn write_figures(
         ),
     ];
     if in_roi {
-        drag.push(Line::reference(
-            format!(
-                "this run: ⟨F_D,total⟩ = {:.3} N over the ROI window",
-                analysis.drag_total.mean
-            ),
-            roi,
-            analysis.drag_total.mean,
-        ));
+        drag.push(
+            Line::reference(
+                format!(
+                    "this run: ⟨F_D,total⟩ = {:.3} N over the ROI window",
+                    analysis.drag_total.mean
+                ),
+                roi,
+                analysis.drag_total.mean,
+            )
+            .like(0),
+        );
+        drag.push(Line::reference("paper: ⟨F_D⟩ ≈ 0.21 N".into(), roi, 0.21));
     }
     chart(
         "fig2a_drag",
         "Fig. 2(a): drag on the intruder",
         "F_D (N)",
-        with_paper(drag, &[("paper: ⟨F_D⟩ ≈ 0.21 N", 0.21)]),
+        drag,
     )?;
     let series = |net: u8, region: u8, z: bool| -> Vec<(f64, f64)> {
         analysis
@@ -88,13 +93,13 @@ pub fn write_figures(
             "fig3a_rho",
             "Fig. 3(a): contact anisotropy ρ",
             false,
-            ("paper: ROI ⟨ρ⟩ = 0.041", 0.041),
+            ("paper: ROI ⟨ρ⟩ = 0.041", 0.041, 1),
         ),
         (
             "fig3b_z",
             "Fig. 3(b): contacts per particle Z",
             true,
-            ("paper: ROI ⟨Z⟩ = 2.903", 2.903),
+            ("paper: ROI ⟨Z⟩ = 2.903", 2.903, 1),
         ),
     ] {
         chart(
@@ -116,8 +121,8 @@ pub fn write_figures(
             "Fig. 4(a): ρ of the bearing and dissipative networks, ROI",
             false,
             [
-                ("paper: bearing ⟨ρ⟩ = 0.107", 0.107),
-                ("paper: dissipative ⟨ρ⟩ = 0.060", 0.060),
+                ("paper: bearing ⟨ρ⟩ = 0.107", 0.107, 0),
+                ("paper: dissipative ⟨ρ⟩ = 0.060", 0.060, 1),
             ],
         ),
         (
@@ -125,8 +130,8 @@ pub fn write_figures(
             "Fig. 4(b): Z of the bearing and dissipative networks, ROI",
             true,
             [
-                ("paper: bearing ⟨Z⟩ = 2.592", 2.592),
-                ("paper: dissipative ⟨Z⟩ = 2.711", 2.711),
+                ("paper: bearing ⟨Z⟩ = 2.592", 2.592, 0),
+                ("paper: dissipative ⟨Z⟩ = 2.711", 2.711, 1),
             ],
         ),
     ] {

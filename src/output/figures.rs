@@ -31,6 +31,19 @@ pub struct Line {
     pub points: Vec<(f64, f64)>,
     /// Drawn dashed: a reference value (the paper's, or a mean) rather than a measurement.
     pub dashed: bool,
+    /// Its colour: the palette's next by default, or that of the line it refers to.
+    pub tone: Tone,
+}
+
+/// The colour of a [`Line`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tone {
+    /// The palette's colour for the line's position.
+    Auto,
+    /// The palette's colour of the `k`-th line (to pair a reference with its measurement).
+    Like(usize),
+    /// Black (the paper's values where no measured line is their counterpart).
+    Black,
 }
 
 impl Line {
@@ -40,6 +53,7 @@ impl Line {
             label,
             points,
             dashed: false,
+            tone: Tone::Auto,
         }
     }
 
@@ -49,6 +63,15 @@ impl Line {
             label,
             points: vec![(x[0], y), (x[1], y)],
             dashed: true,
+            tone: Tone::Black,
+        }
+    }
+
+    /// The same line in the colour of the `k`-th line of its chart.
+    pub fn like(self, k: usize) -> Self {
+        Line {
+            tone: Tone::Like(k),
+            ..self
         }
     }
 }
@@ -121,7 +144,11 @@ where
         .label_style(("sans-serif", 14))
         .draw()?;
     for (k, l) in lines.iter().enumerate() {
-        let c = COLOURS[k % COLOURS.len()];
+        let c = match l.tone {
+            Tone::Auto => COLOURS[k % COLOURS.len()],
+            Tone::Like(j) => COLOURS[j % COLOURS.len()],
+            Tone::Black => BLACK,
+        };
         let points = l.points.iter().copied().filter(|p| p.1.is_finite());
         let drawn = if l.dashed {
             chart.draw_series(DashedLineSeries::new(points, 10, 6, c.stroke_width(2)))?
@@ -186,7 +213,7 @@ pub struct NetworkView {
     pub roi: Option<[[f64; 2]; 2]>,
 }
 
-/// Line width (px) of a contact carrying |F| = `ratio` × f̄: √ratio × 2, from 1 to 8.
+/// Line width (px) of a contact carrying |F| = `ratio` × ⟨F⟩: √ratio × 2, from 1 to 8.
 fn force_width(ratio: f64) -> u32 {
     (ratio.sqrt() * 2.0).clamp(1.0, 8.0) as u32
 }
@@ -202,15 +229,14 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
+    // The plot on the left, its key in a column of its own on the right (never over grains).
+    let (w_root, _) = root.dim_in_pixel();
+    let (plot, key) = root.split_horizontally(w_root.saturating_sub(250));
     let mm = |r: [f64; 2]| [r[0] * 1e3, r[1] * 1e3];
     let (vx, vy) = (mm(view.x), mm(view.y));
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(&plot)
         .caption(
-            format!(
-                "Fig. 1(c): force network at t = {:.2} s; f̄ = {:.2} mN, line width ∝ √(|F|/f̄)",
-                frame.t,
-                threshold * 1e3
-            ),
+            format!("Fig. 1(c): force network at t = {:.2} s", frame.t),
             ("sans-serif", 20),
         )
         .margin(12)
@@ -256,13 +282,15 @@ where
     };
     let bearing = RGBColor(20, 20, 20);
     let dissipative = RGBColor(214, 39, 40);
-    for (net, colour, label) in [
-        (Network::Dissipative, dissipative, "dissipative: |F| ≤ f̄"),
-        (Network::Bearing, bearing, "bearing: |F| > f̄"),
-    ] {
+    let blue = RGBColor(31, 119, 180);
+    for net in [Network::Dissipative, Network::Bearing] {
+        let colour = if net == Network::Bearing {
+            bearing
+        } else {
+            dissipative
+        };
         let segments = frame.contacts.iter().zip(labels).filter_map(|(c, l)| {
-            let is_bearing = *l == Network::Bearing;
-            if is_bearing != (net == Network::Bearing) {
+            if (*l == Network::Bearing) != (net == Network::Bearing) {
                 return None;
             }
             let a = frame.x[c.i as usize];
@@ -279,63 +307,76 @@ where
                 colour.stroke_width(force_width(c.magnitude() * scale)),
             ))
         });
-        chart
-            .draw_series(segments)?
-            .label(label)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
-            });
-    }
-    // The width key: contacts at 1, 4 and 16 times the mean force.
-    for ratio in [1.0, 4.0, 16.0] {
-        chart
-            .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
-            .label(format!("|F| = {ratio} f̄"))
-            .legend(move |(x, y)| {
-                PathElement::new(
-                    vec![(x, y), (x + 24, y)],
-                    BLACK.stroke_width(force_width(ratio)),
-                )
-            });
+        chart.draw_series(segments)?;
     }
     if let Some(h) = view.walls {
         let (hx, hy) = (h[0] * 1e3, h[1] * 1e3);
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(-hx, -hy), (hx, hy)],
-                BLACK.stroke_width(4),
-            )))?
-            .label("walls")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(4)));
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(-hx, -hy), (hx, hy)],
+            BLACK.stroke_width(4),
+        )))?;
     }
     if let Some(r) = view.roi {
         let (x, y) = (mm(r[0]), mm(r[1]));
-        let blue = RGBColor(31, 119, 180);
-        chart
-            .draw_series(std::iter::once(plotters::element::DashedPathElement::new(
-                vec![
-                    (x[0], y[0]),
-                    (x[1], y[0]),
-                    (x[1], y[1]),
-                    (x[0], y[1]),
-                    (x[0], y[0]),
-                ],
-                10,
-                6,
-                blue.stroke_width(2),
-            )))?
-            .label("ROI")
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], blue.stroke_width(2))
-            });
+        chart.draw_series(std::iter::once(plotters::element::DashedPathElement::new(
+            vec![
+                (x[0], y[0]),
+                (x[1], y[0]),
+                (x[1], y[1]),
+                (x[0], y[1]),
+                (x[0], y[0]),
+            ],
+            10,
+            6,
+            blue.stroke_width(2),
+        )))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()?;
+    // The key: what each line is, and the width of a contact at 1, 4 and 16 mean forces.
+    let font = ("sans-serif", 15).into_font();
+    let mut y = 70;
+    let mut entry = |style: ShapeStyle, dashed: bool, label: &str| -> Draw {
+        let line = vec![(12, y), (48, y)];
+        if dashed {
+            key.draw(&plotters::element::DashedPathElement::new(
+                line, 8, 5, style,
+            ))?;
+        } else {
+            key.draw(&PathElement::new(line, style))?;
+        }
+        key.draw(&Text::new(label.to_string(), (58, y - 8), font.clone()))?;
+        y += 30;
+        Ok(())
+    };
+    entry(bearing.stroke_width(3), false, "bearing: |F| > ⟨F⟩")?;
+    entry(dissipative.stroke_width(3), false, "dissipative: |F| ≤ ⟨F⟩")?;
+    for ratio in [1.0, 4.0, 16.0] {
+        entry(
+            BLACK.stroke_width(force_width(ratio)),
+            false,
+            &format!("|F| = {ratio} ⟨F⟩"),
+        )?;
+    }
+    if view.walls.is_some() {
+        entry(BLACK.stroke_width(4), false, "walls")?;
+    }
+    if view.roi.is_some() {
+        entry(blue.stroke_width(2), true, "ROI")?;
+    }
+    key.draw(&Text::new(
+        format!("⟨F⟩ = {:.2} mN", threshold * 1e3),
+        (12, y),
+        font.clone(),
+    ))?;
+    key.draw(&Text::new(
+        "(the bearing threshold: the".to_string(),
+        (12, y + 22),
+        font.clone(),
+    ))?;
+    key.draw(&Text::new(
+        "mean contact force, this frame)".to_string(),
+        (12, y + 44),
+        font,
+    ))?;
     root.present()?;
     Ok(())
 }
@@ -354,7 +395,7 @@ pub fn network(
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
     let aspect = (view.y[1] - view.y[0]) / (view.x[1] - view.x[0]);
-    let size = (1100, (1000.0 * aspect + 100.0).round() as u32);
+    let size = (1300, (1000.0 * aspect + 100.0).round() as u32);
     draw_network(
         BitMapBackend::new(&png, size).into_drawing_area(),
         frame,

@@ -85,7 +85,7 @@ pub struct Section {
 const STYLE: &str = "body{font-family:sans-serif;max-width:1150px;margin:2em auto;padding:0 1em;\
 color:#222;line-height:1.4}h1{font-size:1.6em}h2{font-size:1.25em;border-bottom:1px solid #ccc;\
 padding-bottom:.2em;margin-top:2em}table{border-collapse:collapse;margin:1em 0;font-size:.9em}\
-th,td{border:1px solid #ccc;padding:.25em .5em;text-align:left;vertical-align:top}\
+th,td{border:1px solid #ccc;padding:.25em .5em;text-align:left;vertical-align:top;overflow-wrap:anywhere}\
 th{background:#f2f2f2}td.pass{background:#e6f4e6}td.miss{background:#fbe3e3}\
 figure{margin:1em 0}img{max-width:100%;border:1px solid #ddd}figcaption{font-size:.9em;color:#555}\
 code,pre{font-family:monospace;font-size:.9em}pre{background:#f7f7f7;padding:.6em;overflow-x:auto}";
