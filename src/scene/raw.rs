@@ -1,5 +1,5 @@
 //! The scene file as written: every key optional except where the paper gives no default, every
-//! unknown key an error. [`super::resolve`] turns this into the validated [`super::Scene`].
+//! unknown key an error. [`super::resolve()`] turns this into the validated [`super::Scene`].
 
 use serde::Deserialize;
 

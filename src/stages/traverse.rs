@@ -2,7 +2,7 @@
 //!
 //! Every step feeds running drag statistics; a time series is kept at `series_interval`, full
 //! checkpoints at `checkpoint_interval` (and on SIGINT/SIGTERM), analysis snapshots at
-//! `snapshot_interval` as exact deltas against the latest checkpoint ([`super::snapshot`]).
+//! `snapshot_interval` as exact deltas against the latest checkpoint ([`crate::artifact::delta`]).
 //! Cadences are rounded to whole steps and nested: a snapshot falls on a series sample and a
 //! checkpoint on a snapshot, so every stored state has its drag recorded in the series.
 //!

@@ -111,7 +111,7 @@ pub struct BodyHistory {
     pub xi: [f64; 2],
 }
 
-/// The complete dynamic state at a pre-force point (see [`World::step_observed`]), column by
+/// The complete dynamic state at a pre-force point (see [`super::World::step_observed`]), column by
 /// column: what a checkpoint holds. Together with the bodies and the laws it determines every
 /// later step bit for bit; forces are not stored because the next evaluation recomputes them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
