@@ -118,7 +118,7 @@ pub fn write_figures(
     for (name, title, z, paper) in [
         (
             "fig4a_rho",
-            "Fig. 4(a): ρ of the bearing and dissipative networks, ROI",
+            "Fig. 4(a): ρ of the bearing and dissipative networks, entire domain",
             false,
             [
                 ("paper: bearing ⟨ρ⟩ = 0.107", 0.107, 0),
@@ -127,7 +127,7 @@ pub fn write_figures(
         ),
         (
             "fig4b_z",
-            "Fig. 4(b): Z of the bearing and dissipative networks, ROI",
+            "Fig. 4(b): Z of the bearing and dissipative networks, entire domain",
             true,
             [
                 ("paper: bearing ⟨Z⟩ = 2.592", 2.592, 0),
@@ -141,8 +141,8 @@ pub fn write_figures(
             if z { Z } else { RHO },
             with_paper(
                 vec![
-                    Line::new("bearing".into(), series(1, 1, z)),
-                    Line::new("dissipative".into(), series(2, 1, z)),
+                    Line::new("bearing".into(), series(1, 0, z)),
+                    Line::new("dissipative".into(), series(2, 0, z)),
                 ],
                 &paper,
             ),
