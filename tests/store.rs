@@ -445,6 +445,19 @@ fn du_accounts_for_a_runs_bytes() {
         .and_then(|x| x.parse().ok())
         .expect("all-fields line");
     assert!(per_field > 0.0, "{text}");
+    // A store this version wrote is on disk as this version writes it.
+    let number = |label: &str| -> f64 {
+        text.lines()
+            .find(|l| l.contains(label))
+            .and_then(|l| l.split_whitespace().next())
+            .and_then(|x| x.parse().ok())
+            .unwrap_or_else(|| panic!("`{label}` missing:\n{text}"))
+    };
+    assert_eq!(
+        number("per stored state on disk"),
+        number("as this version writes them")
+    );
+    assert!(text.contains("xi (pairs)"), "{text}");
 }
 
 /// The stage key a stage prints is accepted wherever an artefact id is (resolved through the
@@ -490,4 +503,146 @@ fn stage_keys_resolve_and_show_lists_states() {
         v["analyze"]["artifact"],
         "a stage key and the run id give one analysis"
     );
+}
+
+fn object_file(store: &std::path::Path, id: &dragnet::store::ObjectId) -> std::path::PathBuf {
+    let h = id.hex();
+    store.join("objects").join(&h[..2]).join(&h[2..])
+}
+
+/// The storage filter of `state` and `snapshot` objects (src/store/filter.rs) is a storage
+/// detail: a filtered file's canonical bytes still hash to its id and decode to the value; its
+/// layout matches the real types (every stored state is filtered, none falls back); damage
+/// inside the filtered frame is refused naming the object; an unfiltered file of the same
+/// value, as older stores wrote, reads back the same.
+#[test]
+fn filtered_states_keep_their_ids_and_bytes() {
+    use dragnet::artifact::{DynState, StateDelta};
+    use dragnet::store::{FORMAT_VERSION, ObjectId, filter};
+    let dir = util::temp_dir("filter");
+    let root = dir.join("s");
+    util::run_tiny(&root);
+    let store = Store::open(&root).unwrap();
+    let mut seen = std::collections::BTreeMap::<String, usize>::new();
+    for id in store.list_objects().unwrap() {
+        let (kind, body) = store.read_raw(&id).unwrap();
+        let Some(layout) = filter::layout(&kind) else {
+            continue;
+        };
+        *seen.entry(kind.clone()).or_default() += 1;
+        let path = object_file(&root, &id);
+        let file = std::fs::read(&path).unwrap();
+        let frame = 10 + kind.len();
+        assert_eq!(&file[frame..frame + 4], b"FLT1", "{kind} {id} not filtered");
+        let mut canonical = format!("dragnet/{kind}/v{FORMAT_VERSION}\n").into_bytes();
+        canonical.extend_from_slice(&body);
+        assert_eq!(ObjectId::of(&canonical), id);
+        let packed = filter::pack(layout, &body).expect("the value follows its layout");
+        assert_eq!(filter::unpack(layout, &packed).unwrap(), body);
+        for cut in (0..packed.len()).step_by(packed.len() / 97 + 1) {
+            assert!(filter::unpack(layout, &packed[..cut]).is_err());
+        }
+        let reencoded = if kind == "state" {
+            codec::encode(&store.load::<DynState>(&id).unwrap())
+        } else {
+            codec::encode(&store.load::<StateDelta>(&id).unwrap())
+        };
+        assert_eq!(reencoded, body);
+        for pos in [
+            frame + 4,
+            frame + 4 + (file.len() - frame - 4) / 2,
+            file.len() - 1,
+        ] {
+            let mut bad = file.clone();
+            bad[pos] ^= 0x40;
+            std::fs::write(&path, &bad).unwrap();
+            let err = store.read_raw(&id).unwrap_err();
+            assert!(err.to_string().contains(&id.hex()), "{err}");
+        }
+        // The same value unfiltered, as a store written before the filter holds it.
+        let mut plain = file[..frame].to_vec();
+        plain.extend(zstd::bulk::compress(&canonical, 3).unwrap());
+        std::fs::write(&path, &plain).unwrap();
+        assert_eq!(store.read_raw(&id).unwrap(), (kind.clone(), body.clone()));
+        std::fs::write(&path, &file).unwrap();
+    }
+    assert!(seen.get("state").is_some_and(|&n| n > 0), "{seen:?}");
+    assert!(seen.get("snapshot").is_some_and(|&n| n > 0), "{seen:?}");
+    let v = util::run(&["verify", "--store", root.to_str().unwrap()], &[]);
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stdout));
+}
+
+/// `gc` removes orphan objects and dead writers' temporary files older than `--min-age`, and
+/// nothing else; `--dry-run` lists the same and removes nothing; a held stage lock makes it
+/// refuse.
+#[test]
+fn gc_removes_orphans_and_stray_files_only() {
+    let dir = util::temp_dir("gc");
+    let root = dir.join("s");
+    util::run_tiny(&root);
+    let s = root.to_str().unwrap();
+    let store = Store::open(&root).unwrap();
+    let before = store.list_objects().unwrap();
+    let old = std::time::SystemTime::now() - std::time::Duration::from_secs(7200);
+    let age = |p: &std::path::Path| {
+        std::fs::File::options()
+            .write(true)
+            .open(p)
+            .unwrap()
+            .set_modified(old)
+            .unwrap()
+    };
+    let orphan = store.put("note", &"named by nothing".to_string()).unwrap();
+    age(&object_file(&root, &orphan));
+    let young = store.put("note", &"just written".to_string()).unwrap();
+    let stray = root.join("tmp").join("abcdef.4194999.123");
+    std::fs::write(&stray, b"half an object").unwrap();
+    age(&stray);
+
+    let dry = util::run(&["gc", "--dry-run", "--json", "--store", s], &[]);
+    assert!(
+        dry.status.success(),
+        "{}",
+        String::from_utf8_lossy(&dry.stderr)
+    );
+    let report = util::json(&dry);
+    let listed: Vec<&str> = report["orphans"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["id"].as_str().unwrap())
+        .collect();
+    assert_eq!(listed, vec![orphan.hex().as_str()]);
+    assert_eq!(report["temporary"].as_array().unwrap().len(), 1);
+    assert!(
+        object_file(&root, &orphan).exists() && stray.exists(),
+        "a dry run removed files"
+    );
+
+    // A running stage (its lock held) makes gc refuse, removing nothing.
+    let lock_path = root.join("locks").join("somekey.lock");
+    let lock = std::fs::File::create(&lock_path).unwrap();
+    lock.lock().unwrap();
+    let busy = util::run(&["gc", "--store", s], &[]);
+    assert!(!busy.status.success());
+    assert!(String::from_utf8_lossy(&busy.stderr).contains("somekey"));
+    assert!(object_file(&root, &orphan).exists());
+    drop(lock);
+
+    let out = util::run(&["gc", "--store", s], &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!object_file(&root, &orphan).exists() && !stray.exists());
+    assert!(
+        object_file(&root, &young).exists(),
+        "an orphan younger than --min-age went"
+    );
+    let mut after = store.list_objects().unwrap();
+    after.retain(|id| *id != young);
+    assert_eq!(after, before, "gc removed an object something names");
+    let v = util::run(&["verify", "--store", s], &[]);
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stdout));
 }

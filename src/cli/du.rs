@@ -63,6 +63,17 @@ pub fn cmd_du(args: DuArgs) -> Result<(), CliError> {
         .x
         .len() as f64;
     let per_state = (full_bytes + delta_bytes) as f64 / grains / (full + deltas).max(1) as f64;
+    let mut rewritten = 0u64;
+    for s in &run.snapshots {
+        let (kind, body) = store.read_raw(&s.object)?;
+        let mut canonical = Store::prefix(&kind).into_bytes();
+        canonical.extend_from_slice(&body);
+        rewritten += Store::file_bytes(&kind, &canonical)
+            .map_err(|e| CliError::Other(format!("zstd: {e}")))?
+            .len() as u64;
+    }
+    let per_state_now = rewritten as f64 / grains / run.snapshots.len().max(1) as f64;
+    let changes = changes_between_states(&store, &run)?;
     // Per field of the delta snapshots: zstd alone, and the columns byte-shuffled.
     let names = ["x", "y", "vx", "vy", "omega"];
     let mut plain = [0usize; 10];
@@ -125,6 +136,11 @@ pub fn cmd_du(args: DuArgs) -> Result<(), CliError> {
                 "delta_fields_bytes_per_grain": fields,
                 "pairs_set_per_snapshot": pairs_set as f64 / sampled.max(1) as f64,
                 "all_fields": { "zstd3": per(total), "shuffled_zstd3": per(total_shuffled) },
+                "bytes_per_grain_per_state_as_written_now": per_state_now,
+                "changes_between_states": changes.iter().map(|c| serde_json::json!({
+                    "field": c.name, "unchanged_fraction": c.unchanged(),
+                    "significant_bits_per_grain": c.bits_per_grain(grains),
+                })).collect::<Vec<_>>(),
             })
         );
         return Ok(());
@@ -140,6 +156,19 @@ pub fn cmd_du(args: DuArgs) -> Result<(), CliError> {
         delta_bytes as f64 / 1e6
     );
     println!("  {per_state:.1} bytes per grain per stored state on disk");
+    println!("  {per_state_now:.1} bytes per grain per stored state as this version writes them");
+    println!(
+        "  between consecutive stored states: share of values bitwise unchanged, and the \
+         significant bits (64 − leading zeros of the XOR) of the changed ones, per grain"
+    );
+    for c in &changes {
+        println!(
+            "  {:<10} {:>6.1} % unchanged {:>8.2} bits per grain",
+            c.name,
+            100.0 * c.unchanged(),
+            c.bits_per_grain(grains)
+        );
+    }
     if sampled == 0 {
         return Ok(());
     }
@@ -170,4 +199,96 @@ pub fn cmd_du(args: DuArgs) -> Result<(), CliError> {
         per(total_shuffled)
     );
     Ok(())
+}
+
+/// How one field changes between consecutive stored states.
+struct FieldChange {
+    name: &'static str,
+    values: u64,
+    unchanged: u64,
+    bits: u64,
+    states: u64,
+}
+
+impl FieldChange {
+    fn unchanged(&self) -> f64 {
+        self.unchanged as f64 / self.values.max(1) as f64
+    }
+    fn bits_per_grain(&self, grains: f64) -> f64 {
+        self.bits as f64 / self.states.max(1) as f64 / grains
+    }
+    fn add(&mut self, a: f64, b: f64) {
+        let x = a.to_bits() ^ b.to_bits();
+        self.values += 1;
+        self.unchanged += u64::from(x == 0);
+        self.bits += u64::from(64 - x.leading_zeros());
+    }
+}
+
+/// Per field, what changes from each stored state of `run` to the next: the information an
+/// exact encoding must keep (a lower bound for any codec of XOR or difference words).
+fn changes_between_states(store: &Store, run: &Run) -> Result<Vec<FieldChange>, CliError> {
+    use dragnet::physics::world::DynState;
+    let names = ["x", "y", "vx", "vy", "omega", "xi (pairs)"];
+    let mut out: Vec<FieldChange> = names
+        .iter()
+        .map(|&name| FieldChange {
+            name,
+            values: 0,
+            unchanged: 0,
+            bits: 0,
+            states: 0,
+        })
+        .collect();
+    let mut base: Option<(dragnet::store::ObjectId, DynState)> = None;
+    let mut previous: Option<DynState> = None;
+    for s in &run.snapshots {
+        let state = if s.full {
+            store.load::<DynState>(&s.object)?
+        } else {
+            let d: StateDelta = store.load(&s.object)?;
+            if base.as_ref().is_none_or(|(id, _)| *id != d.base) {
+                base = Some((d.base, store.load::<DynState>(&d.base)?));
+            }
+            let b = &base.as_ref().expect("just set").1;
+            dragnet::artifact::delta::decode(&d, b).map_err(|e| CliError::Other(e.to_string()))?
+        };
+        if let Some(p) = &previous {
+            let columns = |q: &DynState| {
+                [
+                    q.x.clone(),
+                    q.y.clone(),
+                    q.vx.clone(),
+                    q.vy.clone(),
+                    q.omega.clone(),
+                ]
+            };
+            for (k, (now, before)) in columns(&state).iter().zip(columns(p)).enumerate() {
+                out[k].states += 1;
+                now.iter()
+                    .zip(&before)
+                    .for_each(|(a, b)| out[k].add(*a, *b));
+            }
+            out[5].states += 1;
+            let mut j = 0;
+            for q in &state.pairs {
+                while j < p.pairs.len() && (p.pairs[j].i, p.pairs[j].j) < (q.i, q.j) {
+                    j += 1;
+                }
+                match p.pairs.get(j) {
+                    Some(o) if (o.i, o.j) == (q.i, q.j) => {
+                        out[5].add(q.xi[0], o.xi[0]);
+                        out[5].add(q.xi[1], o.xi[1]);
+                    }
+                    // A new contact: all of its spring is new.
+                    _ => {
+                        out[5].add(q.xi[0], 0.0);
+                        out[5].add(q.xi[1], 0.0);
+                    }
+                }
+            }
+        }
+        previous = Some(state);
+    }
+    Ok(out)
 }

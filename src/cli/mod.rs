@@ -4,6 +4,7 @@
 mod analyze;
 mod bench;
 mod du;
+mod gc;
 mod pack;
 mod report;
 mod store_cmds;
@@ -37,7 +38,7 @@ use dragnet::study::run::StudyError;
                   dragnet export STATE_ID --format csv\n  \
                   dragnet run data/scenes/two-grains.toml\n  \
                   dragnet sweep pipeline/paper.toml --plan\n  \
-                  dragnet verify; dragnet du RUN_ID"
+                  dragnet verify; dragnet du RUN_ID; dragnet gc --dry-run"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -104,6 +105,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Where a run's stored bytes are: by kind, and by field of its delta snapshots.
     Du(du::DuArgs),
+    /// Remove orphan objects and stray temporary files (`--dry-run` lists them).
+    Gc(gc::GcArgs),
 }
 
 /// Errors of the command line, sorted by exit code.
@@ -215,6 +218,7 @@ pub fn main() -> ExitCode {
         Command::Export(a) => store_cmds::cmd_export(a),
         Command::Bench(a) => bench::cmd_bench(a),
         Command::Du(a) => du::cmd_du(a),
+        Command::Gc(a) => gc::cmd_gc(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 
 use super::{CliError, StoreArgs};
-use dragnet::artifact::{Analysis, DynState, Packing, Run, SnapshotRef, StateDelta};
+use dragnet::artifact::{DynState, Packing, Run, SnapshotRef, StateDelta};
 use dragnet::stages::traverse;
 use dragnet::store::{Event, ObjectId, Store, Stored};
 
@@ -218,14 +218,7 @@ pub struct VerifyArgs {
 /// Verifies the store.
 pub fn cmd_verify(args: VerifyArgs) -> Result<(), CliError> {
     let store = Store::open(&args.store.store)?;
-    let r = store.verify_with(&|kind, body| {
-        if kind == Analysis::KIND {
-            dragnet::store::codec::decode::<dragnet::artifact::Analysis>(body)
-                .map_or(Vec::new(), |a| vec![a.run])
-        } else {
-            traverse::references(kind, body)
-        }
-    })?;
+    let r = store.verify_with(&dragnet::stages::references)?;
     if args.json {
         println!(
             "{}",

@@ -23,6 +23,18 @@ use sha2::{Digest, Sha256};
 
 use crate::store::{Event, FORMAT_VERSION, ObjectId, Store, StoreError, Stored, hex};
 
+/// The objects a stored object names, for `verify`'s and `gc`'s reachability: an analysis
+/// its run, and the traverse objects' parts ([`traverse::references`]). `body` is the encoded
+/// value, as [`Store::read_raw`] returns it.
+pub fn references(kind: &str, body: &[u8]) -> Vec<ObjectId> {
+    if kind == crate::artifact::Analysis::KIND {
+        crate::store::codec::decode::<crate::artifact::Analysis>(body)
+            .map_or(Vec::new(), |a| vec![a.run])
+    } else {
+        traverse::references(kind, body)
+    }
+}
+
 /// A stage key.
 pub fn stage_key(stage: &str, params: &serde_json::Value, inputs: &[ObjectId]) -> String {
     let mut h = Sha256::new();

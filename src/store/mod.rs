@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! STORE/
-//!   objects/ab/cdef…   immutable objects: header (magic, format, kind) + zstd frame
+//!   objects/ab/cdef…   immutable objects: header (magic, format, kind, filter tag) + zstd frame
 //!   journal.jsonl      append-only events, each line carrying the sha256 of the previous one
 //!   journal.lock       lock file guarding appends
 //!   locks/KEY.lock     held by the process that runs stage KEY
@@ -15,6 +15,8 @@
 //! mismatch with an error naming the object.
 
 pub mod codec;
+pub mod filter;
+pub mod gc;
 pub mod journal;
 
 use std::fmt;
@@ -27,6 +29,7 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 use sha2::{Digest, Sha256};
 
+pub use gc::{GcError, GcReport};
 pub use journal::{Event, Journal, JournalEntry};
 
 /// Version of the object and journal formats, part of every object's hashed bytes and of
@@ -37,6 +40,10 @@ pub const FORMAT_VERSION: u32 = 2;
 const ZSTD_LEVEL: i32 = 3;
 
 const MAGIC: &[u8; 4] = b"DRGN";
+
+/// Marks a file whose zstd frame holds filtered bytes ([`filter`]); an unfiltered file's
+/// frame follows the kind directly (zstd's own magic, `28 b5 2f fd`, starts it).
+const FILTERED: &[u8; 4] = b"FLT1";
 
 /// A type stored as objects of one kind: the kind is part of the object's header and of its
 /// hashed bytes, so two types never share an id and a read of the wrong kind is refused.
@@ -261,19 +268,7 @@ impl Store {
         };
         let mut removed = 0;
         for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().to_string();
-            let pid = name.rsplit('.').nth(1).and_then(|p| p.parse::<u32>().ok());
-            let alive = pid.is_some_and(|p| {
-                p == std::process::id() || Path::new(&format!("/proc/{p}")).exists()
-            });
-            let age = e
-                .metadata()
-                .and_then(|m| m.modified())
-                .ok()
-                .and_then(|t| t.elapsed().ok())
-                .map_or(0, |d| d.as_secs());
-            let stale = age > 3600 || (!alive && age > 60);
-            if stale && fs::remove_file(e.path()).is_ok() {
+            if tmp_is_stale(&e) && fs::remove_file(e.path()).is_ok() {
                 removed += 1;
             }
         }
@@ -282,10 +277,19 @@ impl Store {
 
     /// Opens an existing store (for reading commands); an error if there is none.
     pub fn open(root: &Path) -> Result<Store> {
+        Store::open_unswept(root)?;
+        Store::create(root)
+    }
+
+    /// Opens an existing store without sweeping its temporary files (for `gc --dry-run`,
+    /// which must remove nothing).
+    pub fn open_unswept(root: &Path) -> Result<Store> {
         if !root.join("objects").is_dir() {
             return Err(StoreError::Missing(root.to_path_buf()));
         }
-        Store::create(root)
+        Ok(Store {
+            root: root.to_path_buf(),
+        })
     }
 
     /// The root directory.
@@ -305,9 +309,14 @@ impl Store {
 
     /// The canonical (hashed) bytes of a value of `kind`.
     pub fn canonical_bytes<T: Serialize + ?Sized>(kind: &str, value: &T) -> Vec<u8> {
-        let mut bytes = format!("dragnet/{kind}/v{FORMAT_VERSION}\n").into_bytes();
+        let mut bytes = Self::prefix(kind).into_bytes();
         bytes.extend_from_slice(&codec::encode(value));
         bytes
+    }
+
+    /// The line that starts the canonical bytes of every object of `kind`.
+    pub fn prefix(kind: &str) -> String {
+        format!("dragnet/{kind}/v{FORMAT_VERSION}\n")
     }
 
     /// Stores a value; returns its id. Writing an object that exists intact is a no-op; one
@@ -323,16 +332,28 @@ impl Store {
         if path.exists() && self.read_raw(&id).is_ok() {
             return Ok(id);
         }
-        let compressed = zstd::bulk::compress(bytes, ZSTD_LEVEL)
-            .map_err(io_err("compress object for", &path))?;
-        let mut file_bytes = Vec::with_capacity(compressed.len() + 16 + kind.len());
+        let file_bytes =
+            Self::file_bytes(kind, bytes).map_err(io_err("compress object for", &path))?;
+        self.write_atomic(&path, &file_bytes)?;
+        Ok(id)
+    }
+
+    /// The file this version writes for an object of `kind` with canonical bytes `bytes`:
+    /// header, the filter tag where the kind has a filter, the zstd frame.
+    pub fn file_bytes(kind: &str, bytes: &[u8]) -> std::io::Result<Vec<u8>> {
+        let value = &bytes[Self::prefix(kind).len()..];
+        let filtered = filter::layout(kind).and_then(|layout| filter::pack(layout, value));
+        let compressed = zstd::bulk::compress(filtered.as_deref().unwrap_or(bytes), ZSTD_LEVEL)?;
+        let mut file_bytes = Vec::with_capacity(compressed.len() + 20 + kind.len());
         file_bytes.extend_from_slice(MAGIC);
         file_bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
         file_bytes.extend_from_slice(&(kind.len() as u16).to_le_bytes());
         file_bytes.extend_from_slice(kind.as_bytes());
+        if filtered.is_some() {
+            file_bytes.extend_from_slice(FILTERED);
+        }
         file_bytes.extend_from_slice(&compressed);
-        self.write_atomic(&path, &file_bytes)?;
-        Ok(id)
+        Ok(file_bytes)
     }
 
     /// Writes `bytes` to `path` through a temporary file in `tmp/`, fsync and rename.
@@ -404,15 +425,28 @@ impl Store {
         let kind = std::str::from_utf8(&data[10..10 + klen])
             .map_err(|_| corrupt("kind is not UTF-8".into()))?
             .to_string();
-        let bytes = zstd::decode_all(&data[10 + klen..])
-            .map_err(|e| corrupt(format!("zstd frame does not decode: {e}")))?;
+        let frame = &data[10 + klen..];
+        let prefix = Self::prefix(&kind);
+        let bytes = match frame.strip_prefix(FILTERED) {
+            None => zstd::decode_all(frame)
+                .map_err(|e| corrupt(format!("zstd frame does not decode: {e}")))?,
+            Some(frame) => {
+                let layout = filter::layout(&kind)
+                    .ok_or_else(|| corrupt(format!("filtered, but kind `{kind}` has no filter")))?;
+                let packed = zstd::decode_all(frame)
+                    .map_err(|e| corrupt(format!("zstd frame does not decode: {e}")))?;
+                let value = filter::unpack(layout, &packed).map_err(|e| corrupt(e.to_string()))?;
+                let mut bytes = prefix.clone().into_bytes();
+                bytes.extend_from_slice(&value);
+                bytes
+            }
+        };
         if ObjectId::of(&bytes) != *id {
             return Err(corrupt(format!(
                 "content hashes to {}, not to its id",
                 ObjectId::of(&bytes)
             )));
         }
-        let prefix = format!("dragnet/{kind}/v{FORMAT_VERSION}\n");
         if !bytes.starts_with(prefix.as_bytes()) {
             return Err(corrupt(format!(
                 "payload does not start with `{}`",
@@ -642,6 +676,21 @@ fn injected_write_fault() -> Option<std::io::Error> {
             "No space left on device (injected by DRAGNET_FAIL_WRITE)",
         )
     })
+}
+
+/// Whether a file of `tmp/` belongs to no running writer ([`Store::sweep_tmp`]'s rule).
+fn tmp_is_stale(e: &fs::DirEntry) -> bool {
+    let name = e.file_name().to_string_lossy().to_string();
+    let pid = name.rsplit('.').nth(1).and_then(|p| p.parse::<u32>().ok());
+    let alive =
+        pid.is_some_and(|p| p == std::process::id() || Path::new(&format!("/proc/{p}")).exists());
+    let age = e
+        .metadata()
+        .and_then(|m| m.modified())
+        .ok()
+        .and_then(|t| t.elapsed().ok())
+        .map_or(0, |d| d.as_secs());
+    age > 3600 || (!alive && age > 60)
 }
 
 fn unique_suffix() -> u64 {
