@@ -144,7 +144,7 @@ fn no_intruder_refused(run: &Run, id: &ObjectId) -> Result<(), CliError> {
 /// The analysis summary as JSON.
 pub fn summary_json(out: &AnalyzeOutcome, dir: &std::path::Path) -> serde_json::Value {
     let a = &out.analysis;
-    let d_g = 4.5e-3;
+    let d_g = out.grain_diameter;
     serde_json::json!({
         "stage": "analyze",
         "key": out.key,
@@ -198,8 +198,8 @@ pub fn summary_text(out: &AnalyzeOutcome, dir: &std::path::Path) -> String {
         dissipative.z,
         dissipative.rho,
         a.params.split.name(),
-        a.reach[0] / 4.5e-3,
-        a.reach[1] / 4.5e-3,
+        a.reach[0] / out.grain_diameter,
+        a.reach[1] / out.grain_diameter,
         a.cavity_area[0] * 1e6,
         a.cavity_area[1] * 1e6,
         a.chains.len(),

@@ -110,27 +110,14 @@ pub fn cmd_report(args: ReportArgs) -> Result<(), CliError> {
                 path.display()
             )));
         }
-        let dir = args
-            .out
-            .as_ref()
-            .and_then(|p| p.parent())
-            .filter(|d| !d.as_os_str().is_empty())
-            .map_or_else(
-                || super::sweep::default_out("sweep", &path),
-                Path::to_path_buf,
-            );
+        let dir =
+            beside_page(&args.out).unwrap_or_else(|| super::sweep::default_out("sweep", &path));
         let rows = run::results(&store, &sw, &outcomes)?;
         run::write_study(&rows, &sw.scene_text, &dir)?;
         study_report(&store, &path, &rows, &dir, args.out)?
     } else {
         let id = store.resolve(&args.target)?;
-        // With --out, the tables and figures go beside the page.
-        let dir = args
-            .out
-            .as_ref()
-            .and_then(|p| p.parent())
-            .filter(|d| !d.as_os_str().is_empty())
-            .map(Path::to_path_buf);
+        let dir = beside_page(&args.out);
         let (out, dir) =
             super::analyze::analyze_and_write(&store, id, AnalyzeParams::default(), dir)?;
         let r: Run = store.load(&id)?;
@@ -146,4 +133,12 @@ pub fn cmd_report(args: ReportArgs) -> Result<(), CliError> {
         println!("report: {}", page.display());
     }
     Ok(())
+}
+
+/// With `--out PAGE`, the tables and figures go in the page's folder.
+fn beside_page(out: &Option<PathBuf>) -> Option<PathBuf> {
+    out.as_ref()
+        .and_then(|p| p.parent())
+        .filter(|d| !d.as_os_str().is_empty())
+        .map(Path::to_path_buf)
 }

@@ -36,8 +36,9 @@ pub fn write_figures(
         };
     let s = &run.series;
     // The paper's values (docs/PHYSICS.md §8) are drawn dashed over the ROI window, where the
-    // paper averages, when the run has one.
-    let roi = run.summary.roi_window;
+    // paper averages, when the run has one: over the part of it the run covers (its analysis
+    // window), so that a shortened run's mean is not drawn over times it never reached.
+    let roi = analysis.window;
     let in_roi = run.summary.roi_steps > 0;
     // Each reference is drawn in the colour of the measured line (its index) it compares with.
     let with_paper = |mut lines: Vec<Line>, refs: &[(&str, f64, usize)]| {
@@ -62,8 +63,8 @@ pub fn write_figures(
         drag.push(
             Line::reference(
                 format!(
-                    "this run: ⟨F_D,total⟩ = {:.3} N over the ROI window",
-                    analysis.drag_total.mean
+                    "this run: ⟨F_D,total⟩ = {:.3} N over t = {:.1}–{:.1} s",
+                    analysis.drag_total.mean, roi[0], roi[1]
                 ),
                 roi,
                 analysis.drag_total.mean,

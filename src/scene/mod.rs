@@ -170,6 +170,13 @@ pub struct Grains {
     pub source: GrainSource,
 }
 
+impl Grains {
+    /// The mean diameter d_g = (d_s + d_l)/2, the paper's unit of length (4.5 mm, §II).
+    pub fn mean_diameter(&self) -> f64 {
+        0.5 * (self.small_diameter + self.large_diameter)
+    }
+}
+
 /// Effective mass used for grain–intruder contacts (docs/PHYSICS.md §3.5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

@@ -40,6 +40,8 @@ pub struct AnalyzeOutcome {
     pub cached: bool,
     /// The analysis.
     pub analysis: Analysis,
+    /// The mean grain diameter d_g of the run's scene (m), the unit of the chain reach.
+    pub grain_diameter: f64,
 }
 
 /// Runs (or returns cached) the analysis of run `run_id`.
@@ -54,11 +56,13 @@ pub fn run(
         Begin::Cached(outputs) => {
             let id = super::output_id(&outputs, "artifact", &key)?;
             let analysis = store.load::<crate::artifact::Analysis>(&id)?;
+            let run = store.load::<Run>(&run_id)?;
             return Ok(AnalyzeOutcome {
                 key,
                 artifact: id,
                 cached: true,
                 analysis,
+                grain_diameter: run.scene.grains.mean_diameter(),
             });
         }
         Begin::Run(r) => r,
@@ -72,6 +76,7 @@ pub fn run(
         artifact,
         cached: false,
         analysis,
+        grain_diameter: run.scene.grains.mean_diameter(),
     })
 }
 

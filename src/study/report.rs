@@ -13,9 +13,6 @@ use crate::artifact::{Analysis, Run};
 use crate::output::html::{self, Section};
 use crate::store::{Event, ObjectId, Store};
 
-/// Mean grain diameter of the paper's mixture (m), the unit of ⟨L⟩.
-const D_G: f64 = 4.5e-3;
-
 /// The validation table, each row coloured by its verdict.
 fn checks_table(checks: &[Check]) -> String {
     let mut s = String::from(
@@ -221,6 +218,7 @@ pub fn write_run_report(
 ) -> Result<(), StudyError> {
     let a = analysis;
     let sc = &run.scene;
+    let d_g = sc.grains.mean_diameter();
     let [all, bearing, dissipative] = a.roi_average;
     let in_roi = run.summary.roi_steps > 0;
     let window = if in_roi {
@@ -288,7 +286,7 @@ pub fn write_run_report(
             ],
             vec![
                 "⟨L⟩/d_g".into(),
-                format!("{:.1} ± {:.1}", a.reach[0] / D_G, a.reach[1] / D_G),
+                format!("{:.1} ± {:.1}", a.reach[0] / d_g, a.reach[1] / d_g),
             ],
             vec![
                 "cavity".into(),

@@ -190,7 +190,7 @@ pub fn results(
             let c = pack::grain_counts(&scene);
             (c.small + c.large) as f64
         };
-        let d_g = 4.5e-3;
+        let d_g = scene.grains.mean_diameter();
         let values = [
             a.drag_total.mean,
             a.drag_contact.mean,

@@ -157,9 +157,7 @@ impl Measures {
             roi,
             regions,
             cavity: (in_roi && base_case(run)).then_some(a.cavity_area),
-            reach: in_roi.then(|| {
-                a.reach[0] / (0.5 * (scene.grains.small_diameter + scene.grains.large_diameter))
-            }),
+            reach: in_roi.then(|| a.reach[0] / scene.grains.mean_diameter()),
         }
     }
 }
