@@ -1,6 +1,9 @@
 //! `dragnet du RUN`: where a run's stored bytes are, by object kind and, for its delta
 //! snapshots, by field, with the compressed size of each field under zstd alone and after a
-//! byte-plane shuffle of the XOR columns (the measurement behind the store's encoding).
+//! byte-plane shuffle of the XOR columns; the size this version writes the run's states at
+//! (through the store's filter); and, field by field, what changes between consecutive stored
+//! states (the information an exact encoding must keep). The measurements behind the store's
+//! encoding (DECISIONS.md D25).
 
 use clap::Args;
 

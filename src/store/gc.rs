@@ -1,9 +1,10 @@
 //! `gc`: removes what no artefact needs: orphan objects (named by nothing the journal
 //! reaches: left by a stage killed between writing an object and journaling it) and stray
-//! temporary files. It loses nothing: it refuses while a stage runs (a running stage's newest
-//! objects are not journaled yet) and on a damaged store (a corrupt object hides what it
-//! names), and it keeps anything younger than `min_age`, which covers a writer on another
-//! host that holds no lock visible here.
+//! temporary files. It loses nothing: it holds the journal lock throughout, so no stage
+//! journals meanwhile; it refuses while a stage runs (a running stage's newest objects are not
+//! journaled yet) and on a damaged store (a corrupt object hides what it names); and it keeps
+//! anything younger than `min_age`, which covers a writer on another host whose locks are not
+//! visible here.
 
 use std::fs;
 use std::path::PathBuf;
@@ -83,6 +84,16 @@ impl Store {
         min_age: Duration,
         dry_run: bool,
     ) -> std::result::Result<GcReport, GcError> {
+        // Held to the end: no stage can journal (and so none can start, or make an orphan
+        // reachable again by rewriting it) while the orphans are found and removed.
+        let lock_path = self.root.join("journal.lock");
+        let journal_lock = fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .map_err(io_err("open", &lock_path))?;
+        journal_lock.lock().map_err(io_err("lock", &lock_path))?;
         if let Some(key) = self.running_stage()? {
             return Err(GcError::Running { key });
         }
@@ -133,6 +144,7 @@ impl Store {
             }
             report.temporary.push((e.path(), meta.len()));
         }
+        drop(journal_lock);
         Ok(report)
     }
 }
