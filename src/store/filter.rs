@@ -266,3 +266,94 @@ fn unpack_field(
     }
     Ok(at)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small xorshift generator (the store imports nothing of the project, not even `rng`).
+    struct Rng(u64);
+
+    impl Rng {
+        fn new(seed: u64) -> Self {
+            Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1)
+        }
+        /// Uniform in [0, 1).
+        fn uniform(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// Encoded bytes that follow `layout`, with runs of zeros, sorted ids and random words.
+    fn value(layout: &[Segment], rng: &mut Rng) -> Vec<u8> {
+        let mut v = Vec::new();
+        for segment in layout {
+            match *segment {
+                Fixed(n) => v.extend((0..n).map(|_| (rng.uniform() * 256.0) as u8)),
+                Vector(fields) => {
+                    let len = (rng.uniform() * 40.0) as usize;
+                    v.extend_from_slice(&(len as u64).to_le_bytes());
+                    let mut id = 0u32;
+                    for _ in 0..len {
+                        for &f in fields {
+                            match f {
+                                SortedU32 | AfterPreviousU32 => {
+                                    id += (rng.uniform() * 5.0) as u32;
+                                    v.extend_from_slice(&id.to_le_bytes());
+                                }
+                                SparseU64 if rng.uniform() < 0.4 => v.extend_from_slice(&[0; 8]),
+                                _ => v.extend((0..width(f)).map(|_| (rng.uniform() * 256.0) as u8)),
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        v
+    }
+
+    /// Packing and unpacking give back the value's bytes for both layouts; bytes that do not
+    /// follow the layout are not packed.
+    #[test]
+    fn round_trip_and_refusal() {
+        let mut rng = Rng::new(3);
+        for layout in [STATE, SNAPSHOT] {
+            for _ in 0..200 {
+                let v = value(layout, &mut rng);
+                let packed = pack(layout, &v).expect("follows the layout");
+                assert_eq!(unpack(layout, &packed).unwrap(), v);
+                assert!(pack(layout, &v[..v.len() - 1]).is_none());
+                let mut longer = v.clone();
+                longer.push(0);
+                assert!(pack(layout, &longer).is_none());
+            }
+        }
+    }
+
+    /// Damaged packed bytes give an error or other bytes (which the store's re-hash then
+    /// refuses), never a panic or an allocation beyond a few times their size.
+    #[test]
+    fn damaged_bytes_never_panic() {
+        let mut rng = Rng::new(4);
+        for layout in [STATE, SNAPSHOT] {
+            for _ in 0..300 {
+                let packed = pack(layout, &value(layout, &mut rng)).unwrap();
+                let cut = (rng.uniform() * packed.len() as f64) as usize;
+                assert!(unpack(layout, &packed[..cut]).is_err());
+                let mut damaged = packed.clone();
+                let flips = 1 + (rng.uniform() * 4.0) as usize;
+                for _ in 0..flips {
+                    let at = (rng.uniform() * damaged.len() as f64) as usize;
+                    damaged[at] ^= 1 << ((rng.uniform() * 8.0) as u32);
+                }
+                let _ = unpack(layout, &damaged);
+                let _ = unpack(layout, &damaged[..cut]);
+            }
+            let garbage: Vec<u8> = (0..500).map(|_| (rng.uniform() * 256.0) as u8).collect();
+            let _ = unpack(layout, &garbage);
+        }
+    }
+}
