@@ -8,10 +8,11 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::{CliError, StoreArgs, create_store, progress_line};
-use dragnet::stages::analyze;
-use dragnet::stages::{StageError, pack, status, traverse};
+use dragnet::stages::{StageError, pack, traverse};
 use dragnet::store::Store;
-use dragnet::study::run::{Outcome, key_state, results, run_points, single_run_wall, write_study};
+use dragnet::study::run::{
+    Outcome, key_state, point_stages, results, run_points, single_run_wall, write_study,
+};
 use dragnet::study::sweep;
 
 /// Arguments of `sweep`.
@@ -168,24 +169,22 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
             (c.small + c.large) as f64
         };
         let cad = traverse::Cadence::of(&scene);
-        let pkey = pack::key(&scene);
         let mut states = ["left"; 3];
         if let Some(store) = &store {
-            states[0] = key_state(store, &pkey)?;
-            if let Some(out) = status(store, &pkey)?.finished {
-                let packing = dragnet::stages::output_id(&out, "artifact", &pkey)?;
-                let tkey = traverse::key(&scene, packing);
-                states[1] = key_state(store, &tkey)?;
-                if let Some(out) = status(store, &tkey)?.finished {
-                    let run = dragnet::stages::output_id(&out, "artifact", &tkey)?;
-                    if let Some(wall) = single_run_wall(store, &tkey)? {
-                        timed_wall += wall;
-                        timed_steps += cad.total as f64 * grains;
-                        timed += 1;
-                    }
-                    let akey = analyze::key(run, &sweep::analyze_params(p)?);
-                    states[2] = key_state(store, &akey)?;
+            let stages = point_stages(store, &sw.scene, p)?;
+            states[0] = key_state(store, &stages.pack.0)?;
+            if let Some((tkey, run)) = &stages.traverse {
+                states[1] = key_state(store, tkey)?;
+                if run.is_some()
+                    && let Some(wall) = single_run_wall(store, tkey)?
+                {
+                    timed_wall += wall;
+                    timed_steps += cad.total as f64 * grains;
+                    timed += 1;
                 }
+            }
+            if let Some((akey, _)) = &stages.analyze {
+                states[2] = key_state(store, akey)?;
             }
         }
         if states[1] != "done" {

@@ -73,12 +73,25 @@ pub fn run_point(
     })
 }
 
-/// The ids of point `p` if all three of its stages have finished in `store`; runs nothing.
-pub fn finished_point(
+/// The stage keys of a point as far as its finished stages determine them (a traverse key
+/// needs the packing, an analyze key the run), with the artefact of each finished stage.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PointStages {
+    /// The pack key and, once it finished, the packing.
+    pub pack: (String, Option<ObjectId>),
+    /// The traverse key (known once the packing is) and, once it finished, the run.
+    pub traverse: Option<(String, Option<ObjectId>)>,
+    /// The analyze key (known once the run is) and, once it finished, the analysis.
+    pub analyze: Option<(String, Option<ObjectId>)>,
+}
+
+/// Walks the stage-key chain of point `p` of the sweep whose scene is `scene_path` through
+/// `store`'s journal; runs nothing.
+pub fn point_stages(
     store: &Store,
     scene_path: &std::path::Path,
     p: &Point,
-) -> Result<Option<PointIds>, StudyError> {
+) -> Result<PointStages, StudyError> {
     let scene = crate::scene::load(scene_path, &p.overrides)?;
     let done = |key: &str| -> Result<Option<ObjectId>, StoreError> {
         match status(store, key)?.finished {
@@ -86,15 +99,37 @@ pub fn finished_point(
             None => Ok(None),
         }
     };
-    let Some(packing) = done(&pack::key(&scene))? else {
-        return Ok(None);
+    let pack_key = pack::key(&scene);
+    let packing = done(&pack_key)?;
+    let mut stages = PointStages {
+        pack: (pack_key, packing),
+        ..PointStages::default()
+    };
+    let Some(packing) = packing else {
+        return Ok(stages);
     };
     let traverse_key = traverse::key(&scene, packing);
-    let Some(run) = done(&traverse_key)? else {
-        return Ok(None);
+    let run = done(&traverse_key)?;
+    stages.traverse = Some((traverse_key, run));
+    let Some(run) = run else {
+        return Ok(stages);
     };
     let analyze_key = analyze::key(run, &sweep::analyze_params(p)?);
-    let Some(analysis) = done(&analyze_key)? else {
+    let analysis = done(&analyze_key)?;
+    stages.analyze = Some((analyze_key, analysis));
+    Ok(stages)
+}
+
+/// The ids of point `p` if all three of its stages have finished in `store`; runs nothing.
+pub fn finished_point(
+    store: &Store,
+    scene_path: &std::path::Path,
+    p: &Point,
+) -> Result<Option<PointIds>, StudyError> {
+    let stages = point_stages(store, scene_path, p)?;
+    let (Some((traverse_key, Some(run))), Some((analyze_key, Some(analysis)))) =
+        (stages.traverse, stages.analyze)
+    else {
         return Ok(None);
     };
     Ok(Some(PointIds {
