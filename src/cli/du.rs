@@ -243,34 +243,13 @@ fn changes_between_states(store: &Store, run: &Run) -> Result<Vec<FieldChange>, 
             states: 0,
         })
         .collect();
-    let mut base: Option<(dragnet::store::ObjectId, DynState)> = None;
     let mut previous: Option<DynState> = None;
     for s in &run.snapshots {
-        let state = if s.full {
-            store.load::<DynState>(&s.object)?
-        } else {
-            let d: StateDelta = store.load(&s.object)?;
-            if base.as_ref().is_none_or(|(id, _)| *id != d.base) {
-                base = Some((d.base, store.load::<DynState>(&d.base)?));
-            }
-            let b = &base.as_ref().expect("just set").1;
-            dragnet::artifact::delta::decode(&d, b).map_err(|e| CliError::Other(e.to_string()))?
-        };
+        let state = dragnet::stages::traverse::load_state(store, s)?;
         if let Some(p) = &previous {
-            let columns = |q: &DynState| {
-                [
-                    q.x.clone(),
-                    q.y.clone(),
-                    q.vx.clone(),
-                    q.vy.clone(),
-                    q.omega.clone(),
-                ]
-            };
-            for (k, (now, before)) in columns(&state).iter().zip(columns(p)).enumerate() {
+            for (k, (now, before)) in columns(&state).into_iter().zip(columns(p)).enumerate() {
                 out[k].states += 1;
-                now.iter()
-                    .zip(&before)
-                    .for_each(|(a, b)| out[k].add(*a, *b));
+                now.iter().zip(before).for_each(|(a, b)| out[k].add(*a, *b));
             }
             out[5].states += 1;
             let mut j = 0;
@@ -294,4 +273,9 @@ fn changes_between_states(store: &Store, run: &Run) -> Result<Vec<FieldChange>, 
         previous = Some(state);
     }
     Ok(out)
+}
+
+/// The five per-grain columns of a state.
+fn columns(q: &dragnet::physics::world::DynState) -> [&Vec<f64>; 5] {
+    [&q.x, &q.y, &q.vx, &q.vy, &q.omega]
 }

@@ -236,13 +236,7 @@ pub fn cmd_verify(args: VerifyArgs) -> Result<(), CliError> {
     if r.ok() {
         Ok(())
     } else {
-        let first = r
-            .corrupt
-            .first()
-            .map(|(id, why)| format!("object {id} is corrupt: {why}"))
-            .or_else(|| r.journal_errors.first().cloned())
-            .or_else(|| r.missing.first().map(|m| format!("object {m} is missing")))
-            .unwrap_or_default();
+        let first = r.first_problem().unwrap_or_default();
         Err(CliError::Damage(format!("store damaged: {first}")))
     }
 }

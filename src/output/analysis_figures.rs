@@ -38,13 +38,13 @@ pub fn write_figures(
     // The paper's values (docs/PHYSICS.md §8) are drawn dashed over the ROI window, where the
     // paper averages, when the run has one: over the part of it the run covers (its analysis
     // window), so that a shortened run's mean is not drawn over times it never reached.
-    let roi = analysis.window;
+    let window = analysis.window;
     let in_roi = run.summary.roi_steps > 0;
     // Each reference is drawn in the colour of the measured line (its index) it compares with.
     let with_paper = |mut lines: Vec<Line>, refs: &[(&str, f64, usize)]| {
         if in_roi {
             for (label, y, like) in refs {
-                lines.push(Line::reference((*label).to_string(), roi, *y).like(*like));
+                lines.push(Line::reference((*label).to_string(), window, *y).like(*like));
             }
         }
         lines
@@ -64,14 +64,18 @@ pub fn write_figures(
             Line::reference(
                 format!(
                     "this run: ⟨F_D,total⟩ = {:.3} N over t = {:.1}–{:.1} s",
-                    analysis.drag_total.mean, roi[0], roi[1]
+                    analysis.drag_total.mean, window[0], window[1]
                 ),
-                roi,
+                window,
                 analysis.drag_total.mean,
             )
             .like(0),
         );
-        drag.push(Line::reference("paper: ⟨F_D⟩ ≈ 0.21 N".into(), roi, 0.21));
+        drag.push(Line::reference(
+            "paper: ⟨F_D⟩ ≈ 0.21 N".into(),
+            window,
+            0.21,
+        ));
     }
     chart(
         "fig2a_drag",

@@ -142,10 +142,7 @@ where
         .configure_mesh()
         .label_style(("sans-serif", 14))
         .draw()?;
-    let area = (
-        chart.plotting_area().get_base_pixel(),
-        chart.plotting_area().dim_in_pixel(),
-    );
+    let area = pixel_bounds(chart.plotting_area());
     axis_labels(&root, area, x_label, y_label)?;
     let mut entries = Vec::new();
     for (k, l) in lines.iter().enumerate() {
@@ -491,10 +488,7 @@ where
         .x_label_formatter(if log_x { &log_tick } else { &plain })
         .label_style(("sans-serif", 14))
         .draw()?;
-    let area = (
-        chart.plotting_area().get_base_pixel(),
-        chart.plotting_area().dim_in_pixel(),
-    );
+    let area = pixel_bounds(chart.plotting_area());
     axis_labels(&root, area, labels.0, labels.1)?;
     let mut entries = Vec::new();
     for (k, s) in series.iter().enumerate() {
@@ -669,4 +663,12 @@ pub fn cavity(
         title,
     )
     .map_err(|e| OutputError::new(&svg, e))
+}
+
+/// The top-left corner and the size (pixels) of a chart's plotting area: where the rich-text
+/// axis descriptions and legend ([`super::rich_text`]) are placed.
+fn pixel_bounds<DB: DrawingBackend, CT: CoordTranslate>(
+    area: &DrawingArea<DB, CT>,
+) -> ((i32, i32), (u32, u32)) {
+    (area.get_base_pixel(), area.dim_in_pixel())
 }

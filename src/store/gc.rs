@@ -53,24 +53,25 @@ pub enum GcError {
     Store(#[from] StoreError),
 }
 
-fn age(meta: &fs::Metadata) -> Duration {
-    meta.modified()
-        .ok()
-        .and_then(|t| t.elapsed().ok())
-        .unwrap_or_default()
-}
-
 impl Store {
+    /// Whether a running process holds the lock of stage `key` (`locks/KEY.lock`).
+    pub fn stage_lock_held(&self, key: &str) -> bool {
+        let path = self.root.join("locks").join(format!("{key}.lock"));
+        fs::OpenOptions::new()
+            .write(true)
+            .open(&path)
+            .is_ok_and(|f| f.try_lock().is_err())
+    }
+
     /// The stage key whose lock is held by a running process, if any.
     pub fn running_stage(&self) -> Result<Option<String>> {
         let dir = self.root.join("locks");
         for e in fs::read_dir(&dir).map_err(io_err("list", &dir))?.flatten() {
-            let path = e.path();
-            if let Ok(f) = fs::OpenOptions::new().write(true).open(&path)
-                && f.try_lock().is_err()
+            let name = e.file_name().to_string_lossy().to_string();
+            if let Some(key) = name.strip_suffix(".lock")
+                && self.stage_lock_held(key)
             {
-                let name = e.file_name().to_string_lossy().to_string();
-                return Ok(Some(name.trim_end_matches(".lock").to_string()));
+                return Ok(Some(key.to_string()));
             }
         }
         Ok(None)
@@ -98,19 +99,7 @@ impl Store {
             return Err(GcError::Running { key });
         }
         let verified = self.verify_with(references)?;
-        if !verified.ok() {
-            let first = verified
-                .corrupt
-                .first()
-                .map(|(id, why)| format!("object {id}: {why}"))
-                .or_else(|| verified.journal_errors.first().cloned())
-                .or_else(|| {
-                    verified
-                        .missing
-                        .first()
-                        .map(|m| format!("object {m} is missing"))
-                })
-                .unwrap_or_default();
+        if let Some(first) = verified.first_problem() {
             return Err(GcError::Damaged { first });
         }
         let mut report = GcReport {
@@ -123,7 +112,7 @@ impl Store {
             let Ok(meta) = fs::metadata(&path) else {
                 continue;
             };
-            if age(&meta) < min_age {
+            if super::file_age(&meta) < min_age {
                 report.kept_recent += 1;
                 continue;
             }
@@ -135,7 +124,7 @@ impl Store {
         let tmp = self.root.join("tmp");
         for e in fs::read_dir(&tmp).map_err(io_err("list", &tmp))?.flatten() {
             let Ok(meta) = e.metadata() else { continue };
-            if !super::tmp_is_stale(&e) || age(&meta) < min_age {
+            if !super::tmp_is_stale(&e) || super::file_age(&meta) < min_age {
                 report.kept_recent += 1;
                 continue;
             }

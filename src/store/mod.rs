@@ -240,6 +240,19 @@ impl VerifyReport {
     pub fn ok(&self) -> bool {
         self.corrupt.is_empty() && self.journal_errors.is_empty() && self.missing.is_empty()
     }
+
+    /// The first problem that makes the store unsound, in words (`None` if [`Self::ok`]).
+    pub fn first_problem(&self) -> Option<String> {
+        self.corrupt
+            .first()
+            .map(|(id, why)| format!("object {id} is corrupt: {why}"))
+            .or_else(|| self.journal_errors.first().cloned())
+            .or_else(|| {
+                self.missing
+                    .first()
+                    .map(|m| format!("object {m} is missing"))
+            })
+    }
 }
 
 impl Store {
@@ -684,13 +697,16 @@ fn tmp_is_stale(e: &fs::DirEntry) -> bool {
     let pid = name.rsplit('.').nth(1).and_then(|p| p.parse::<u32>().ok());
     let alive =
         pid.is_some_and(|p| p == std::process::id() || Path::new(&format!("/proc/{p}")).exists());
-    let age = e
-        .metadata()
-        .and_then(|m| m.modified())
+    let age = e.metadata().map_or(0, |m| file_age(&m).as_secs());
+    age > 3600 || (!alive && age > 60)
+}
+
+/// How long ago a file was last modified (zero if the clock or the file system cannot say).
+fn file_age(meta: &fs::Metadata) -> std::time::Duration {
+    meta.modified()
         .ok()
         .and_then(|t| t.elapsed().ok())
-        .map_or(0, |d| d.as_secs());
-    age > 3600 || (!alive && age > 60)
+        .unwrap_or_default()
 }
 
 fn unique_suffix() -> u64 {

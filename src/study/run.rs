@@ -469,10 +469,7 @@ pub fn key_state(store: &Store, key: &str) -> Result<&'static str, StoreError> {
     if st.finished.is_some() {
         return Ok("done");
     }
-    let lock = store.root().join("locks").join(format!("{key}.lock"));
-    if let Ok(f) = std::fs::OpenOptions::new().write(true).open(&lock)
-        && f.try_lock().is_err()
-    {
+    if store.stage_lock_held(key) {
         return Ok("running");
     }
     Ok(if !st.failures.is_empty() {
