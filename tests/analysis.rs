@@ -394,10 +394,8 @@ fn analysis_is_reproducible_and_matches_the_live_run() {
 fn validate_prints_the_target_table() {
     let dir = util::temp_dir("validate");
     let store = dir.join("s");
-    let run_id = util::run_tiny(&store)["traverse"]["artifact"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let ran = util::run_tiny(&store);
+    let run_id = ran["traverse"]["artifact"].as_str().unwrap().to_string();
     let md = dir.join("v.md");
     let out = util::run(
         &[
@@ -417,6 +415,24 @@ fn validate_prints_the_target_table() {
     );
     let text = std::fs::read_to_string(&md).unwrap();
     assert_eq!(text, String::from_utf8_lossy(&out.stdout));
+    // Row 7 twice: the headline F_D,total, then the contact-only reading (D26), each judged
+    // by its own mean against 0.21 N ± 15 % (computed here from the analysis, not the table).
+    let sevens: Vec<&str> = text.lines().filter(|l| l.starts_with("| 7 |")).collect();
+    assert_eq!(sevens.len(), 2, "{text}");
+    let a = &ran["analyze"];
+    for (line, key) in sevens.iter().zip(["fd_total", "fd_contact"]) {
+        let mean = a[key]["mean"].as_f64().unwrap();
+        assert!(
+            line.contains(&format!("{mean:.4} N")),
+            "{key} {mean}: {line}"
+        );
+        let verdict = if (mean - 0.21).abs() <= 0.15 * 0.21 {
+            "| pass |"
+        } else {
+            "| **miss** |"
+        };
+        assert!(line.ends_with(verdict), "{key} {mean}: {line}");
+    }
     for t in [
         7, 8, 9, 10, 11, 12, 13, 14, 15, 17, 18, 19, 20, 21, 24, 25, 26,
     ] {
@@ -476,8 +492,13 @@ fn validate_never_overstates_a_short_run() {
         String::from_utf8_lossy(&out.stderr)
     );
     let text = String::from_utf8_lossy(&out.stdout).to_string();
-    for t in [7, 8, 11, 12, 13, 14, 15, 17, 18] {
-        let r = row(&text, t);
+    let rows = text.lines().filter(|l| {
+        [7, 8, 11, 12, 13, 14, 15, 17, 18]
+            .iter()
+            .any(|t| l.starts_with(&format!("| {t} |")))
+    });
+    for r in rows {
+        let t = &r[2..4];
         assert!(r.ends_with("| not measured |"), "row {t} judged: {r}");
         assert!(
             !r.contains("NaN") && !r.contains("0.00×") && !r.contains("inf"),
