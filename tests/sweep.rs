@@ -441,3 +441,53 @@ fn extremes_close_the_energy_budget() {
     }
     assert_eq!(rows, 7, "{table}");
 }
+
+/// A group's own `seeds` replace the file's for its points, and groups that share a name give
+/// some values of their key other overrides while staying one table (the slow speeds of
+/// `pipeline/paper.toml` on a shorter path); the base point reached from two groups runs once
+/// per seed.
+#[test]
+fn group_seeds_and_same_name_groups_expand_as_written() {
+    let dir = util::temp_dir("sweep-plan");
+    let file = sweep_file(
+        &dir,
+        "plan.toml",
+        "[[group]]\nname = \"base\"\nseeds = [1, 2, 3]\n\
+         [[group]]\nname = \"speed\"\nvary = { \"traverse.v0\" = [0.03] }\n\
+         [[group]]\nname = \"speed\"\nset = [\"traverse.distance=0.004\"]\n\
+         vary = { \"traverse.v0\" = [0.01] }\n",
+    );
+    let o = util::run(&["sweep", file.to_str().unwrap(), "--plan", "--json"], &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v = util::json(&o);
+    let points = v["points"].as_array().unwrap();
+    let seeds = |group: &str| -> Vec<u64> {
+        points
+            .iter()
+            .filter(|p| p["group"] == group)
+            .map(|p| p["seed"].as_u64().unwrap())
+            .collect()
+    };
+    assert_eq!(seeds("base"), [1, 2, 3], "{v}");
+    assert_eq!(seeds("speed"), [1, 1], "{v}");
+    let overrides = |v0: &str| -> Vec<String> {
+        let p = points
+            .iter()
+            .find(|p| p["varied"]["traverse.v0"] == v0)
+            .unwrap_or_else(|| panic!("no point at {v0}: {v}"));
+        p["overrides"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|o| o.as_str().unwrap().to_string())
+            .collect()
+    };
+    assert!(overrides("0.01").contains(&"traverse.distance=0.004".to_string()));
+    assert!(
+        !overrides("0.03")
+            .iter()
+            .any(|o| o.starts_with("traverse.distance"))
+    );
+    assert_eq!(points[0]["label"], "base-s1", "{v}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -14,7 +14,12 @@
 //! name = "speed"
 //! set = ["pack.phi=0.76"]
 //! vary = { "traverse.v0" = [1e-4, 2.7e-3, 1e-2] }
+//! seeds = [1, 2, 3]                      # this group's seeds instead of the file's
 //! ```
+//!
+//! Groups that share a name form one table and one set of figures: consecutive groups named
+//! alike can give some values of the varied key other overrides (a shorter path for the slow
+//! speeds of `pipeline/paper.toml`).
 //!
 //! Keys under `analyze.` set analysis parameters instead of scene values
 //! (`analyze.snapshot_stride`, `analyze.chain_frames`; see [`analyze_params`]), so that a study
@@ -56,6 +61,10 @@ pub struct Group {
     /// Keys and their values; the group's points are every combination.
     #[serde(default)]
     pub vary: BTreeMap<String, Vec<toml::Value>>,
+    /// Seeds of this group's points, instead of the file's (e.g. a third seed at the base
+    /// case only).
+    #[serde(default)]
+    pub seeds: Vec<u64>,
 }
 
 /// One point of a sweep.
@@ -132,8 +141,9 @@ pub fn load(path: &Path) -> Result<Sweep, SceneError> {
             }
             combos = next;
         }
+        let group_seeds = if g.seeds.is_empty() { &seeds } else { &g.seeds };
         for combo in combos {
-            for &seed in &seeds {
+            for &seed in group_seeds {
                 let mut all = file.set.clone();
                 all.extend(g.set.iter().cloned());
                 all.extend(combo.iter().map(|(k, v)| format!("{k}={v}")));
@@ -148,7 +158,12 @@ pub fn load(path: &Path) -> Result<Sweep, SceneError> {
                         format!("{short}{v}")
                     })
                     .collect();
-                let label = format!("{}-{}-s{seed}", g.name, tag.join("-")).replace(
+                let name = if tag.is_empty() {
+                    g.name.clone()
+                } else {
+                    format!("{}-{}", g.name, tag.join("-"))
+                };
+                let label = format!("{name}-s{seed}").replace(
                     |c: char| !(c.is_ascii_alphanumeric() || "-_.".contains(c)),
                     "_",
                 );
