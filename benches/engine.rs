@@ -6,10 +6,13 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use dragnet::physics::contact::{ContactInput, Elastic, PairLaw, hertz_mindlin};
+use dragnet::physics::contact::{
+    ContactInput, ContactLanes, Elastic, PairLaw, hertz_mindlin, hertz_mindlin_x4,
+};
 use dragnet::physics::neighbor::CellList;
 use dragnet::rng::Rng;
 use dragnet::stages::build::{self, LawOptions};
+use wide::f64x4;
 
 /// A jittered triangular lattice of n bidisperse grains whose neighbours overlap slightly.
 fn lattice(n: usize, seed: u64) -> (Vec<[f64; 2]>, Vec<f64>) {
@@ -56,6 +59,34 @@ fn kernel(c: &mut Criterion) {
             let mut f = 0.0;
             for (inp, h) in inputs.iter().zip(xi.iter_mut()) {
                 f += hertz_mindlin(&law, black_box(inp), h, 3.2e-6).force[0];
+            }
+            black_box(f)
+        })
+    });
+    // The same contacts four at a time (the step's kernel, D27), inputs already in lanes: the
+    // kernel's own cost, without the gather of the pair data into lanes.
+    let lanes: Vec<ContactLanes> = inputs
+        .chunks_exact(4)
+        .map(|q| {
+            let f = |g: &dyn Fn(&ContactInput) -> f64| {
+                f64x4::from([g(&q[0]), g(&q[1]), g(&q[2]), g(&q[3])])
+            };
+            ContactLanes {
+                n: [f(&|c| c.n[0]), f(&|c| c.n[1])],
+                delta: f(&|c| c.delta),
+                sqrt_r_eff: f(&|c| c.sqrt_r_eff),
+                sqrt_m_eff: f(&|c| c.sqrt_m_eff),
+                v_rel: [f(&|c| c.v_rel[0]), f(&|c| c.v_rel[1])],
+                spin: f(&|c| c.spin),
+            }
+        })
+        .collect();
+    let mut xi4 = vec![[f64x4::splat(0.0); 2]; lanes.len()];
+    c.bench_function("hertz_mindlin_x4 × 2048 (8192 contacts)", |b| {
+        b.iter(|| {
+            let mut f = f64x4::splat(0.0);
+            for (inp, h) in lanes.iter().zip(xi4.iter_mut()) {
+                f += hertz_mindlin_x4(&law, black_box(inp), h, 3.2e-6).0[0];
             }
             black_box(f)
         })

@@ -1,10 +1,12 @@
 //! Physics against analytic and independent values: the contact law's check values
 //! (docs/PHYSICS.md §3.9), restitution of two-grain and grain–wall collisions, energy conservation
-//! at e = 1, the basal law's stopping distance and static threshold.
+//! at e = 1, the basal law's stopping distance and static threshold; the four-lane contact
+//! kernel against the scalar one, bit for bit.
 
 use crate::util::{self, rel};
 use dragnet::physics::contact::{ContactInput, Elastic, PairLaw, hertz_mindlin};
 use dragnet::scene::defaults;
+use proptest::prelude::*;
 
 fn law(a: Elastic, b: Elastic, e: f64) -> PairLaw {
     PairLaw::new(a, b, e, 1.0, false)
@@ -542,4 +544,81 @@ fn listed_grain_scenes_run_from_the_cli() {
     );
     assert_eq!(slide[0]["vx"].as_f64(), Some(0.0));
     assert_eq!(slide[0]["stuck"].as_bool(), Some(true));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// The four-lane Hertz–Mindlin kernel gives every lane the scalar kernel's bits: forces,
+    /// torque lever, dissipation, history work and the updated spring, for sticking and
+    /// sliding contacts mixed in one batch, with and without the tensile cut-off.
+    #[test]
+    fn four_lane_kernel_is_the_scalar_kernel_bit_for_bit(
+        cases in proptest::collection::vec(
+            (1e-7f64..2e-4, 0.0f64..std::f64::consts::TAU, -0.05f64..0.05, -0.05f64..0.05, -0.05f64..0.05,
+             -1e-4f64..1e-4, -1e-4f64..1e-4, 0.0f64..1.0),
+            4,
+        ),
+        friction in 0.0f64..1.5,
+        limit in proptest::bool::ANY,
+    ) {
+        use dragnet::physics::contact::{
+            ContactInput, ContactLanes, Elastic, PairLaw, hertz_mindlin, hertz_mindlin_x4,
+        };
+        use wide::f64x4;
+        let grain = Elastic { young: 4.14e6, poisson: 0.5 };
+        let law = PairLaw::new(grain, grain, 0.3, friction, limit);
+        let dt = 2.56e-5;
+        let inputs: Vec<(ContactInput, [f64; 2])> = cases
+            .iter()
+            .map(|&(delta, angle, vx, vy, spin, x0, x1, zero_spring)| {
+                // Some springs exactly zero: the sliding branch's |F_t| = 0 case.
+                let xi = if zero_spring < 0.2 { [0.0; 2] } else { [x0, x1] };
+                (
+                    ContactInput {
+                        n: [angle.cos(), angle.sin()],
+                        delta,
+                        sqrt_r_eff: (0.00111f64).sqrt(),
+                        sqrt_m_eff: (2.6e-5f64).sqrt(),
+                        v_rel: [vx, vy],
+                        spin,
+                    },
+                    xi,
+                )
+            })
+            .collect();
+        let lane = |f: &dyn Fn(&ContactInput) -> f64| {
+            f64x4::from([f(&inputs[0].0), f(&inputs[1].0), f(&inputs[2].0), f(&inputs[3].0)])
+        };
+        let lanes = ContactLanes {
+            n: [lane(&|c| c.n[0]), lane(&|c| c.n[1])],
+            delta: lane(&|c| c.delta),
+            sqrt_r_eff: lane(&|c| c.sqrt_r_eff),
+            sqrt_m_eff: lane(&|c| c.sqrt_m_eff),
+            v_rel: [lane(&|c| c.v_rel[0]), lane(&|c| c.v_rel[1])],
+            spin: lane(&|c| c.spin),
+        };
+        let mut xi4 = [
+            f64x4::from([inputs[0].1[0], inputs[1].1[0], inputs[2].1[0], inputs[3].1[0]]),
+            f64x4::from([inputs[0].1[1], inputs[1].1[1], inputs[2].1[1], inputs[3].1[1]]),
+        ];
+        let (force, n_cross_ft, dissipation, history_work) =
+            hertz_mindlin_x4(&law, &lanes, &mut xi4, dt);
+        for (l, (input, xi)) in inputs.iter().enumerate() {
+            let mut xi = *xi;
+            let out = hertz_mindlin(&law, input, &mut xi, dt);
+            let pairs = [
+                (out.force[0], force[0].to_array()[l]),
+                (out.force[1], force[1].to_array()[l]),
+                (out.n_cross_ft, n_cross_ft.to_array()[l]),
+                (out.dissipation, dissipation.to_array()[l]),
+                (out.history_work, history_work.to_array()[l]),
+                (xi[0], xi4[0].to_array()[l]),
+                (xi[1], xi4[1].to_array()[l]),
+            ];
+            for (k, (scalar, wide)) in pairs.iter().enumerate() {
+                prop_assert_eq!(scalar.to_bits(), wide.to_bits(), "lane {} quantity {}: {} vs {}", l, k, scalar, wide);
+            }
+        }
+    }
 }

@@ -231,3 +231,100 @@ pub fn hertz_mindlin(law: &PairLaw, c: &ContactInput, xi: &mut [f64; 2], dt: f64
         history_work,
     }
 }
+
+/// Four contacts' inputs, lane k holding contact k (structure of arrays for [`hertz_mindlin_x4`]).
+#[derive(Debug, Clone, Copy)]
+pub struct ContactLanes {
+    /// Unit normals, x and y.
+    pub n: [wide::f64x4; 2],
+    /// Overlaps (m).
+    pub delta: wide::f64x4,
+    /// √R* (√m).
+    pub sqrt_r_eff: wide::f64x4,
+    /// √m* (√kg).
+    pub sqrt_m_eff: wide::f64x4,
+    /// Relative velocities, x and y (m/s).
+    pub v_rel: [wide::f64x4; 2],
+    /// Spin terms c_i ω_i + c_j ω_j (m/s).
+    pub spin: wide::f64x4,
+}
+
+/// [`hertz_mindlin`] on four contacts at once, each lane computed with the very operations of
+/// the scalar kernel in the same order (no fused multiply–add), so every lane equals the
+/// scalar result bit for bit. The sliding branch is computed only if a lane slides, and
+/// blended in where one does.
+#[inline(always)]
+pub fn hertz_mindlin_x4(
+    law: &PairLaw,
+    c: &ContactLanes,
+    xi: &mut [wide::f64x4; 2],
+    dt: f64,
+) -> ([wide::f64x4; 2], wide::f64x4, wide::f64x4, wide::f64x4) {
+    use wide::f64x4;
+    let [nx, ny] = c.n;
+    let root = c.sqrt_r_eff * c.delta.sqrt();
+    let quarter = root.sqrt();
+    let k_n = f64x4::splat(4.0 / 3.0 * law.y_eff) * root;
+    let k_t = f64x4::splat(8.0 * law.g_eff) * root;
+    let damp = quarter * c.sqrt_m_eff;
+    let gamma_n = f64x4::splat(law.damping_n) * damp;
+    let gamma_t = f64x4::splat(law.damping_t) * damp;
+    let dt4 = f64x4::splat(dt);
+    let zero = f64x4::splat(0.0);
+
+    let [vx, vy] = c.v_rel;
+    let v_n = vx * nx + vy * ny;
+    let mut f_n = k_n * c.delta - gamma_n * v_n;
+    if law.limit_force {
+        f_n = f_n.simd_lt(zero).select(zero, f_n);
+    }
+    let (tx, ty) = (-ny, nx);
+    let vtr_x = vx - v_n * nx - c.spin * tx;
+    let vtr_y = vy - v_n * ny - c.spin * ty;
+
+    let xi2_old = xi[0] * xi[0] + xi[1] * xi[1];
+    let mut sx = xi[0] + vtr_x * dt4;
+    let mut sy = xi[1] + vtr_y * dt4;
+    let sn = sx * nx + sy * ny;
+    sx -= sn * nx;
+    sy -= sn * ny;
+    let history_work = f64x4::splat(-0.25) * k_t * v_n * dt4 / c.delta * xi2_old
+        - f64x4::splat(0.5) * k_t * sn * sn;
+    let mut ftx = -k_t * sx;
+    let mut fty = -k_t * sy;
+    let cap = f64x4::splat(law.friction) * f_n.abs();
+    let trial2 = ftx * ftx + fty * fty;
+    let sliding = trial2.simd_gt(cap * cap);
+    let mut dissipation = (k_n * c.delta - f_n) * v_n * dt4;
+    // The sticking branch, for every lane.
+    let st_ftx = ftx - gamma_t * vtr_x;
+    let st_fty = fty - gamma_t * vtr_y;
+    let st_diss = dissipation + gamma_t * (vtr_x * vtr_x + vtr_y * vtr_y) * dt4;
+    if sliding.any() {
+        let trial = trial2.sqrt();
+        let positive = trial.simd_gt(zero);
+        let scale = cap / trial;
+        let sl_ftx = positive.select(ftx * scale, zero);
+        let sl_fty = positive.select(fty * scale, zero);
+        let sl_sx = -sl_ftx / k_t;
+        let sl_sy = -sl_fty / k_t;
+        let sl_diss = dissipation + cap * (trial - cap) / k_t;
+        ftx = sliding.select(sl_ftx, st_ftx);
+        fty = sliding.select(sl_fty, st_fty);
+        sx = sliding.select(sl_sx, sx);
+        sy = sliding.select(sl_sy, sy);
+        dissipation = sliding.select(sl_diss, st_diss);
+    } else {
+        ftx = st_ftx;
+        fty = st_fty;
+        dissipation = st_diss;
+    }
+    xi[0] = sx;
+    xi[1] = sy;
+    (
+        [f_n * nx + ftx, f_n * ny + fty],
+        nx * fty - ny * ftx,
+        dissipation,
+        history_work,
+    )
+}

@@ -5,63 +5,60 @@ use rayon::prelude::*;
 
 use super::*;
 use crate::physics::basal::{BasalGrain, basal_friction};
-use crate::physics::contact::{ContactInput, hertz_mindlin};
+use crate::physics::contact::{
+    ContactInput, ContactLanes, PairLaw, hertz_mindlin, hertz_mindlin_x4,
+};
+use wide::f64x4;
 
 impl World {
     pub(super) fn pair_forces(&mut self) {
         let kin = &self.kin;
         let law = self.laws.grain_grain;
         let dt = self.dt;
-        let eval = |(p, o): (&mut Pair, &mut PairOut)| {
-            let a = &kin[p.i as usize];
-            let b = &kin[p.j as usize];
-            let dx = a.x[0] - b.x[0];
-            let dy = a.x[1] - b.x[1];
-            let r2 = dx * dx + dy * dy;
-            if r2 >= p.r_sum * p.r_sum || r2 == 0.0 {
-                // Only a contact that just opened has anything to clear.
-                if p.touching {
-                    p.touching = false;
-                    p.xi = [0.0; 2];
-                    *o = PairOut::default();
+        // Touching pairs go through the four-lane kernel in batches of four, the rest of a
+        // chunk through the scalar one: every lane gives the scalar kernel's bits, so the
+        // result does not depend on how pairs fall into batches.
+        let run = |pairs: &mut [Pair], outs: &mut [PairOut]| {
+            let mut batch = [0usize; 4];
+            let mut seps = [[0.0f64; 3]; 4];
+            let mut nb = 0;
+            for k in 0..pairs.len() {
+                let p = &mut pairs[k];
+                let a = &kin[p.i as usize];
+                let b = &kin[p.j as usize];
+                let dx = a.x[0] - b.x[0];
+                let dy = a.x[1] - b.x[1];
+                let r2 = dx * dx + dy * dy;
+                if r2 >= p.r_sum * p.r_sum || r2 == 0.0 {
+                    // Only a contact that just opened has anything to clear.
+                    if p.touching {
+                        p.touching = false;
+                        p.xi = [0.0; 2];
+                        outs[k] = PairOut::default();
+                    }
+                    continue;
                 }
-                return;
+                batch[nb] = k;
+                seps[nb] = [dx, dy, r2];
+                nb += 1;
+                if nb == 4 {
+                    eval_x4(&law, kin, pairs, outs, &batch, &seps, dt);
+                    nb = 0;
+                }
             }
-            let r = r2.sqrt();
-            let delta = p.r_sum - r;
-            let inv = 1.0 / r;
-            let n = [dx * inv, dy * inv];
-            let c_i = p.r_i - 0.5 * delta;
-            let c_j = p.r_j - 0.5 * delta;
-            let input = ContactInput {
-                n,
-                delta,
-                sqrt_r_eff: p.sqrt_r_eff,
-                sqrt_m_eff: p.sqrt_m_eff,
-                v_rel: [a.v[0] - b.v[0], a.v[1] - b.v[1]],
-                spin: c_i * a.omega + c_j * b.omega,
-            };
-            let out = hertz_mindlin(&law, &input, &mut p.xi, dt);
-            p.touching = true;
-            *o = PairOut {
-                force: out.force,
-                torque_i: -c_i * out.n_cross_ft,
-                torque_j: -c_j * out.n_cross_ft,
-                dissipation: out.dissipation,
-                history_work: out.history_work,
-            };
+            for l in 0..nb {
+                let k = batch[l];
+                outs[k] = eval_one(&law, kin, &mut pairs[k], seps[l], dt);
+            }
         };
         debug_assert_eq!(self.pair_out.len(), self.pairs.len());
         if self.parallel() {
             self.pairs
                 .par_chunks_mut(self.split.pair_chunk)
                 .zip(self.pair_out.par_chunks_mut(self.split.pair_chunk))
-                .for_each(|(c, o)| c.iter_mut().zip(o.iter_mut()).for_each(eval));
+                .for_each(|(c, o)| run(c, o));
         } else {
-            self.pairs
-                .iter_mut()
-                .zip(self.pair_out.iter_mut())
-                .for_each(eval);
+            run(&mut self.pairs, &mut self.pair_out);
         }
     }
 
@@ -179,19 +176,20 @@ impl World {
                 // basal + viscous losses of this grain.
                 let mut d_contact = 0.0;
                 let mut h_work = 0.0;
+                // Without a branch on the grain's role (which alternates unpredictably along
+                // a grain's list): the force enters with sign ±1 and the energies times 1 or 0,
+                // which gives the bits of the branchy sum exactly (a + (−1)·b = a − b, and
+                // adding 0·x = ±0 to a sum that is never −0 leaves it unchanged).
                 for &e in &inc[start[g] as usize..start[g + 1] as usize] {
+                    let role = (e >> 31) as usize;
                     let pair = &pairs[(e & !SECOND) as usize];
-                    if e & SECOND == 0 {
-                        f[0] += pair.force[0];
-                        f[1] += pair.force[1];
-                        t += pair.torque_i;
-                        d_contact += pair.dissipation;
-                        h_work += pair.history_work;
-                    } else {
-                        f[0] -= pair.force[0];
-                        f[1] -= pair.force[1];
-                        t += pair.torque_j;
-                    }
+                    let sign = [1.0, -1.0][role];
+                    let first = [1.0, 0.0][role];
+                    f[0] += sign * pair.force[0];
+                    f[1] += sign * pair.force[1];
+                    t += pair.torque[role];
+                    d_contact += first * pair.dissipation;
+                    h_work += first * pair.history_work;
                 }
                 for &b in &body_refs[body_start[g] as usize..body_start[g + 1] as usize] {
                     let c = if b & SECOND == 0 {
@@ -340,4 +338,110 @@ impl World {
 #[inline]
 pub(super) fn wall_gaps(x: [f64; 2], h: [f64; 2]) -> [f64; 4] {
     [x[0] + h[0], h[0] - x[0], x[1] + h[1], h[1] - x[1]]
+}
+
+/// One touching pair through the scalar kernel; `sep` = [dx, dy, r²].
+#[inline(always)]
+fn eval_one(law: &PairLaw, kin: &[Kin], p: &mut Pair, sep: [f64; 3], dt: f64) -> PairOut {
+    let a = &kin[p.i as usize];
+    let b = &kin[p.j as usize];
+    let [dx, dy, r2] = sep;
+    let r = r2.sqrt();
+    let delta = p.r_sum - r;
+    let inv = 1.0 / r;
+    let n = [dx * inv, dy * inv];
+    let c_i = p.r_i - 0.5 * delta;
+    let c_j = p.r_j - 0.5 * delta;
+    let input = ContactInput {
+        n,
+        delta,
+        sqrt_r_eff: p.sqrt_r_eff,
+        sqrt_m_eff: p.sqrt_m_eff,
+        v_rel: [a.v[0] - b.v[0], a.v[1] - b.v[1]],
+        spin: c_i * a.omega + c_j * b.omega,
+    };
+    let out = hertz_mindlin(law, &input, &mut p.xi, dt);
+    p.touching = true;
+    PairOut {
+        force: out.force,
+        torque: [-c_i * out.n_cross_ft, -c_j * out.n_cross_ft],
+        dissipation: out.dissipation,
+        history_work: out.history_work,
+    }
+}
+
+/// Four touching pairs (indices `batch` into `pairs`) through the four-lane kernel, with the
+/// operations of [`eval_one`] lane by lane.
+#[inline(always)]
+fn eval_x4(
+    law: &PairLaw,
+    kin: &[Kin],
+    pairs: &mut [Pair],
+    outs: &mut [PairOut],
+    batch: &[usize; 4],
+    seps: &[[f64; 3]; 4],
+    dt: f64,
+) {
+    let mut g = [[0.0f64; 4]; 14];
+    for l in 0..4 {
+        let p = &pairs[batch[l]];
+        let a = &kin[p.i as usize];
+        let b = &kin[p.j as usize];
+        let col = [
+            seps[l][0],
+            seps[l][1],
+            seps[l][2],
+            p.r_sum,
+            p.r_i,
+            p.r_j,
+            p.sqrt_r_eff,
+            p.sqrt_m_eff,
+            p.xi[0],
+            p.xi[1],
+            a.v[0] - b.v[0],
+            a.v[1] - b.v[1],
+            a.omega,
+            b.omega,
+        ];
+        for (row, v) in g.iter_mut().zip(col) {
+            row[l] = v;
+        }
+    }
+    let v = |k: usize| f64x4::from(g[k]);
+    let r = v(2).sqrt();
+    let delta = v(3) - r;
+    let inv = f64x4::splat(1.0) / r;
+    let n = [v(0) * inv, v(1) * inv];
+    let half = f64x4::splat(0.5);
+    let c_i = v(4) - half * delta;
+    let c_j = v(5) - half * delta;
+    let lanes = ContactLanes {
+        n,
+        delta,
+        sqrt_r_eff: v(6),
+        sqrt_m_eff: v(7),
+        v_rel: [v(10), v(11)],
+        spin: c_i * v(12) + c_j * v(13),
+    };
+    let mut xi = [v(8), v(9)];
+    let (force, n_cross_ft, dissipation, history_work) = hertz_mindlin_x4(law, &lanes, &mut xi, dt);
+    let fx = force[0].to_array();
+    let fy = force[1].to_array();
+    let ti = (-c_i * n_cross_ft).to_array();
+    let tj = (-c_j * n_cross_ft).to_array();
+    let d = dissipation.to_array();
+    let h = history_work.to_array();
+    let x0 = xi[0].to_array();
+    let x1 = xi[1].to_array();
+    for l in 0..4 {
+        let p = &mut pairs[batch[l]];
+        p.xi = [x0[l], x1[l]];
+        p.touching = true;
+        outs[batch[l]] = PairOut {
+            force: [fx[l], fy[l]],
+            torque: [ti[l], tj[l]],
+            dissipation: d[l],
+            history_work: h[l],
+        };
+    }
 }

@@ -63,8 +63,9 @@ pub(crate) struct Pair {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct PairOut {
     pub(crate) force: [f64; 2],
-    pub(crate) torque_i: f64,
-    pub(crate) torque_j: f64,
+    /// Torque on grain i, then on grain j: indexed by the grain's role, so that the gather
+    /// picks its torque without a branch.
+    pub(crate) torque: [f64; 2],
     /// Energy the contact dissipated this step (J).
     pub(crate) dissipation: f64,
     /// Energy the history model added this step (J).
