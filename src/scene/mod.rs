@@ -315,10 +315,9 @@ pub struct Integration {
 }
 
 impl Integration {
-    /// The default Verlet skin (m): 0.3 mm lists 16 k pairs for the 8.7 k contacts of the
-    /// paper's packing and ran 43 ns per particle-step on 1 thread, against 19 k pairs and
-    /// 50 ns at 1 mm (`dragnet bench`, DECISIONS.md D9).
-    pub const DEFAULT_SKIN: f64 = 3e-4;
+    /// The default Verlet skin (m): 0.1 mm, 4–12 % faster than 0.3 mm on the default packing
+    /// with the four-lane kernel, the extra rebuilds included (DECISIONS.md D9).
+    pub const DEFAULT_SKIN: f64 = 1e-4;
 }
 
 /// A validated scene: every value present, in range and consistent.
