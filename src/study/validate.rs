@@ -215,13 +215,13 @@ pub fn checks_over_seeds(runs: &[(&Run, &Analysis)]) -> Vec<Check> {
         "within ±15 % of 0.21 N",
         fd.map(|s| (s.mean - 0.21).abs() <= 0.15 * 0.21),
     );
-    // The paper's other reading of its drag (DECISIONS.md D26): §II calls it "the drag force
+    // The paper's other reading of its drag (DECISIONS.md D26): §III calls it "the drag force
     // F_D exerted by the grains onto the intruder", which leaves out the intruder's own basal
     // friction. Judged beside the headline, never instead of it.
     push(
         7,
         &format!(
-            "⟨F_D,contact⟩ over the ROI window{note}{seeds_note}, the paper's §II reading (D26)"
+            "⟨F_D,contact⟩ over the ROI window{note}{seeds_note}, the paper's §III reading (D26)"
         ),
         "≈ 0.21 N (\"exerted by the grains onto the intruder\")",
         match (fd, fc) {
