@@ -67,19 +67,7 @@ fn kernel(c: &mut Criterion) {
     // kernel's own cost, without the gather of the pair data into lanes.
     let lanes: Vec<ContactLanes> = inputs
         .chunks_exact(4)
-        .map(|q| {
-            let f = |g: &dyn Fn(&ContactInput) -> f64| {
-                f64x4::from([g(&q[0]), g(&q[1]), g(&q[2]), g(&q[3])])
-            };
-            ContactLanes {
-                n: [f(&|c| c.n[0]), f(&|c| c.n[1])],
-                delta: f(&|c| c.delta),
-                sqrt_r_eff: f(&|c| c.sqrt_r_eff),
-                sqrt_m_eff: f(&|c| c.sqrt_m_eff),
-                v_rel: [f(&|c| c.v_rel[0]), f(&|c| c.v_rel[1])],
-                spin: f(&|c| c.spin),
-            }
-        })
+        .map(|q| ContactLanes::from_inputs([&q[0], &q[1], &q[2], &q[3]]))
         .collect();
     let mut xi4 = vec![[f64x4::splat(0.0); 2]; lanes.len()];
     c.bench_function("hertz_mindlin_x4 × 2048 (8192 contacts)", |b| {

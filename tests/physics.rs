@@ -587,17 +587,12 @@ proptest! {
                 )
             })
             .collect();
-        let lane = |f: &dyn Fn(&ContactInput) -> f64| {
-            f64x4::from([f(&inputs[0].0), f(&inputs[1].0), f(&inputs[2].0), f(&inputs[3].0)])
-        };
-        let lanes = ContactLanes {
-            n: [lane(&|c| c.n[0]), lane(&|c| c.n[1])],
-            delta: lane(&|c| c.delta),
-            sqrt_r_eff: lane(&|c| c.sqrt_r_eff),
-            sqrt_m_eff: lane(&|c| c.sqrt_m_eff),
-            v_rel: [lane(&|c| c.v_rel[0]), lane(&|c| c.v_rel[1])],
-            spin: lane(&|c| c.spin),
-        };
+        let lanes = ContactLanes::from_inputs([
+            &inputs[0].0,
+            &inputs[1].0,
+            &inputs[2].0,
+            &inputs[3].0,
+        ]);
         let mut xi4 = [
             f64x4::from([inputs[0].1[0], inputs[1].1[0], inputs[2].1[0], inputs[3].1[0]]),
             f64x4::from([inputs[0].1[1], inputs[1].1[1], inputs[2].1[1], inputs[3].1[1]]),

@@ -249,6 +249,21 @@ pub struct ContactLanes {
     pub spin: wide::f64x4,
 }
 
+impl ContactLanes {
+    /// Four scalar inputs laid into lanes, lane k holding `c[k]`.
+    pub fn from_inputs(c: [&ContactInput; 4]) -> Self {
+        let lane = |f: fn(&ContactInput) -> f64| wide::f64x4::from(c.map(f));
+        ContactLanes {
+            n: [lane(|c| c.n[0]), lane(|c| c.n[1])],
+            delta: lane(|c| c.delta),
+            sqrt_r_eff: lane(|c| c.sqrt_r_eff),
+            sqrt_m_eff: lane(|c| c.sqrt_m_eff),
+            v_rel: [lane(|c| c.v_rel[0]), lane(|c| c.v_rel[1])],
+            spin: lane(|c| c.spin),
+        }
+    }
+}
+
 /// [`hertz_mindlin`] on four contacts at once, each lane computed with the very operations of
 /// the scalar kernel in the same order (no fused multiply–add), so every lane equals the
 /// scalar result bit for bit. The sliding branch is computed only if a lane slides, and

@@ -226,13 +226,9 @@ pub fn checks_over_seeds(runs: &[(&Run, &Analysis)]) -> Vec<Check> {
         "≈ 0.21 N (\"exerted by the grains onto the intruder\")",
         match (fd, fc) {
             (Some(fd), Some(fc)) => format!(
-                "{} N (the intruder's basal friction is the other {} N of F_D,total)",
+                "{} N (the intruder's basal friction is the other {:.4} N of F_D,total)",
                 fc.show(4),
-                Stat {
-                    mean: fd.mean - fc.mean,
-                    se: None
-                }
-                .show(4)
+                fd.mean - fc.mean
             ),
             _ => never_roi.into(),
         },
