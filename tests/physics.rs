@@ -5,7 +5,9 @@
 
 use crate::util::{self, rel};
 use dragnet::physics::contact::{ContactInput, Elastic, PairLaw, hertz_mindlin};
+use dragnet::physics::world::DynState;
 use dragnet::scene::defaults;
+use dragnet::store::{Store, Stored};
 use proptest::prelude::*;
 
 fn law(a: Elastic, b: Elastic, e: f64) -> PairLaw {
@@ -615,5 +617,80 @@ proptest! {
                 prop_assert_eq!(scalar.to_bits(), wide.to_bits(), "lane {} quantity {}: {} vs {}", l, k, scalar, wide);
             }
         }
+    }
+}
+
+/// The fused step (`World::step`: the next step's first half-kick and drift inside the
+/// per-grain pass) computes the bits of the separate passes (`World::step_observed`), on 1 and
+/// 2 threads, on a jostled lattice of 2 208 grains (above the size at which the step goes
+/// parallel; five blocks of the per-grain pass, so the blocks' ledger sums and their largest
+/// displacement are combined across blocks), with
+/// enough motion (random velocities and spins, overlaps, basal friction) that the Verlet list
+/// is rebuilt on the way, which the fused drift's displacement decides.
+#[test]
+fn fused_step_is_the_separate_passes_bit_for_bit() {
+    let mut text = String::from(
+        "[cell]\nlx = 0.2\nly = 0.2\n[intruder]\npresent = false\n[integration]\ndt = 1.0e-5\n",
+    );
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uniform = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for a in 0..48 {
+        for b in 0..46 {
+            let x = -0.0917 + 0.0039 * a as f64;
+            let y = -0.0878 + 0.0039 * b as f64;
+            text += &format!(
+                "[[grains.list]]\nx = {x}\ny = {y}\nvx = {}\nvy = {}\nomega = {}\ndiameter = 0.004\n",
+                0.05 * uniform(),
+                0.05 * uniform(),
+                20.0 * uniform()
+            );
+        }
+    }
+    let scene = util::scene(&text);
+    let run = |threads: usize, fused: bool| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut w = util::world(&scene);
+            for _ in 0..3000 {
+                if fused {
+                    w.step();
+                } else {
+                    w.step_observed(&mut |_| {});
+                }
+            }
+            let e = w.step_energy;
+            let ledger = [
+                e.boundary_work,
+                e.contact_dissipation,
+                e.basal_dissipation,
+                e.history_work,
+            ];
+            (
+                Store::canonical_bytes(DynState::KIND, &w.dyn_state()),
+                ledger.map(f64::to_bits),
+                w.rebuilds,
+            )
+        })
+    };
+    let reference = run(1, false);
+    assert!(
+        reference.2 > 1,
+        "the list must be rebuilt on the way ({} builds)",
+        reference.2
+    );
+    for (threads, fused) in [(1, true), (2, true), (2, false)] {
+        let got = run(threads, fused);
+        assert!(
+            got == reference,
+            "{threads} thread(s), fused = {fused}: not the separate passes' bits"
+        );
     }
 }

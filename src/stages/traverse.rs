@@ -17,7 +17,7 @@ use crate::artifact::{
     Continuation, DragStats, Packing, Run, RunSummary, SeriesRow, SnapshotRef, StateDelta,
     TraverseCheckpoint,
 };
-use crate::physics::world::{DynState, World};
+use crate::physics::world::{DynState, StepView, World};
 use crate::scene::Scene;
 use crate::stages::build;
 use crate::store::{Event, ObjectId, Store, StoreError, Stored};
@@ -369,35 +369,17 @@ pub fn run_from(
 
     while world.step < cad.total {
         let mut bad: Option<String> = None;
-        world.step_observed(&mut |w: &World| {
-            let n = w.step;
-            let fc = w.intruder_force;
-            let fb_x = -basal_intruder * v_dir;
-            let ft = [fc[0] + fb_x, fc[1]];
-            let fc_mag = (fc[0] * fc[0] + fc[1] * fc[1]).sqrt();
-            let ft_mag = (ft[0] * ft[0] + ft[1] * ft[1]).sqrt();
-            // A scene without an intruder (listed grains, say) has no drag and no ROI window.
-            let xi = w.intruder_state().map_or([f64::NAN; 2], |(x, _)| x);
-            stats.steps += 1;
-            stats.sum_fc += fc_mag;
-            stats.sum_ft += ft_mag;
-            if xi[0].abs() <= roi[0] && xi[1].abs() <= roi[1] {
-                stats.roi_steps += 1;
-                stats.roi_sum_fc += fc_mag;
-                stats.roi_sum_fc2 += fc_mag * fc_mag;
-                stats.roi_sum_ft += ft_mag;
-                stats.roi_sum_ft2 += ft_mag * ft_mag;
-                stats.roi_max_ft = stats.roi_max_ft.max(ft_mag);
-            }
-            stats.interval_steps += 1;
-            stats.interval_fc += fc_mag;
-            stats.interval_ft += ft_mag;
-            let e = w.step_energy;
-            stats.work += e.boundary_work;
-            stats.dissipated_contacts += e.contact_dissipation;
-            stats.dissipated_basal += e.basal_dissipation;
-            stats.history_work += e.history_work;
-            if n.is_multiple_of(cad.series) {
+        // Every step books the drag and the energy ledger, which the fused step shows
+        // (`World::step_light`); a series row also needs the grains' full-step state.
+        if !world.step.is_multiple_of(cad.series) {
+            world.step_light(&mut |v| {
+                account(&mut stats, v, roi, basal_intruder, v_dir);
+            });
+        } else {
+            world.step_observed(&mut |w: &World| {
+                let n = w.step;
+                let (fc, fb_x, ft_mag, fc_mag, xi) =
+                    account(&mut stats, &w.view(), roi, basal_intruder, v_dir);
                 let (gg, gi, gw) = w.contact_counts();
                 let (ke, kr) = w.kinetic_energy();
                 let elastic = w.elastic_energy();
@@ -469,8 +451,8 @@ pub fn run_from(
                 }
                 last_ft = ft_mag;
                 pending.push(row);
-            }
-        });
+            });
+        }
         if let Some(what) = bad {
             return Err(unstable(&running, &world, t0, what, last_good)?);
         }
@@ -551,6 +533,45 @@ pub fn run_from(
         final_state: base.0,
     };
     finish(store, running, scene, &world, pieces)
+}
+
+/// Books one step's drag (contact force, and the total with the intruder's own basal
+/// friction) and energy flows into `stats`; returns F_c, F_b,x, |F_total|, |F_c| and the
+/// intruder's position.
+fn account(
+    stats: &mut DragStats,
+    v: &StepView,
+    roi: [f64; 2],
+    basal_intruder: f64,
+    v_dir: f64,
+) -> ([f64; 2], f64, f64, f64, [f64; 2]) {
+    let fc = v.intruder_force;
+    let fb_x = -basal_intruder * v_dir;
+    let ft = [fc[0] + fb_x, fc[1]];
+    let fc_mag = (fc[0] * fc[0] + fc[1] * fc[1]).sqrt();
+    let ft_mag = (ft[0] * ft[0] + ft[1] * ft[1]).sqrt();
+    // A scene without an intruder (listed grains, say) has no drag and no ROI window.
+    let xi = v.intruder.map_or([f64::NAN; 2], |(x, _)| x);
+    stats.steps += 1;
+    stats.sum_fc += fc_mag;
+    stats.sum_ft += ft_mag;
+    if xi[0].abs() <= roi[0] && xi[1].abs() <= roi[1] {
+        stats.roi_steps += 1;
+        stats.roi_sum_fc += fc_mag;
+        stats.roi_sum_fc2 += fc_mag * fc_mag;
+        stats.roi_sum_ft += ft_mag;
+        stats.roi_sum_ft2 += ft_mag * ft_mag;
+        stats.roi_max_ft = stats.roi_max_ft.max(ft_mag);
+    }
+    stats.interval_steps += 1;
+    stats.interval_fc += fc_mag;
+    stats.interval_ft += ft_mag;
+    let e = v.energy;
+    stats.work += e.boundary_work;
+    stats.dissipated_contacts += e.contact_dissipation;
+    stats.dissipated_basal += e.basal_dissipation;
+    stats.history_work += e.history_work;
+    (fc, fb_x, ft_mag, fc_mag, xi)
 }
 
 /// What a finished traverse assembles into its artefact.

@@ -154,8 +154,12 @@ impl World {
 
     /// The per-grain pass: the sum of the grain's contact forces in a fixed order (grain
     /// partners by id, then the intruder, then the walls by index), the post-force modifiers
-    /// (viscous drag, basal friction, §4.2) and, if `kick`, the second half-kick.
-    pub(super) fn gather_post_force_kick(&mut self, kick: bool) {
+    /// (viscous drag, basal friction, §4.2), if `kick` the second half-kick, and if `drift` the
+    /// next step's first half-kick and drift. It works in blocks of [`REDUCE_CHUNK`] grains,
+    /// each summing its grains' energy-ledger terms in grain order (and taking their largest
+    /// displacement), the blocks then combined in order: the same bits on any thread count,
+    /// and one pass and one parallel region for what took three.
+    pub(super) fn gather_post_force_kick(&mut self, kick: bool, drift: bool) {
         let half = 0.5 * self.dt;
         let basal = self.laws.basal;
         let viscous = self.laws.viscous;
@@ -263,70 +267,61 @@ impl World {
                     k.omega += half * k.torque * p.inv_inertia;
                 }
             };
-        let chunk = self.split.grain_chunk;
-        self.losses.resize(self.kin.len(), [0.0; 3]);
+        // One block: its grains in order, their ledger terms summed from zero in that order.
+        let block =
+            |c: usize, ks: &mut [Kin], ps: &[GrainProps], ss: &mut [bool], rx: &[[f64; 2]]| {
+                let mut sum = [0.0; 4];
+                for (o, ((k, p), s)) in ks.iter_mut().zip(ps).zip(ss.iter_mut()).enumerate() {
+                    let mut lost = [0.0; 3];
+                    finish(c * REDUCE_CHUNK + o, k, p, s, &mut lost);
+                    for a in 0..3 {
+                        sum[a] += lost[a];
+                    }
+                    if drift {
+                        sum[3] = sum[3].max(super::kick_drift_grain(k, p, rx[o], half, dt));
+                    }
+                }
+                sum
+            };
+        assert_eq!(
+            self.ref_x.len(),
+            self.kin.len(),
+            "gather before the first list build"
+        );
+        self.partials
+            .resize(self.kin.len().div_ceil(REDUCE_CHUNK), [0.0; 4]);
         if self.parallel() {
             self.kin
-                .par_chunks_mut(chunk)
-                .zip(self.props.par_chunks(chunk))
-                .zip(self.stuck.par_chunks_mut(chunk))
-                .zip(self.losses.par_chunks_mut(chunk))
-                .enumerate()
-                .for_each(|(c, (((ks, ps), ss), ls))| {
-                    for (o, (((k, p), s), l)) in ks
-                        .iter_mut()
-                        .zip(ps)
-                        .zip(ss.iter_mut())
-                        .zip(ls.iter_mut())
-                        .enumerate()
-                    {
-                        finish(c * chunk + o, k, p, s, l);
-                    }
-                });
-        } else {
-            for (g, (((k, p), s), l)) in self
-                .kin
-                .iter_mut()
-                .zip(&self.props)
-                .zip(self.stuck.iter_mut())
-                .zip(self.losses.iter_mut())
-                .enumerate()
-            {
-                finish(g, k, p, s, l);
-            }
-        }
-        // Fixed-chunk sums in grain order, the partials combined in order: the same bits on
-        // any thread count.
-        let block = |part: &[[f64; 3]]| {
-            let mut sum = [0.0; 3];
-            for l in part {
-                for a in 0..3 {
-                    sum[a] += l[a];
-                }
-            }
-            sum
-        };
-        self.partials
-            .resize(self.losses.len().div_ceil(REDUCE_CHUNK), [0.0; 3]);
-        if self.parallel() {
-            self.losses
-                .par_chunks(REDUCE_CHUNK)
+                .par_chunks_mut(REDUCE_CHUNK)
+                .zip(self.props.par_chunks(REDUCE_CHUNK))
+                .zip(self.stuck.par_chunks_mut(REDUCE_CHUNK))
+                .zip(self.ref_x.par_chunks(REDUCE_CHUNK))
                 .zip(self.partials.par_iter_mut())
-                .for_each(|(part, out)| *out = block(part));
+                .enumerate()
+                .for_each(|(c, ((((ks, ps), ss), rx), out))| *out = block(c, ks, ps, ss, rx));
         } else {
-            for (part, out) in self
-                .losses
-                .chunks(REDUCE_CHUNK)
+            for (c, ((((ks, ps), ss), rx), out)) in self
+                .kin
+                .chunks_mut(REDUCE_CHUNK)
+                .zip(self.props.chunks(REDUCE_CHUNK))
+                .zip(self.stuck.chunks_mut(REDUCE_CHUNK))
+                .zip(self.ref_x.chunks(REDUCE_CHUNK))
                 .zip(self.partials.iter_mut())
+                .enumerate()
             {
-                *out = block(part);
+                *out = block(c, ks, ps, ss, rx);
             }
         }
         let mut total = [0.0; 3];
+        let mut disp2 = 0.0f64;
         for p in &self.partials {
             for a in 0..3 {
                 total[a] += p[a];
             }
+            disp2 = disp2.max(p[3]);
+        }
+        if drift {
+            self.max_disp2 = disp2;
         }
         self.step_energy.contact_dissipation = total[0];
         self.step_energy.basal_dissipation = total[1];

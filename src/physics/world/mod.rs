@@ -86,8 +86,9 @@ pub struct World {
     pub intruder_force: [f64; 2],
     /// The energy ledger of the last step.
     pub step_energy: StepEnergy,
-    losses: Vec<[f64; 3]>,
-    partials: Vec<[f64; 3]>,
+    /// Per [`REDUCE_CHUNK`] block of grains: its energy-ledger sums (contact dissipation,
+    /// basal loss, history work) and, on a fused step, its largest squared displacement.
+    partials: Vec<[f64; 4]>,
 
     pairs: Vec<Pair>,
     pair_out: Vec<PairOut>,
@@ -140,7 +141,6 @@ impl World {
             step: 0,
             intruder_force: [0.0; 2],
             step_energy: StepEnergy::default(),
-            losses: Vec::new(),
             partials: Vec::new(),
             pairs: Vec::new(),
             pair_out: Vec::new(),
@@ -212,9 +212,33 @@ impl World {
         self.list_valid = false;
     }
 
-    /// Advances the world by one step.
+    /// Advances the world by one step, with the next step's first half-kick and drift done in
+    /// the per-grain pass (one pass over the grains fewer; the same operations in the same
+    /// order, so the same bits as [`World::step_observed`]).
     pub fn step(&mut self) {
-        self.step_observed(&mut |_| {});
+        self.step_light(&mut |_| {});
+    }
+
+    /// Advances the world by one step like [`World::step`], showing `observe` what the drift
+    /// leaves untouched: the bodies' forces, the intruder's motion and the energy ledger of
+    /// step n. An observer that needs the grains' full-step state uses
+    /// [`World::step_observed`].
+    pub fn step_light(&mut self, observe: &mut dyn FnMut(&StepView)) {
+        self.forces(self.started, true);
+        self.started = true;
+        observe(&self.view());
+        self.step += 1;
+    }
+
+    /// What [`World::step_light`] shows of the current step.
+    pub fn view(&self) -> StepView {
+        StepView {
+            step: self.step,
+            time: self.time(),
+            intruder: self.intruder_state(),
+            intruder_force: self.intruder_force,
+            energy: self.step_energy,
+        }
     }
 
     /// Advances the world by one step, showing `observe` the full-step state of step n
@@ -228,7 +252,7 @@ impl World {
     /// run computed.
     pub fn step_observed(&mut self, observe: &mut dyn FnMut(&World)) {
         // The first evaluation of a new world is LIGGGHTS's `setup()`: forces, no half-kick.
-        self.forces_then_kick(self.started);
+        self.forces(self.started, false);
         self.started = true;
         observe(self);
         self.kick_drift();
@@ -239,16 +263,18 @@ impl World {
     /// tangential histories as the step does) and the post-force rules (basal friction, which
     /// may zero a velocity, and viscous drag). Forces land in `kin[..].f` and `intruder_force`.
     pub fn evaluate_forces(&mut self) {
-        self.forces_then_kick(false);
+        self.forces(false, false);
     }
 
-    fn forces_then_kick(&mut self, kick: bool) {
+    /// Forces of the current pre-force state, then (`kick`) the second half-kick of this step
+    /// and (`drift`) the first half-kick and drift of the next.
+    fn forces(&mut self, kick: bool, drift: bool) {
         if !self.list_valid || self.needs_rebuild() {
             self.rebuild();
         }
         self.pair_forces();
         self.body_forces();
-        self.gather_post_force_kick(kick);
+        self.gather_post_force_kick(kick, drift);
     }
 
     /// First half-kick and drift; also measures the largest displacement since the last
@@ -258,14 +284,7 @@ impl World {
         let dt = self.dt;
         let half = 0.5 * dt;
         let kick_drift = |m: f64, ((k, p), r): ((&mut Kin, &GrainProps), &[f64; 2])| {
-            k.v[0] += half * k.f[0] * p.inv_mass;
-            k.v[1] += half * k.f[1] * p.inv_mass;
-            k.omega += half * k.torque * p.inv_inertia;
-            k.x[0] += dt * k.v[0];
-            k.x[1] += dt * k.v[1];
-            let dx = k.x[0] - r[0];
-            let dy = k.x[1] - r[1];
-            m.max(dx * dx + dy * dy)
+            m.max(kick_drift_grain(k, p, *r, half, dt))
         };
         let chunk = self.split.grain_chunk;
         assert_eq!(
@@ -288,4 +307,25 @@ impl World {
                 .fold(0.0, kick_drift)
         };
     }
+}
+
+/// The first half-kick and drift of one grain; returns its squared displacement from `r`, its
+/// position at the last list build. One function for the separate pass and the fused one, so
+/// that both do the same operations.
+#[inline(always)]
+pub(super) fn kick_drift_grain(
+    k: &mut Kin,
+    p: &GrainProps,
+    r: [f64; 2],
+    half: f64,
+    dt: f64,
+) -> f64 {
+    k.v[0] += half * k.f[0] * p.inv_mass;
+    k.v[1] += half * k.f[1] * p.inv_mass;
+    k.omega += half * k.torque * p.inv_inertia;
+    k.x[0] += dt * k.v[0];
+    k.x[1] += dt * k.v[1];
+    let dx = k.x[0] - r[0];
+    let dy = k.x[1] - r[1];
+    dx * dx + dy * dy
 }

@@ -223,6 +223,21 @@ pub struct StepEnergy {
     pub history_work: f64,
 }
 
+/// What [`super::World::step_light`] shows of step n: everything its drift leaves untouched.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepView {
+    /// The step n.
+    pub step: u64,
+    /// Its time since the motion origin (s).
+    pub time: f64,
+    /// The intruder's position and velocity at step n, if the scene has one.
+    pub intruder: Option<([f64; 2], [f64; 2])>,
+    /// Contact force on the intruder (N), as [`super::World::intruder_force`].
+    pub intruder_force: [f64; 2],
+    /// The energy ledger of step n.
+    pub energy: StepEnergy,
+}
+
 /// The laws in force. The stage may change them between steps (the packing compresses with
 /// reduced friction and no basal friction, then relaxes with both).
 #[derive(Debug, Clone, Copy, PartialEq)]
