@@ -646,3 +646,63 @@ fn failed_write_leaves_nothing_behind_and_resumes() {
     assert!(rerun.status.success());
     assert_eq!(util::json(&rerun)["artifact"].as_str().unwrap(), want);
 }
+
+/// `bench --from RUN --at T` times the step on a stored state of a run rather than on the
+/// packing: every thread count starts from that state (so all end in the same state, which is
+/// not the packing bench's), and a run of another scene is refused with the field named.
+#[test]
+fn bench_times_a_stored_state_of_a_run() {
+    let dir = util::temp_dir("bench-from");
+    let store = dir.join("s");
+    let ran = util::run_tiny(&store);
+    let run_id = ran["traverse"]["artifact"].as_str().unwrap().to_string();
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let bench = |extra: &[&str]| {
+        let mut a = vec![
+            "bench",
+            tiny.to_str().unwrap(),
+            "--store",
+            store.to_str().unwrap(),
+            "--steps",
+            "50",
+            "--warmup",
+            "0",
+            "--threads",
+            "1,2",
+            "--json",
+        ];
+        a.extend_from_slice(extra);
+        util::run(&a, &[("DRAGNET_PARALLEL_TEST", "1")])
+    };
+    let from = bench(&["--from", &run_id[..12], "--at", "0.5"]);
+    assert!(
+        from.status.success(),
+        "{}",
+        String::from_utf8_lossy(&from.stderr)
+    );
+    let v = util::json(&from);
+    assert!(v["from"].as_str().unwrap().contains(&run_id[..12]), "{v}");
+    let states: Vec<&str> = v["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["final_state"].as_str().unwrap())
+        .collect();
+    assert_eq!(states.len(), 2);
+    assert_eq!(
+        states[0], states[1],
+        "1 and 2 threads from the same stored state"
+    );
+    let packing = util::json(&bench(&[]));
+    assert_ne!(
+        packing["results"][0]["final_state"].as_str().unwrap(),
+        states[0]
+    );
+    let other = bench(&["--from", &run_id[..12], "--at", "0.5", "--set", "seed=7"]);
+    assert!(!other.status.success());
+    let err = String::from_utf8_lossy(&other.stderr);
+    assert!(
+        err.contains("not a traverse of this scene") && err.contains("seed"),
+        "{err}"
+    );
+}

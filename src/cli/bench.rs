@@ -5,8 +5,10 @@
 use clap::Args;
 
 use super::{CliError, SceneArgs, StoreArgs, create_store, progress_line};
+use dragnet::artifact::Run;
 use dragnet::output::figures::{self, ErrorSeries};
-use dragnet::stages::pack;
+use dragnet::stages::{pack, traverse};
+use dragnet::store::{Store, Stored};
 use dragnet::study::bench::StepTiming;
 use dragnet::study::scaling;
 
@@ -39,9 +41,79 @@ pub struct BenchArgs {
     /// STEM.png and STEM.svg.
     #[arg(long, value_name = "STEM")]
     plot: Option<std::path::PathBuf>,
+    /// Time the step on a stored state of this run (an id, a unique prefix or a stage key)
+    /// instead of on the scene's packing: a traversed state has more contacts than the
+    /// packing (Z ≈ 2.8 against 1.96 in the paper's scene), and the step costs accordingly.
+    /// The run must be a traverse of SCENE with these `--set`s (any distance).
+    #[arg(long, value_name = "RUN", requires = "at")]
+    from: Option<String>,
+    /// With `--from`: the run's stored state closest to this time (s).
+    #[arg(long, value_name = "T", requires = "from")]
+    at: Option<f64>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     json: bool,
+}
+
+/// The stored state of `run` closest to time `at`, as a world, after checking that the run
+/// is a traverse of `scene` (up to its distance).
+fn stored_world(
+    store: &Store,
+    scene: &dragnet::scene::Scene,
+    run: &str,
+    at: f64,
+) -> Result<(String, dragnet::physics::world::World), CliError> {
+    let id = store.resolve(run)?;
+    let (kind, _) = store.read_raw(&id)?;
+    if kind != Run::KIND {
+        return Err(CliError::Usage(format!(
+            "--from {run}: object {} is a `{kind}`, not a `{}`",
+            &id.hex()[..12],
+            Run::KIND
+        )));
+    }
+    let run_obj: Run = store.load(&id)?;
+    let mut mine = traverse::canonical_scene(scene);
+    mine.traverse.distance = run_obj.scene.traverse.distance;
+    if mine != run_obj.scene {
+        let a = serde_json::to_value(&mine).expect("serialises");
+        let b = serde_json::to_value(&run_obj.scene).expect("serialises");
+        let mut differ = Vec::new();
+        for (section, va) in a.as_object().into_iter().flatten() {
+            let vb = &b[section];
+            match (va.as_object(), vb.as_object()) {
+                (Some(oa), Some(ob)) => {
+                    for (k, x) in oa {
+                        if ob.get(k) != Some(x) {
+                            differ.push(format!(
+                                "{section}.{k} = {} in the run, {x} here",
+                                ob.get(k).unwrap_or(&serde_json::Value::Null)
+                            ));
+                        }
+                    }
+                }
+                _ if va != vb => differ.push(format!("{section} = {vb} in the run, {va} here")),
+                _ => {}
+            }
+        }
+        return Err(CliError::Usage(format!(
+            "--from {run}: the run is not a traverse of this scene: {}; pass the scene file and \
+             the --set values it was run with",
+            differ.join("; ")
+        )));
+    }
+    let snap = run_obj
+        .snapshots
+        .iter()
+        .min_by(|a, b| (a.t - at).abs().total_cmp(&(b.t - at).abs()))
+        .ok_or_else(|| CliError::Usage(format!("--from {run}: the run stored no states")))?;
+    let label = format!(
+        "run {}, stored state at t = {:.3} s (step {})",
+        &id.hex()[..12],
+        snap.t,
+        snap.step
+    );
+    Ok((label, traverse::world_at(store, &run_obj, snap)?))
 }
 
 /// The packing of a cell `scale` times the scene's, or an error naming the value.
@@ -75,6 +147,18 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
     let scene = args.scene.load()?;
     let store = create_store(&args.store)?;
     let packed = pack::run(&store, &scene, &mut |_, _, _, _| {})?;
+    let mut from_label = None;
+    if let (Some(run), Some(at)) = (&args.from, args.at) {
+        if args.scale != [1.0] {
+            return Err(CliError::Usage(
+                "--from times a stored state as it is: --scale must be 1".into(),
+            ));
+        }
+        // Check the run before timing anything.
+        let (label, _) = stored_world(&store, &scene, run, at)?;
+        progress_line("bench", &format!("timing the {label}"));
+        from_label = Some(label);
+    }
     // Check every scale before timing any.
     let packings = args
         .scale
@@ -91,14 +175,22 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
                 .num_threads(threads)
                 .build()
                 .map_err(|e| CliError::Other(e.to_string()))?;
-            let timing = pool.install(|| {
-                dragnet::study::bench::time_steps(
+            // Every thread count starts from the same state.
+            let stored = match (&args.from, args.at) {
+                (Some(run), Some(at)) => Some(stored_world(&store, &scene, run, at)?.1),
+                _ => None,
+            };
+            let timing = pool.install(|| match stored {
+                Some(w) => {
+                    dragnet::study::bench::time_world(w, args.warmup, args.repeat, args.steps)
+                }
+                None => dragnet::study::bench::time_steps(
                     &scene,
                     packing,
                     args.warmup,
                     args.repeat,
                     args.steps,
-                )
+                ),
             });
             progress_line(
                 "bench",
@@ -165,7 +257,7 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
     }
     let v = serde_json::json!({
         "stage": "bench", "grains": packed.packing.bodies.len(), "steps": args.steps, "packing": packed.artifact.hex(),
-        "results": rows,
+        "from": from_label, "results": rows,
     });
     if args.json {
         println!("{v}");

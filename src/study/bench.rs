@@ -3,6 +3,7 @@
 //! rebuilds) and the final state's id, so that two timings can be shown to compute the same.
 
 use crate::artifact::{DynState, Packing};
+use crate::physics::world::World;
 use crate::scene::Scene;
 use crate::stages::build;
 use crate::store::{ObjectId, Store, Stored};
@@ -33,8 +34,14 @@ pub fn time_steps(
     repeat: u32,
     steps: u64,
 ) -> StepTiming {
-    let n = packing.bodies.len();
-    let mut w = build::traverse_world(scene, packing);
+    time_world(build::traverse_world(scene, packing), warmup, repeat, steps)
+}
+
+/// Steps `w` (a packing's traverse world, or a stored state of a run: what the step costs
+/// depends on how many contacts the state has) `warmup` times, then `repeat` timed blocks of
+/// `steps` steps each, on the current rayon pool.
+pub fn time_world(mut w: World, warmup: u64, repeat: u32, steps: u64) -> StepTiming {
+    let n = w.len();
     for _ in 0..warmup {
         w.step();
     }
