@@ -148,8 +148,11 @@ pub fn cmd_sweep(args: SweepArgs) -> Result<(), CliError> {
 }
 
 /// Nanoseconds per particle-step assumed when the store has timed no traverse of the sweep:
-/// the engine on this project's 2-core reference machine (data/validation/README.md).
-const FALLBACK_NS: f64 = 23.0;
+/// a whole traverse of the paper's scene on this project's 2-core reference machine, 2
+/// threads (data/validation/README.md: 3 170 steps/s of 7 925 grains alone, 40 ns; 1 600–2 100
+/// with other work beside it, 60–79 ns). The step on the packing (`dragnet bench`) is faster,
+/// 27–44 ns, because a traversed state has more contacts and the traverse books every step.
+const FALLBACK_NS: f64 = 50.0;
 
 fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
     let store = match Store::open(&args.store.store) {
@@ -162,6 +165,8 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
     // Measured speed: the traverses of this sweep that ran in one go in this store.
     let (mut timed_wall, mut timed_steps, mut timed) = (0.0f64, 0.0f64, 0usize);
     let mut rows = Vec::new();
+    // Points that share a traverse (variants that only analyse differently) count it once.
+    let mut counted: std::collections::BTreeSet<String> = std::collections::BTreeSet::new();
     for p in &sw.points {
         let scene = dragnet::scene::load(&sw.scene, &p.overrides)?;
         let grains = {
@@ -170,12 +175,18 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
         };
         let cad = traverse::Cadence::of(&scene);
         let mut states = ["left"; 3];
+        // The traverse is a function of the scene (and its packing of the scene): points
+        // that differ only in their analysis share it.
+        let shared = !counted.insert(
+            serde_json::to_string(&traverse::canonical_scene(&scene)).expect("serialises"),
+        );
         if let Some(store) = &store {
             let stages = point_stages(store, &sw.scene, p)?;
             states[0] = key_state(store, &stages.pack.0)?;
             if let Some((tkey, run)) = &stages.traverse {
                 states[1] = key_state(store, tkey)?;
-                if run.is_some()
+                if !shared
+                    && run.is_some()
                     && let Some(wall) = single_run_wall(store, tkey)?
                 {
                     timed_wall += wall;
@@ -187,7 +198,7 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
                 states[2] = key_state(store, akey)?;
             }
         }
-        if states[1] != "done" {
+        if states[1] != "done" && !shared {
             steps_left += cad.total as f64 * grains;
         }
         let overall = if states.iter().all(|s| *s == "done") {
