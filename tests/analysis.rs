@@ -415,6 +415,15 @@ fn validate_prints_the_target_table() {
     );
     let text = std::fs::read_to_string(&md).unwrap();
     assert_eq!(text, String::from_utf8_lossy(&out.stdout));
+    // The settings the numbers depend on, read from the run (the tiny scene's step and rule).
+    let tiny = dragnet::scene::load(&util::root().join("data/scenes/tiny.toml"), &[]).unwrap();
+    let settings = format!("Δt = {:.2e} s, basal rule `", tiny.integration.dt);
+    assert!(
+        text.lines()
+            .nth(2)
+            .is_some_and(|l| l.starts_with("Settings: ") && l.contains(&settings)),
+        "{text}"
+    );
     // Row 7 twice: the headline F_D,total, then the contact-only reading (D26), each judged
     // by its own mean against 0.21 N ± 15 % (computed here from the analysis, not the table).
     let sevens: Vec<&str> = text.lines().filter(|l| l.starts_with("| 7 |")).collect();

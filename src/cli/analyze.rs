@@ -279,7 +279,7 @@ pub fn cmd_validate(args: ValidateArgs) -> Result<(), CliError> {
         .map(|(id, _)| id.hex()[..12].to_string())
         .collect();
     let md = if ids.len() == 1 {
-        dragnet::study::validate::markdown(&runs[0].0.hex(), &checks)
+        dragnet::study::validate::markdown(&runs[0].0.hex(), &runs[0].1.scene, &checks)
     } else {
         let seeds: Vec<String> = runs.iter().map(|(_, r)| r.scene.seed.to_string()).collect();
         dragnet::study::validate::markdown_titled(
@@ -288,6 +288,7 @@ pub fn cmd_validate(args: ValidateArgs) -> Result<(), CliError> {
                 ids.join("`, `"),
                 seeds.join(", ")
             ),
+            Some(&runs[0].1.scene),
             "these runs",
             &checks,
         )

@@ -177,9 +177,8 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
         let mut states = ["left"; 3];
         // The traverse is a function of the scene (and its packing of the scene): points
         // that differ only in their analysis share it.
-        let shared = !counted.insert(
-            serde_json::to_string(&traverse::canonical_scene(&scene)).expect("serialises"),
-        );
+        let shared = !counted
+            .insert(serde_json::to_string(&traverse::canonical_scene(&scene)).expect("serialises"));
         if let Some(store) = &store {
             let stages = point_stages(store, &sw.scene, p)?;
             states[0] = key_state(store, &stages.pack.0)?;

@@ -392,6 +392,7 @@ pub fn write_study(
     let checks = study::checks(&aggs);
     let md = validate::markdown_titled(
         &format!("Validation of the study `{origin}` against the paper (docs/PHYSICS.md §8)"),
+        None,
         "this study",
         &checks,
     );

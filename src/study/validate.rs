@@ -11,6 +11,8 @@
 use crate::analysis::chains::Orientation;
 use crate::artifact::Run;
 use crate::artifact::{Analysis, ChainTrack};
+use crate::physics::basal::BasalVariant;
+use crate::scene::{Compression, Scene};
 
 /// One row of the table.
 #[derive(Debug, Clone, PartialEq)]
@@ -526,22 +528,54 @@ fn chain_checks(runs: &[(&Run, &Analysis)]) -> Vec<Check> {
 }
 
 /// The checks as a Markdown table.
-pub fn markdown(run_id: &str, checks: &[Check]) -> String {
+pub fn markdown(run_id: &str, scene: &Scene, checks: &[Check]) -> String {
     markdown_titled(
         &format!(
             "Validation of run `{}` against the paper (docs/PHYSICS.md §8)",
             &run_id[..12.min(run_id.len())]
         ),
+        Some(scene),
         "this run",
         checks,
     )
 }
 
-/// The checks as a Markdown table under a `# title`, `ours` heading the measured column.
-pub fn markdown_titled(title: &str, ours: &str, checks: &[Check]) -> String {
-    let mut s = format!(
-        "# {title}\n\n| # | quantity | paper | {ours} | criterion | result |\n|---|---|---|---|---|---|\n"
-    );
+/// The settings a validation's numbers depend on most, in one line: which physics and which
+/// step the runs used, so that a table read later says what it validated.
+pub fn settings_line(scene: &Scene) -> String {
+    let rule = match scene.basal.variant {
+        _ if !scene.basal.enabled => "off".to_string(),
+        BasalVariant::Regularized { reference_dt } => {
+            format!("`regularized` (Δt_ref = {reference_dt:.2e} s)")
+        }
+        v => format!("`{}`", v.name()),
+    };
+    let packing = match scene.pack.compression {
+        Compression::Affine => "affine",
+        Compression::Walls => "walls",
+    };
+    format!(
+        "Settings: φ = {}, V0 = {} mm/s, Δt = {:.2e} s, basal rule {rule} at {} % of Table III, \
+         {packing} packing, path {} mm.",
+        scene.pack.phi,
+        scene.traverse.v0 * 1e3,
+        scene.integration.dt,
+        scene.basal.scale * 100.0,
+        scene.traverse.distance * 1e3,
+    )
+}
+
+/// The checks as a Markdown table under a `# title` (and the settings of `scene`, if given),
+/// `ours` heading the measured column.
+pub fn markdown_titled(title: &str, scene: Option<&Scene>, ours: &str, checks: &[Check]) -> String {
+    let mut s = format!("# {title}\n\n");
+    if let Some(scene) = scene {
+        s.push_str(&settings_line(scene));
+        s.push_str("\n\n");
+    }
+    s.push_str(&format!(
+        "| # | quantity | paper | {ours} | criterion | result |\n|---|---|---|---|---|---|\n"
+    ));
     for c in checks {
         let r = match c.pass {
             Some(true) => "pass",
