@@ -252,6 +252,33 @@ fn a_one_key_group_gets_its_cross_run_figures_and_the_study_validation() {
         let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
         assert!(svg.contains("<svg"), "{stem}.svg");
     }
+    // The snapshot panels of the basal group, two values side by side (Figs. 10 and 12); the
+    // speed group is not a figure of the paper's and gets none.
+    for stem in ["basal-fig10-networks", "basal-fig12-cavities"] {
+        let png = out.join(format!("{stem}.png"));
+        assert!(is_png(&png), "{stem}.png");
+        let bytes = std::fs::read(&png).unwrap();
+        let width = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+        let single = if stem.contains("networks") {
+            1300
+        } else {
+            1000
+        };
+        assert_eq!(width, 2 * single, "{stem}: two panels in a row");
+        let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
+        assert!(
+            svg.contains("basal.scale = 1 (seed 1)")
+                && svg.contains("basal.scale = 0.001 (seed 1)"),
+            "{stem}.svg"
+        );
+    }
+    for stem in [
+        "speed-fig10-networks",
+        "speed-fig12-cavities",
+        "basal-fig1d-cavities",
+    ] {
+        assert!(!out.join(format!("{stem}.png")).exists(), "{stem}.png");
+    }
     let agg = std::fs::read_to_string(out.join("aggregate.csv")).unwrap();
     assert_eq!(agg.lines().count(), 5, "header + 2 × 2 points:\n{agg}");
     let st = Store::open(&dir.join("s")).unwrap();

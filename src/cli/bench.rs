@@ -238,6 +238,7 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
             .threads
             .iter()
             .map(|&t| ErrorSeries {
+                joined: true,
                 label: format!("{t} thread(s)"),
                 points: points
                     .iter()

@@ -120,6 +120,7 @@ pub fn cmd_sweep(args: SweepArgs) -> Result<(), CliError> {
         .unwrap_or_else(|| default_out("sweep", &args.file));
     let rows = results(&store, &sw, &outcomes)?;
     let report = write_study(&rows, &sw.scene_text, &dir)?;
+    dragnet::study::run::study_panels(&store, &rows, &dir)?;
     let page = super::report::study_report(&store, &args.file, &rows, &dir, None)?;
     if args.json {
         println!(

@@ -2,29 +2,106 @@
 
 use std::path::Path;
 
-use crate::analysis::fabric;
+use crate::analysis::fabric::{self, Frame, Network};
 use crate::analysis::frame_of;
-use crate::analysis::reach::{self, CavityParams};
+use crate::analysis::reach::{self, Cavity, CavityMask, CavityParams};
 use crate::analysis::tracking::{FRACTIONS, creep_at};
 use crate::artifact::ChainTrack;
 use crate::artifact::{Analysis, Run};
 use crate::output::OutputError;
 use crate::output::WriteError;
+use crate::output::figures;
 use crate::stages::analyze::roi_of;
 use crate::stages::traverse;
 use crate::store::Store;
 
+/// The time of a run's snapshot figures: the paper's t = 53.54 s (Figs. 1c, 10), or the middle
+/// of the ROI window for a run whose window does not hold it (another V0, say).
+pub fn figure_time(run: &Run) -> f64 {
+    if (run.summary.roi_window[0]..=run.summary.roi_window[1]).contains(&53.54) {
+        53.54
+    } else {
+        0.5 * (run.summary.roi_window[0] + run.summary.roi_window[1])
+    }
+}
+
+/// A stored state of a run with its forces evaluated: the contact network split as the
+/// analysis splits it, the window of a network figure, and the cavity behind the intruder.
+pub struct Snapshot {
+    /// The contacts and grains.
+    pub frame: Frame,
+    /// Each contact's network.
+    pub labels: Vec<Network>,
+    /// The bearing threshold (N).
+    pub threshold: f64,
+    /// The whole cell, its walls and ROI.
+    pub view: figures::NetworkView,
+    /// The cavity, found with the analysis's first probe.
+    pub mask: CavityMask,
+    /// Its area and length.
+    pub cavity: Cavity,
+    /// The probe diameter (m).
+    pub probe: f64,
+}
+
+/// The stored state of `run` closest to `t`, evaluated and split with `analysis`'s settings;
+/// `None` if the run stored no state.
+pub fn snapshot_near(
+    store: &Store,
+    run: &Run,
+    analysis: &Analysis,
+    t: f64,
+) -> Result<Option<Snapshot>, WriteError> {
+    let Some(snap) = run
+        .snapshots
+        .iter()
+        .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+    else {
+        return Ok(None);
+    };
+    let mut world = traverse::world_at(store, run, snap)?;
+    world.evaluate_forces();
+    let frame = frame_of(&world);
+    let roi = roi_of(run);
+    let (labels, threshold) = fabric::split(&frame, analysis.params.split, &roi);
+    let cell = run.scene.cell.expect("validated: a traverse has a cell");
+    let (hx, hy) = (0.5 * cell.lx, 0.5 * cell.ly);
+    let walls = cell.walls.then_some([hx, hy]);
+    let view = figures::NetworkView {
+        x: [-1.02 * hx, 1.02 * hx],
+        y: [-1.02 * hy, 1.02 * hy],
+        walls,
+        roi: Some([roi.x, roi.y]),
+    };
+    let params = CavityParams {
+        probe: analysis.params.probes[0],
+        pixel: analysis.params.pixel,
+        ..CavityParams::default()
+    };
+    let mask = reach::cavity_mask(&frame, walls, &params);
+    let cavity = reach::cavity_of(&frame, &mask);
+    Ok(Some(Snapshot {
+        frame,
+        labels,
+        threshold,
+        view,
+        mask,
+        cavity,
+        probe: params.probe,
+    }))
+}
+
 /// Writes the single-run figures into `dir/figures` (PNG and SVG each): Fig. 2(a) F_D(t),
 /// Fig. 3 ρ(t), Z(t) of all contacts, Fig. 4 the same for the bearing and dissipative
 /// networks, Figs. 5 and 6 by region, Fig. 1(c) the force network at the stored state closest
-/// to the paper's t = 53.54 s (or to the middle of the ROI window for other runs).
+/// to [`figure_time`] and Fig. 1(d) the cavity there.
 pub fn write_figures(
     store: &Store,
     run: &Run,
     analysis: &Analysis,
     dir: &Path,
 ) -> Result<Vec<String>, WriteError> {
-    use crate::output::figures::{self, Line};
+    use crate::output::figures::Line;
     let out = dir.join("figures");
     std::fs::create_dir_all(&out).map_err(|e| OutputError::new(&out, e))?;
     let mut written = Vec::new();
@@ -171,50 +248,25 @@ pub fn write_figures(
             .collect();
         chart(name, title, if z { Z } else { RHO }, lines)?;
     }
-    let target_t = if (run.summary.roi_window[0]..=run.summary.roi_window[1]).contains(&53.54) {
-        53.54
-    } else {
-        0.5 * (run.summary.roi_window[0] + run.summary.roi_window[1])
-    };
-    if let Some(snap) = run
-        .snapshots
-        .iter()
-        .min_by(|a, b| (a.t - target_t).abs().total_cmp(&(b.t - target_t).abs()))
-    {
-        let mut world = traverse::world_at(store, run, snap)?;
-        world.evaluate_forces();
-        let frame = frame_of(&world);
-        let (labels, threshold) = fabric::split(&frame, analysis.params.split, &roi_of(run));
-        let cell = run.scene.cell.expect("validated: a traverse has a cell");
-        let (hx, hy) = (0.5 * cell.lx, 0.5 * cell.ly);
-        let roi = roi_of(run);
-        let view = figures::NetworkView {
-            x: [-1.02 * hx, 1.02 * hx],
-            y: [-1.02 * hy, 1.02 * hy],
-            walls: cell.walls.then_some([hx, hy]),
-            roi: Some([roi.x, roi.y]),
-        };
-        figures::network(&out.join("fig1c_network"), &frame, &labels, threshold, view)?;
+    if let Some(snap) = snapshot_near(store, run, analysis, figure_time(run))? {
+        figures::network(
+            &out.join("fig1c_network"),
+            &snap.frame,
+            &snap.labels,
+            snap.threshold,
+            snap.view,
+        )?;
         written.push("fig1c_network".into());
-        let cell = run.scene.cell.expect("validated");
-        let walls = cell.walls.then_some([0.5 * cell.lx, 0.5 * cell.ly]);
-        let params = CavityParams {
-            probe: analysis.params.probes[0],
-            pixel: analysis.params.pixel,
-            ..CavityParams::default()
-        };
-        let mask = reach::cavity_mask(&frame, walls, &params);
-        let c = reach::cavity_of(&frame, &mask);
         figures::cavity(
             &out.join("fig1d_cavity"),
-            &frame,
-            &mask,
+            &snap.frame,
+            &snap.mask,
             &format!(
                 "cavity behind the intruder, t = {:.2} s, {:.1} mm probe: area {:.0} mm², length {:.1} mm",
-                frame.t,
-                params.probe * 1e3,
-                c.area * 1e6,
-                c.length * 1e3
+                snap.frame.t,
+                snap.probe * 1e3,
+                snap.cavity.area * 1e6,
+                snap.cavity.length * 1e3
             ),
         )?;
         written.push("fig1d_cavity".into());
@@ -227,7 +279,7 @@ pub fn write_figures(
 /// their lives, F_D around their lives, and the mean over all transverse chains.
 pub fn write_chain_figures(analysis: &Analysis, dir: &Path) -> Result<Vec<String>, OutputError> {
     use crate::analysis::chains::Orientation;
-    use crate::output::figures::{self, Line};
+    use crate::output::figures::Line;
     let out = dir.join("figures");
     let mut written = Vec::new();
     let longest = |o: Orientation| {

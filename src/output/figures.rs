@@ -17,7 +17,7 @@ pub(crate) type Draw = Result<(), Box<dyn std::error::Error + Send + Sync>>;
 
 static FONT: &[u8] = include_bytes!("../../data/fonts/DejaVuSans.ttf");
 
-fn register_font() {
+pub(super) fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
@@ -213,8 +213,11 @@ fn force_width(ratio: f64) -> u32 {
     (ratio.sqrt() * 2.0).clamp(1.0, 8.0) as u32
 }
 
-fn draw_network<DB: DrawingBackend>(
+/// Draws the network into `root` without presenting it (the caller presents the whole
+/// drawing, which for a bitmap writes the file).
+pub(super) fn draw_network<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
+    caption: &str,
     frame: &Frame,
     labels: &[Network],
     threshold: f64,
@@ -230,10 +233,7 @@ where
     let mm = |r: [f64; 2]| [r[0] * 1e3, r[1] * 1e3];
     let (vx, vy) = (mm(view.x), mm(view.y));
     let mut chart = ChartBuilder::on(&plot)
-        .caption(
-            format!("Fig. 1(c): force network at t = {:.2} s", frame.t),
-            ("sans-serif", 20),
-        )
+        .caption(caption, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(55)
@@ -372,7 +372,6 @@ where
         (12, y + 44),
         font,
     ))?;
-    root.present()?;
     Ok(())
 }
 
@@ -391,22 +390,24 @@ pub fn network(
     let svg = stem.with_extension("svg");
     let aspect = (view.y[1] - view.y[0]) / (view.x[1] - view.x[0]);
     let size = (1300, (1000.0 * aspect + 100.0).round() as u32);
-    draw_network(
-        BitMapBackend::new(&png, size).into_drawing_area(),
-        frame,
-        labels,
-        threshold,
-        view,
-    )
-    .map_err(|e| OutputError::new(&png, e))?;
-    draw_network(
-        SVGBackend::new(&svg, size).into_drawing_area(),
-        frame,
-        labels,
-        threshold,
-        view,
-    )
-    .map_err(|e| OutputError::new(&svg, e))
+    let caption = format!("Fig. 1(c): force network at t = {:.2} s", frame.t);
+    let bitmap = BitMapBackend::new(&png, size).into_drawing_area();
+    draw_network(bitmap.clone(), &caption, frame, labels, threshold, view)
+        .and_then(|()| present(&bitmap))
+        .map_err(|e| OutputError::new(&png, e))?;
+    let vector = SVGBackend::new(&svg, size).into_drawing_area();
+    draw_network(vector.clone(), &caption, frame, labels, threshold, view)
+        .and_then(|()| present(&vector))
+        .map_err(|e| OutputError::new(&svg, e))
+}
+
+/// Presents a drawing (for a bitmap: writes the file), once everything is drawn into it.
+pub(super) fn present<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    root.present()?;
+    Ok(())
 }
 
 /// A named series of points with error bars: (x, y, ±err); a NaN err draws no bar.
@@ -415,6 +416,9 @@ pub struct ErrorSeries {
     pub label: String,
     /// Points.
     pub points: Vec<(f64, f64, f64)>,
+    /// Whether a line joins the points (not for values known only where they are drawn, such
+    /// as a paper's stated figures at a few points of a curve).
+    pub joined: bool,
 }
 
 /// Data range of the finite values, widened to a unit range when flat or empty.
@@ -499,10 +503,12 @@ where
             .filter(|p| p.0.is_finite() && p.1.is_finite() && (!log_x || p.0 > 0.0))
             .map(|p| (tx(p.0), p.1, p.2))
             .collect();
-        chart.draw_series(LineSeries::new(
-            pts.iter().map(|p| (p.0, p.1)),
-            c.stroke_width(1),
-        ))?;
+        if s.joined {
+            chart.draw_series(LineSeries::new(
+                pts.iter().map(|p| (p.0, p.1)),
+                c.stroke_width(1),
+            ))?;
+        }
         entries.push((c, Mark::Dot, s.label.as_str()));
         chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 4, c.filled())))?;
         chart.draw_series(
@@ -558,7 +564,8 @@ pub fn points_chart(
     .map_err(|e| OutputError::new(&svg, e))
 }
 
-fn draw_cavity<DB: DrawingBackend>(
+/// Draws the cavity view into `root` without presenting it.
+pub(super) fn draw_cavity<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     frame: &Frame,
     mask: &crate::analysis::reach::CavityMask,
@@ -634,7 +641,6 @@ where
         (frame.intruder_radius * px_per_m) as i32,
         RGBColor(150, 150, 150).filled(),
     )))?;
-    root.present()?;
     Ok(())
 }
 
@@ -649,20 +655,14 @@ pub fn cavity(
     register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    draw_cavity(
-        BitMapBackend::new(&png, (1000, 880)).into_drawing_area(),
-        frame,
-        mask,
-        title,
-    )
-    .map_err(|e| OutputError::new(&png, e))?;
-    draw_cavity(
-        SVGBackend::new(&svg, (1000, 880)).into_drawing_area(),
-        frame,
-        mask,
-        title,
-    )
-    .map_err(|e| OutputError::new(&svg, e))
+    let bitmap = BitMapBackend::new(&png, (1000, 880)).into_drawing_area();
+    draw_cavity(bitmap.clone(), frame, mask, title)
+        .and_then(|()| present(&bitmap))
+        .map_err(|e| OutputError::new(&png, e))?;
+    let vector = SVGBackend::new(&svg, (1000, 880)).into_drawing_area();
+    draw_cavity(vector.clone(), frame, mask, title)
+        .and_then(|()| present(&vector))
+        .map_err(|e| OutputError::new(&svg, e))
 }
 
 /// The top-left corner and the size (pixels) of a chart's plotting area: where the rich-text

@@ -14,6 +14,7 @@ pub mod analysis_tables;
 pub mod figures;
 pub mod html;
 pub mod liggghts;
+pub mod panels;
 mod rich_text;
 pub mod table;
 pub mod vtk;

@@ -43,6 +43,8 @@ pub struct PointResult {
     pub young: f64,
     /// Run artefact id (hex).
     pub run: String,
+    /// Analysis artefact id (hex).
+    pub analysis: String,
     /// Headline values, indexed like [`METRICS`].
     pub values: [f64; METRICS.len()],
     /// Block-averaged standard errors of ⟨F_D,total⟩ and ⟨F_D,contact⟩ (N).
@@ -564,6 +566,7 @@ mod tests {
             dt: 3.2e-6,
             young: 4.14e6,
             run: String::new(),
+            analysis: String::new(),
             values,
             drag_block_se: [0.01, 0.01],
             particle_steps: 1.0 / x,

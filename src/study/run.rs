@@ -28,6 +28,15 @@ pub enum StudyError {
     Output(#[from] OutputError),
 }
 
+impl From<crate::output::WriteError> for StudyError {
+    fn from(e: crate::output::WriteError) -> Self {
+        match e {
+            crate::output::WriteError::Store(e) => StudyError::Store(e),
+            crate::output::WriteError::Output(e) => StudyError::Output(e),
+        }
+    }
+}
+
 /// The stage outputs of one finished point.
 #[derive(Debug, Clone)]
 pub struct PointIds {
@@ -249,6 +258,7 @@ pub fn results(
             dt: scene.integration.dt,
             young: scene.grain_material.young,
             run: ids.run.hex(),
+            analysis: ids.analysis.hex(),
             values,
             drag_block_se: [a.drag_total.block_se, a.drag_contact.block_se],
             particle_steps: run.steps as f64 * grains,
@@ -423,6 +433,7 @@ pub fn study_figures(aggs: &[study::Aggregate], dir: &std::path::Path) -> Result
         let (lo, hi) = (pts[0].0, pts[pts.len() - 1].0);
         let log_x = lo > 0.0 && hi / lo >= 20.0;
         let series = |m: usize, label: &str, scale: f64| figures::ErrorSeries {
+            joined: true,
             label: label.into(),
             points: pts
                 .iter()
@@ -433,14 +444,16 @@ pub fn study_figures(aggs: &[study::Aggregate], dir: &std::path::Path) -> Result
         let fc = study::metric("fd_contact");
         let reach = study::metric("reach_over_dg");
         let cav = study::metric("cavity_area");
+        let mut drag = vec![
+            series(fd, "total (with the intruder's basal friction)", 1.0),
+            series(fc, "contact", 1.0),
+        ];
+        drag.extend(paper_drag(&key));
         figures::points_chart(
             &dir.join(format!("{g}-drag")),
             &format!("⟨F_D⟩ against {key}"),
             (&key, "⟨F_D⟩ (N)"),
-            &[
-                series(fd, "total (with the intruder's basal friction)", 1.0),
-                series(fc, "contact", 1.0),
-            ],
+            &drag,
             log_x,
             &[],
         )?;
@@ -462,6 +475,120 @@ pub fn study_figures(aggs: &[study::Aggregate], dir: &std::path::Path) -> Result
         )?;
     }
     Ok(())
+}
+
+/// The paper's drag where it states one against a swept key (docs/PHYSICS.md §8): ≈ 0.21 N
+/// over V0 = 0.1–10 mm/s (Fig. 2b), 0.21 N at φ = 0.76 (Fig. 2c; the rest of the curve is
+/// drawn, not tabled), and against the basal factor 0.21 N at 100 % and an order of magnitude
+/// less at 0.1 % (Fig. 11b).
+fn paper_drag(key: &str) -> Option<figures::ErrorSeries> {
+    let (label, points): (&str, Vec<(f64, f64, f64)>) = match key {
+        "traverse.v0" => (
+            "paper: ≈ 0.21 N over 0.1–10 mm/s (Fig. 2b)",
+            vec![(1e-4, 0.21, f64::NAN), (1e-2, 0.21, f64::NAN)],
+        ),
+        "pack.phi" => (
+            "paper: 0.21 N at φ = 0.76 (Fig. 2c)",
+            vec![(0.76, 0.21, f64::NAN)],
+        ),
+        "basal.scale" => (
+            "paper: 0.21 N at 100 %, ≈ 10× lower at 0.1 % (Fig. 11b)",
+            vec![(1e-3, 0.021, f64::NAN), (1.0, 0.21, f64::NAN)],
+        ),
+        _ => return None,
+    };
+    Some(figures::ErrorSeries {
+        joined: key == "traverse.v0",
+        label: label.into(),
+        points,
+    })
+}
+
+/// The groups whose snapshots the paper sets side by side, the figure it draws of each, and
+/// the file stem: the cavity against φ (Fig. 1d) and, against the basal factor, the networks
+/// at t = 53.54 s (Fig. 10) and the cavity (Fig. 12).
+const PANEL_FIGURES: [(&str, bool, &str); 3] = [
+    ("pack.phi", false, "fig1d-cavities"),
+    ("basal.scale", true, "fig10-networks"),
+    ("basal.scale", false, "fig12-cavities"),
+];
+
+/// Writes the study's snapshot panels (see [`PANEL_FIGURES`]): for each group varying one of
+/// those keys, one panel per value, from its lowest seed, at [`figure_time`] of the run;
+/// `{group}-{stem}.png`/`.svg`. Returns the stems written.
+///
+/// [`figure_time`]: crate::output::analysis_figures::figure_time
+pub fn study_panels(
+    store: &Store,
+    rows: &[PointResult],
+    dir: &std::path::Path,
+) -> Result<Vec<String>, StudyError> {
+    use crate::output::analysis_figures::{figure_time, snapshot_near};
+    use crate::output::panels::{Panel, panels};
+    let mut groups: Vec<&str> = rows.iter().map(|r| r.group.as_str()).collect();
+    groups.sort_unstable();
+    groups.dedup();
+    let mut written = Vec::new();
+    for g in groups {
+        // One row per value, the lowest seed's, in the order of the value.
+        let mut picked: Vec<(f64, &PointResult)> = Vec::new();
+        for r in rows.iter().filter(|r| r.group == g) {
+            let Some(x) = (r.varied.len() == 1)
+                .then(|| r.varied.values().next().and_then(|v| v.parse::<f64>().ok()))
+                .flatten()
+            else {
+                continue;
+            };
+            match picked.iter_mut().find(|(y, _)| *y == x) {
+                Some(slot) if slot.1.seed > r.seed => slot.1 = r,
+                Some(_) => {}
+                None => picked.push((x, r)),
+            }
+        }
+        picked.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let Some(key) = picked.first().and_then(|(_, r)| r.varied.keys().next()) else {
+            continue;
+        };
+        let figs: Vec<_> = PANEL_FIGURES.iter().filter(|f| f.0 == key).collect();
+        if figs.is_empty() || picked.len() < 2 {
+            continue;
+        }
+        let mut snaps = Vec::new();
+        for (x, r) in &picked {
+            let run: crate::artifact::Run = store.load(&store.resolve(&r.run)?)?;
+            let a: crate::artifact::Analysis = store.load(&store.resolve(&r.analysis)?)?;
+            if let Some(s) = snapshot_near(store, &run, &a, figure_time(&run))? {
+                snaps.push((*x, r.seed, s));
+            }
+        }
+        for (_, network, stem) in figs {
+            let list: Vec<Panel> = snaps
+                .iter()
+                .map(|(x, seed, s)| {
+                    let caption = format!("{key} = {x} (seed {seed}), t = {:.2} s", s.frame.t);
+                    if *network {
+                        Panel::Network {
+                            caption,
+                            frame: &s.frame,
+                            labels: &s.labels,
+                            threshold: s.threshold,
+                            view: s.view,
+                        }
+                    } else {
+                        Panel::Cavity {
+                            caption: format!("{caption}: {:.0} mm²", s.cavity.area * 1e6),
+                            frame: &s.frame,
+                            mask: &s.mask,
+                        }
+                    }
+                })
+                .collect();
+            let name = format!("{g}-{stem}");
+            panels(&dir.join(&name), 4, &list)?;
+            written.push(name);
+        }
+    }
+    Ok(written)
 }
 
 /// The state of one stage key: done, running (its lock is held), failed, or left.

@@ -218,6 +218,7 @@ pub fn pareto(trade: &[TradeRow], tol: f64, dir: &std::path::Path) -> Result<(),
     let mut series: Vec<figures::ErrorSeries> = groups
         .iter()
         .map(|g| figures::ErrorSeries {
+            joined: true,
             label: (*g).to_string(),
             points: trade
                 .iter()
@@ -235,6 +236,7 @@ pub fn pareto(trade: &[TradeRow], tol: f64, dir: &std::path::Path) -> Result<(),
     let costs: Vec<f64> = trade.iter().map(cost).filter(|c| *c > 0.0).collect();
     let lo = costs.iter().copied().fold(1.0, f64::min);
     series.push(figures::ErrorSeries {
+        joined: true,
         label: format!("{:.0} % tolerance", tol * 100.0),
         points: vec![(lo, 100.0 * tol, f64::NAN), (1.0, 100.0 * tol, f64::NAN)],
     });
