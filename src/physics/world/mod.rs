@@ -9,6 +9,10 @@
 //! 5. grain–intruder then grain–wall contacts (few, sequential, in grain order);
 //! 6. per grain, in parallel: basal friction and viscous drag (post-force), second half-kick.
 //!
+//! [`World::step`] and [`World::step_light`] do 1 of the next step inside 6 (one pass over
+//! the grains fewer); [`World::step_observed`], whose observer sees the full-step state
+//! between 6 and 1, keeps them apart. Both compute the same bits.
+//!
 //! Floating-point sums are always taken in an order fixed by grain ids, never by thread
 //! scheduling or by when the neighbour list was built, so a run is bitwise identical on any
 //! thread count and across a checkpoint/resume. The step does no I/O and, once the buffers
