@@ -513,8 +513,9 @@ const PANEL_FIGURES: [(&str, bool, &str); 3] = [
     ("basal.scale", false, "fig12-cavities"),
 ];
 
-/// Writes the study's snapshot panels (see [`PANEL_FIGURES`]): for each group varying one of
-/// those keys, one panel per value, from its lowest seed, at [`figure_time`] of the run;
+/// Writes the study's snapshot panels: for each group varying φ or the basal factor (the
+/// cavity against φ, Fig. 1d; the networks and the cavity against the basal factor, Figs. 10
+/// and 12), one panel per value, from its lowest seed, at [`figure_time`] of the run;
 /// `{group}-{stem}.png`/`.svg`. Returns the stems written.
 ///
 /// [`figure_time`]: crate::output::analysis_figures::figure_time
