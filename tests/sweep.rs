@@ -313,6 +313,36 @@ fn tradeoff_compares_cheaper_variants_with_the_reference() {
     let dir = util::temp_dir("tradeoff");
     let out = dir.join("out");
     let trade = util::root().join("pipeline/tradeoff-tiny.toml");
+    // Before anything ran: the work left counts each distinct traverse once. The cadence
+    // variant only analyses the reference's runs differently, so the total is that of the
+    // reference, dt and speed points (2 seeds each), computed here from the scenes.
+    let o = util::run(
+        &[
+            "sweep",
+            trade.to_str().unwrap(),
+            "--status",
+            "--json",
+            "--store",
+            dir.join("s").to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let work = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let scene = dragnet::scene::load(&tiny, &sets).unwrap();
+        let c = dragnet::stages::pack::grain_counts(&scene);
+        dragnet::stages::traverse::Cadence::of(&scene).total as f64 * (c.small + c.large) as f64
+    };
+    let expected =
+        2.0 * (work(&[]) + work(&["integration.dt=2.0e-5"]) + work(&["traverse.v0=0.04"]));
+    let st = util::json(&o);
+    assert_eq!(
+        st["particle_steps_left"].as_f64().unwrap(),
+        expected,
+        "{st}"
+    );
     let o = util::run(
         &[
             "tradeoff",
