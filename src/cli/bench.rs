@@ -43,7 +43,8 @@ pub struct BenchArgs {
     plot: Option<std::path::PathBuf>,
     /// Time the step on a stored state of this run (an id, a unique prefix or a stage key)
     /// instead of on the scene's packing: a traversed state has more contacts than the
-    /// packing (Z ≈ 2.8 against 1.96 in the paper's scene), and the step costs accordingly.
+    /// packing (Z = 2.23 against 1.97 over the cell at t = 60 s of the paper's base case), and
+    /// the step costs accordingly.
     /// The run must be a traverse of SCENE with these `--set`s (any distance).
     #[arg(long, value_name = "RUN", requires = "at")]
     from: Option<String>,
