@@ -173,3 +173,12 @@ pub struct Run {
     /// Drag summary.
     pub summary: RunSummary,
 }
+
+impl Run {
+    /// The stored state closest to time `t` (s), or `None` if the run stored none.
+    pub fn snapshot_near(&self, t: f64) -> Option<&SnapshotRef> {
+        self.snapshots
+            .iter()
+            .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+    }
+}

@@ -104,9 +104,7 @@ fn stored_world(
         )));
     }
     let snap = run_obj
-        .snapshots
-        .iter()
-        .min_by(|a, b| (a.t - at).abs().total_cmp(&(b.t - at).abs()))
+        .snapshot_near(at)
         .ok_or_else(|| CliError::Usage(format!("--from {run}: the run stored no states")))?;
     let label = format!(
         "run {}, stored state at t = {:.3} s (step {})",
@@ -149,16 +147,18 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
     let store = create_store(&args.store)?;
     let packed = pack::run(&store, &scene, &mut |_, _, _, _| {})?;
     let mut from_label = None;
+    let mut stored = None;
     if let (Some(run), Some(at)) = (&args.from, args.at) {
         if args.scale != [1.0] {
             return Err(CliError::Usage(
                 "--from times a stored state as it is: --scale must be 1".into(),
             ));
         }
-        // Check the run before timing anything.
-        let (label, _) = stored_world(&store, &scene, run, at)?;
+        // Check the run (and load its state) before timing anything.
+        let (label, w) = stored_world(&store, &scene, run, at)?;
         progress_line("bench", &format!("timing the {label}"));
         from_label = Some(label);
+        stored = Some(w);
     }
     // Check every scale before timing any.
     let packings = args
@@ -177,14 +177,13 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
                 .build()
                 .map_err(|e| CliError::Other(e.to_string()))?;
             // Every thread count starts from the same state.
-            let stored = match (&args.from, args.at) {
-                (Some(run), Some(at)) => Some(stored_world(&store, &scene, run, at)?.1),
-                _ => None,
-            };
-            let timing = pool.install(|| match stored {
-                Some(w) => {
-                    dragnet::study::bench::time_world(w, args.warmup, args.repeat, args.steps)
-                }
+            let timing = pool.install(|| match &stored {
+                Some(w) => dragnet::study::bench::time_world(
+                    w.clone(),
+                    args.warmup,
+                    args.repeat,
+                    args.steps,
+                ),
                 None => dragnet::study::bench::time_steps(
                     &scene,
                     packing,

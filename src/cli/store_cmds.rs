@@ -330,11 +330,7 @@ pub fn cmd_export(args: ExportArgs) -> Result<(), CliError> {
                 &id.hex()[..12]
             )));
         };
-        let snap = run
-            .snapshots
-            .iter()
-            .min_by(|a, b| (a.t - at).abs().total_cmp(&(b.t - at).abs()))
-            .expect("not empty");
+        let snap = run.snapshot_near(at).expect("not empty");
         eprintln!(
             "export: the stored state at t = {:.4} s (step {}), object {}",
             snap.t,

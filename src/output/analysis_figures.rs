@@ -52,11 +52,7 @@ pub fn snapshot_near(
     analysis: &Analysis,
     t: f64,
 ) -> Result<Option<Snapshot>, WriteError> {
-    let Some(snap) = run
-        .snapshots
-        .iter()
-        .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
-    else {
+    let Some(snap) = run.snapshot_near(t) else {
         return Ok(None);
     };
     let mut world = traverse::world_at(store, run, snap)?;
