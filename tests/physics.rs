@@ -510,6 +510,55 @@ fn regularized_rule_is_the_literal_rule_at_any_dt() {
     );
 }
 
+/// `regularized-creep` (DECISIONS.md D28) is the literal rule at Δt_ref = 3.2 µs below
+/// μ_s m g too, at any Δt: there the literal rule chatters and creeps on average at
+/// Δt_ref F/m (measured here, to 1 %), and so does this rule, steadily, at Δt_ref, 4 and 8
+/// Δt_ref; above μ_s m g both creep at Δt_ref (F − μ_s m g)/m and break away together. The
+/// bound fails if the creep depended on Δt (it would be 4× or 8× off).
+#[test]
+fn regularized_creep_rule_is_the_literal_rule_below_the_static_limit() {
+    let m = 1280.0 * std::f64::consts::PI * 0.002 * 0.002 * 0.0032;
+    let mu_mg = 0.7 * m * 9.81;
+    let tau = 3.2e-6;
+    // 640 steps of Δt_ref: the chatter's two drifts, Δt (F ± μ_s m g)/m, in equal numbers.
+    let time = 2.048e-3;
+    for push in [0.1, 0.5, 0.9] {
+        let derived = tau * push * mu_mg / m;
+        let (literal, _) = pushed_grain("literal", push, tau, time);
+        assert!(
+            rel(literal, derived) < 0.01,
+            "literal at {push} μ_s m g: {literal} m/s, mean chatter creep {derived} m/s"
+        );
+        for dt in [tau, 4.0 * tau, 8.0 * tau] {
+            let (v, fastest) = pushed_grain("regularized-creep", push, dt, time);
+            assert!(
+                rel(v, literal) < 0.01,
+                "regularized-creep at {push} μ_s m g, Δt = {dt}: {v} m/s, literal {literal}"
+            );
+            assert!(
+                rel(fastest, derived) < 1e-6,
+                "creeps steadily, without the chatter"
+            );
+        }
+    }
+    for push in [2.0, 10.0, 22.0] {
+        let derived = tau * (push - 1.0) * mu_mg / m;
+        for dt in [tau, 8.0 * tau] {
+            let (v, _) = pushed_grain("regularized-creep", push, dt, time);
+            assert!(
+                rel(v, derived) < 1e-6,
+                "regularized-creep at {push} μ_s m g, Δt = {dt}: {v} m/s, literal {derived}"
+            );
+        }
+    }
+    let (literal, _) = pushed_grain("literal", 30.0, tau, time);
+    let (v, _) = pushed_grain("regularized-creep", 30.0, 8.0 * tau, time);
+    assert!(
+        literal > 4.0 * 5e-4 && rel(v, literal) < 0.1,
+        "above breakaway: {v} vs literal {literal} m/s"
+    );
+}
+
 /// `dragnet run` on a scene of listed grains, no intruder; its final grains from `--json`.
 fn run_listed(scene: &str) -> Vec<serde_json::Value> {
     let dir = util::temp_dir("listed");

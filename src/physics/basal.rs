@@ -26,6 +26,16 @@ pub enum BasalVariant {
         /// Δt_ref (s): the literal rule's step whose hold and creep this reproduces.
         reference_dt: f64,
     },
+    /// [`BasalVariant::Regularized`] with the literal rule's creep below μ_s m g as well
+    /// (DECISIONS.md D28): there the literal rule chatters (its basal force points against
+    /// the last drift, which flips sign every step) and its grain creeps on average at
+    /// w = Δt_ref |F_c|/m along F_c. This rule sets that mean creep directly, so no loaded
+    /// grain is ever held exactly: a region the intruder does not reach still relaxes, as in
+    /// the paper's code, where `regularized` freezes it bit for bit.
+    RegularizedCreep {
+        /// Δt_ref (s), as for [`BasalVariant::Regularized`].
+        reference_dt: f64,
+    },
 }
 
 impl BasalVariant {
@@ -35,6 +45,7 @@ impl BasalVariant {
             BasalVariant::CoulombStick => "coulomb-stick",
             BasalVariant::Literal => "literal",
             BasalVariant::Regularized { .. } => "regularized",
+            BasalVariant::RegularizedCreep { .. } => "regularized-creep",
         }
     }
 }
@@ -104,6 +115,33 @@ pub fn basal_friction(
             // the grain leaves the slow branch where the literal rule's does, at w > v'.
             let f = f2.sqrt();
             let creep = reference_dt * (f - grain.static_force) * inv_mass;
+            if creep <= v_threshold {
+                let s = creep / f;
+                BasalOutcome {
+                    force: [-f_contact[0], -f_contact[1]],
+                    set_velocity: Some([f_contact[0] * s, f_contact[1] * s]),
+                    stuck: true,
+                }
+            } else {
+                breakaway(grain, u, speed2, f_contact, f2)
+            }
+        }
+        BasalVariant::RegularizedCreep { reference_dt } => {
+            let f2 = f_contact[0] * f_contact[0] + f_contact[1] * f_contact[1];
+            if f2 == 0.0 {
+                return stick(f_contact);
+            }
+            // Below μ_s m g the literal rule's chatter creeps on average at Δt_ref |F_c|/m;
+            // above it its steady drift is Δt_ref (|F_c| − μ_s m g)/m (as `Regularized`).
+            // Either way the grain takes the creep velocity with the net force zero, so the
+            // next drift is exactly w at any Δt.
+            let f = f2.sqrt();
+            let excess = if f2 <= grain.static_force * grain.static_force {
+                f
+            } else {
+                f - grain.static_force
+            };
+            let creep = reference_dt * excess * inv_mass;
             if creep <= v_threshold {
                 let s = creep / f;
                 BasalOutcome {

@@ -157,9 +157,9 @@ pub struct RawPair {
 pub struct RawBasal {
     /// Whether basal friction acts.
     pub enabled: Option<bool>,
-    /// `regularized`, `coulomb-stick` or `literal`.
+    /// `regularized`, `regularized-creep`, `coulomb-stick` or `literal`.
     pub variant: Option<String>,
-    /// Δt_ref of the `regularized` rule (s).
+    /// Δt_ref of the `regularized` rules (s).
     pub reference_dt: Option<f64>,
     /// Table III factor.
     pub scale: Option<f64>,

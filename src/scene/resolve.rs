@@ -403,7 +403,7 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
     };
 
     let rb = raw.basal.unwrap_or_default();
-    // Δt_ref is a parameter of the regularized rule only: the other rules ignore it, and it
+    // Δt_ref is a parameter of the regularized rules only: the other rules ignore it, and it
     // enters no other rule's canonical scene (so their artefact ids do not depend on it).
     let reference_dt = check(
         "basal.reference_dt",
@@ -414,13 +414,14 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
     )?;
     let variant = match rb.variant.as_deref().unwrap_or("regularized") {
         "regularized" => BasalVariant::Regularized { reference_dt },
+        "regularized-creep" => BasalVariant::RegularizedCreep { reference_dt },
         "coulomb-stick" => BasalVariant::CoulombStick,
         "literal" => BasalVariant::Literal,
         other => {
             return Err(invalid(
                 "basal.variant",
                 other,
-                "allowed `regularized`, `coulomb-stick` or `literal`",
+                "allowed `regularized`, `regularized-creep`, `coulomb-stick` or `literal`",
             ));
         }
     };

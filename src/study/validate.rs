@@ -548,6 +548,9 @@ pub fn settings_line(scene: &Scene) -> String {
         BasalVariant::Regularized { reference_dt } => {
             format!("`regularized` (Δt_ref = {reference_dt:.2e} s)")
         }
+        BasalVariant::RegularizedCreep { reference_dt } => {
+            format!("`regularized-creep` (Δt_ref = {reference_dt:.2e} s)")
+        }
         v => format!("`{}`", v.name()),
     };
     let packing = match scene.pack.compression {
