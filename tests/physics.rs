@@ -510,30 +510,50 @@ fn regularized_rule_is_the_literal_rule_at_any_dt() {
     );
 }
 
-/// `regularized-creep` (DECISIONS.md D28) is the literal rule at Δt_ref = 3.2 µs below
-/// μ_s m g too, at any Δt: there the literal rule chatters and creeps on average at
-/// Δt_ref F/m (measured here, to 1 %), and so does this rule, steadily, at Δt_ref, 4 and 8
-/// Δt_ref; above μ_s m g both creep at Δt_ref (F − μ_s m g)/m and break away together. The
-/// bound fails if the creep depended on Δt (it would be 4× or 8× off).
+/// Mean x speed of a small grain pushed along x by `push` × μ_s m g and set moving sideways at
+/// 1 µm/s, over 20 000 steps after 4 000 of settling, under `variant` at step `dt`; and the
+/// largest |x velocity| of a drift. The sideways start puts the literal rule off its
+/// x-aligned chatter, an unstable cycle that any sideways force in a packing destroys (D28).
+fn pushed_sideways(variant: &str, push: f64, dt: f64) -> (f64, f64) {
+    let m = 1280.0 * std::f64::consts::PI * 0.002 * 0.002 * 0.0032;
+    let mut w = single_grain(variant, 0.0, push * 0.7 * m * 9.81, dt);
+    w.kin[0].v = [0.0, 1e-6];
+    for _ in 0..4000 {
+        w.step();
+    }
+    let x0 = w.kin[0].x[0];
+    let mut fastest: f64 = 0.0;
+    for _ in 0..20_000 {
+        w.step();
+        fastest = fastest.max(w.kin[0].v[0].abs());
+    }
+    ((w.kin[0].x[0] - x0) / (20_000.0 * dt), fastest)
+}
+
+/// `literal-mean` (DECISIONS.md D28) is the literal rule's mean creep at Δt_ref = 3.2 µs
+/// at every load, at any Δt. Up to 2 μ_s m g the literal rule chatters in a two-step cycle
+/// either side of the push (cos θ = F/(2 μ_s m g)) and creeps on average at Δt F/(2m),
+/// measured here to 1 %; above, at Δt (F − μ_s m g)/m. `literal-mean` creeps at
+/// Δt_ref max(F/2, F − μ_s m g)/m steadily at Δt_ref, 4 and 8 Δt_ref (to 10⁻⁶; a Δt-dependent
+/// creep would be 4–8× off), where `regularized` holds the grain below μ_s m g and creeps at
+/// two thirds of the literal rule's speed at 1.5 μ_s m g.
 #[test]
-fn regularized_creep_rule_is_the_literal_rule_below_the_static_limit() {
+fn literal_mean_rule_is_the_literal_rules_mean_creep() {
     let m = 1280.0 * std::f64::consts::PI * 0.002 * 0.002 * 0.0032;
     let mu_mg = 0.7 * m * 9.81;
     let tau = 3.2e-6;
-    // 640 steps of Δt_ref: the chatter's two drifts, Δt (F ± μ_s m g)/m, in equal numbers.
-    let time = 2.048e-3;
-    for push in [0.1, 0.5, 0.9] {
-        let derived = tau * push * mu_mg / m;
-        let (literal, _) = pushed_grain("literal", push, tau, time);
+    for push in [0.3f64, 0.5, 0.9, 1.5, 3.0, 10.0] {
+        let derived = tau * (0.5 * push).max(push - 1.0) * mu_mg / m;
+        let (literal, _) = pushed_sideways("literal", push, tau);
         assert!(
             rel(literal, derived) < 0.01,
-            "literal at {push} μ_s m g: {literal} m/s, mean chatter creep {derived} m/s"
+            "literal at {push} μ_s m g: {literal} m/s, mean creep {derived} m/s"
         );
         for dt in [tau, 4.0 * tau, 8.0 * tau] {
-            let (v, fastest) = pushed_grain("regularized-creep", push, dt, time);
+            let (v, fastest) = pushed_sideways("literal-mean", push, dt);
             assert!(
-                rel(v, literal) < 0.01,
-                "regularized-creep at {push} μ_s m g, Δt = {dt}: {v} m/s, literal {literal}"
+                rel(v, derived) < 1e-6,
+                "literal-mean at {push} μ_s m g, Δt = {dt}: {v} m/s, literal {literal}"
             );
             assert!(
                 rel(fastest, derived) < 1e-6,
@@ -541,18 +561,16 @@ fn regularized_creep_rule_is_the_literal_rule_below_the_static_limit() {
             );
         }
     }
-    for push in [2.0, 10.0, 22.0] {
-        let derived = tau * (push - 1.0) * mu_mg / m;
-        for dt in [tau, 8.0 * tau] {
-            let (v, _) = pushed_grain("regularized-creep", push, dt, time);
-            assert!(
-                rel(v, derived) < 1e-6,
-                "regularized-creep at {push} μ_s m g, Δt = {dt}: {v} m/s, literal {derived}"
-            );
-        }
-    }
-    let (literal, _) = pushed_grain("literal", 30.0, tau, time);
-    let (v, _) = pushed_grain("regularized-creep", 30.0, 8.0 * tau, time);
+    let (held, _) = pushed_sideways("regularized", 0.5, tau);
+    assert_eq!(held, 0.0, "regularized holds a grain below μ_s m g");
+    let (slow, _) = pushed_sideways("regularized", 1.5, tau);
+    let (literal, _) = pushed_sideways("literal", 1.5, tau);
+    assert!(
+        rel(slow, literal * 2.0 / 3.0) < 0.01,
+        "regularized at 1.5 μ_s m g: {slow} against the literal rule's {literal} m/s"
+    );
+    let (literal, _) = pushed_grain("literal", 30.0, tau, 2e-3);
+    let (v, _) = pushed_grain("literal-mean", 30.0, 8.0 * tau, 2e-3);
     assert!(
         literal > 4.0 * 5e-4 && rel(v, literal) < 0.1,
         "above breakaway: {v} vs literal {literal} m/s"

@@ -26,13 +26,15 @@ pub enum BasalVariant {
         /// Δt_ref (s): the literal rule's step whose hold and creep this reproduces.
         reference_dt: f64,
     },
-    /// [`BasalVariant::Regularized`] with the literal rule's creep below μ_s m g as well
-    /// (DECISIONS.md D28): there the literal rule chatters (its basal force points against
-    /// the last drift, which flips sign every step) and its grain creeps on average at
-    /// w = Δt_ref |F_c|/m along F_c. This rule sets that mean creep directly, so no loaded
-    /// grain is ever held exactly: a region the intruder does not reach still relaxes, as in
-    /// the paper's code, where `regularized` freezes it bit for bit.
-    RegularizedCreep {
+    /// The literal rule's mean creep at Δt_ref at every load (DECISIONS.md D28): a slow grain
+    /// creeps at w = Δt_ref max(|F_c|/2, |F_c| − μ_s m g)/m along F_c and breaks away when
+    /// w > v'. Up to 2 μ_s m g the literal rule's basal force chatters in a two-step cycle
+    /// either side of F_c, whose mean drift is Δt |F_c|/(2m); above, its steady drift
+    /// Δt (|F_c| − μ_s m g)/m (the one [`BasalVariant::Regularized`] uses at every load above
+    /// μ_s m g) is the stable one. So no loaded grain is ever held exactly: a region the
+    /// intruder does not reach still relaxes, as in the paper's code, where `regularized`
+    /// freezes it bit for bit.
+    LiteralMean {
         /// Δt_ref (s), as for [`BasalVariant::Regularized`].
         reference_dt: f64,
     },
@@ -45,7 +47,7 @@ impl BasalVariant {
             BasalVariant::CoulombStick => "coulomb-stick",
             BasalVariant::Literal => "literal",
             BasalVariant::Regularized { .. } => "regularized",
-            BasalVariant::RegularizedCreep { .. } => "regularized-creep",
+            BasalVariant::LiteralMean { .. } => "literal-mean",
         }
     }
 }
@@ -126,22 +128,18 @@ pub fn basal_friction(
                 breakaway(grain, u, speed2, f_contact, f2)
             }
         }
-        BasalVariant::RegularizedCreep { reference_dt } => {
+        BasalVariant::LiteralMean { reference_dt } => {
             let f2 = f_contact[0] * f_contact[0] + f_contact[1] * f_contact[1];
             if f2 == 0.0 {
                 return stick(f_contact);
             }
-            // Below μ_s m g the literal rule's chatter creeps on average at Δt_ref |F_c|/m;
-            // above it its steady drift is Δt_ref (|F_c| − μ_s m g)/m (as `Regularized`).
-            // Either way the grain takes the creep velocity with the net force zero, so the
-            // next drift is exactly w at any Δt.
+            // The literal rule's mean drift (D28): up to 2 μ_s m g its basal force chatters
+            // in a two-step cycle at cos θ = |F_c|/(2 μ_s m g) either side of F_c, and the
+            // grain creeps on average at Δt_ref |F_c|/(2m); above, its steady drift
+            // Δt_ref (|F_c| − μ_s m g)/m is the stable one. The two meet at 2 μ_s m g. The
+            // grain takes w with the net force zero, so the next drift is exactly w at any Δt.
             let f = f2.sqrt();
-            let excess = if f2 <= grain.static_force * grain.static_force {
-                f
-            } else {
-                f - grain.static_force
-            };
-            let creep = reference_dt * excess * inv_mass;
+            let creep = reference_dt * (0.5 * f).max(f - grain.static_force) * inv_mass;
             if creep <= v_threshold {
                 let s = creep / f;
                 BasalOutcome {

@@ -157,7 +157,7 @@ pub struct RawPair {
 pub struct RawBasal {
     /// Whether basal friction acts.
     pub enabled: Option<bool>,
-    /// `regularized`, `regularized-creep`, `coulomb-stick` or `literal`.
+    /// `regularized`, `literal-mean`, `coulomb-stick` or `literal`.
     pub variant: Option<String>,
     /// Δt_ref of the `regularized` rules (s).
     pub reference_dt: Option<f64>,

@@ -414,14 +414,14 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
     )?;
     let variant = match rb.variant.as_deref().unwrap_or("regularized") {
         "regularized" => BasalVariant::Regularized { reference_dt },
-        "regularized-creep" => BasalVariant::RegularizedCreep { reference_dt },
+        "literal-mean" => BasalVariant::LiteralMean { reference_dt },
         "coulomb-stick" => BasalVariant::CoulombStick,
         "literal" => BasalVariant::Literal,
         other => {
             return Err(invalid(
                 "basal.variant",
                 other,
-                "allowed `regularized`, `regularized-creep`, `coulomb-stick` or `literal`",
+                "allowed `regularized`, `literal-mean`, `coulomb-stick` or `literal`",
             ));
         }
     };

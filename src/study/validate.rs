@@ -548,8 +548,8 @@ pub fn settings_line(scene: &Scene) -> String {
         BasalVariant::Regularized { reference_dt } => {
             format!("`regularized` (Δt_ref = {reference_dt:.2e} s)")
         }
-        BasalVariant::RegularizedCreep { reference_dt } => {
-            format!("`regularized-creep` (Δt_ref = {reference_dt:.2e} s)")
+        BasalVariant::LiteralMean { reference_dt } => {
+            format!("`literal-mean` (Δt_ref = {reference_dt:.2e} s)")
         }
         v => format!("`{}`", v.name()),
     };
