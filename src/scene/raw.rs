@@ -159,7 +159,7 @@ pub struct RawBasal {
     pub enabled: Option<bool>,
     /// `regularized`, `literal-mean`, `coulomb-stick` or `literal`.
     pub variant: Option<String>,
-    /// Δt_ref of the `regularized` rules (s).
+    /// Δt_ref of the `regularized` and `literal-mean` rules (s).
     pub reference_dt: Option<f64>,
     /// Table III factor.
     pub scale: Option<f64>,

@@ -403,7 +403,7 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
     };
 
     let rb = raw.basal.unwrap_or_default();
-    // Δt_ref is a parameter of the regularized rules only: the other rules ignore it, and it
+    // Δt_ref is a parameter of `regularized` and `literal-mean` only: the others ignore it, and it
     // enters no other rule's canonical scene (so their artefact ids do not depend on it).
     let reference_dt = check(
         "basal.reference_dt",
