@@ -147,6 +147,17 @@ fn restored_state_continues_bit_for_bit() {
 /// Mean x displacement (m) of the tiny packing's grains after 10 ms, each pushed along +x by
 /// `push` × its own μ_s m g, the intruder held still, under `variant` at step `dt`.
 fn pushed_packing(packing: &Packing, variant: &str, dt: f64, push: f64) -> f64 {
+    pushed(packing, variant, dt, push, false)
+}
+
+/// [`pushed_packing`] averaged over the grains that touch another grain at the start only:
+/// a grain alone, pushed exactly along x, stays on the literal rule's x-aligned chatter, a
+/// cycle that any sideways force destroys (D28), and which no grain of a real scene is on.
+fn pushed_touching(packing: &Packing, variant: &str, dt: f64, push: f64) -> f64 {
+    pushed(packing, variant, dt, push, true)
+}
+
+fn pushed(packing: &Packing, variant: &str, dt: f64, push: f64, touching_only: bool) -> f64 {
     let dt_text = format!("integration.dt={dt}");
     let variant_text = format!("basal.variant={variant}");
     let scene =
@@ -158,12 +169,28 @@ fn pushed_packing(packing: &Packing, variant: &str, dt: f64, push: f64) -> f64 {
     for p in w.props.iter_mut() {
         p.applied = [push * p.basal.static_force, 0.0];
     }
+    let mut counted = vec![!touching_only; w.len()];
+    if touching_only {
+        w.evaluate_forces();
+        for c in w.contacts() {
+            if let dragnet::physics::world::Partner::Grain(j) = c.partner {
+                counted[c.i as usize] = true;
+                counted[j as usize] = true;
+            }
+        }
+    }
     let x0: Vec<f64> = w.kin.iter().map(|k| k.x[0]).collect();
     for _ in 0..(0.01 / dt).round() as usize {
         w.step();
     }
-    let moved: f64 = w.kin.iter().zip(&x0).map(|(k, x)| k.x[0] - x).sum();
-    moved / x0.len() as f64
+    let (sum, n) = w
+        .kin
+        .iter()
+        .zip(&x0)
+        .zip(&counted)
+        .filter(|(_, c)| **c)
+        .fold((0.0, 0), |(s, n), ((k, x), _)| (s + k.x[0] - x, n + 1));
+    sum / n as f64
 }
 
 /// The regularized rule's hold does not depend on Δt (DECISIONS.md D21): the tiny packing,
@@ -202,49 +229,13 @@ fn regularized_hold_is_dt_independent_on_the_tiny_packing() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// [`pushed_packing`] averaged over the grains that touch another grain at the start only:
-/// a grain alone, pushed exactly along x, stays on the literal rule's x-aligned chatter, a
-/// cycle that any sideways force destroys (D28), and which no grain of a real scene is on.
-fn pushed_touching(packing: &Packing, variant: &str, dt: f64, push: f64) -> f64 {
-    let dt_text = format!("integration.dt={dt}");
-    let variant_text = format!("basal.variant={variant}");
-    let scene =
-        dragnet::scene::load(std::path::Path::new(&tiny()), &[variant_text, dt_text]).unwrap();
-    let mut w = build::traverse_world(&scene, packing);
-    if let Some(i) = w.intruder.as_mut() {
-        i.motion.velocity = [0.0, 0.0];
-    }
-    for p in w.props.iter_mut() {
-        p.applied = [push * p.basal.static_force, 0.0];
-    }
-    w.evaluate_forces();
-    let mut touching = vec![false; w.len()];
-    for c in w.contacts() {
-        if let dragnet::physics::world::Partner::Grain(j) = c.partner {
-            touching[c.i as usize] = true;
-            touching[j as usize] = true;
-        }
-    }
-    let x0: Vec<f64> = w.kin.iter().map(|k| k.x[0]).collect();
-    for _ in 0..(0.01 / dt).round() as usize {
-        w.step();
-    }
-    let (sum, n) = w
-        .kin
-        .iter()
-        .zip(&x0)
-        .zip(&touching)
-        .filter(|(_, t)| **t)
-        .fold((0.0, 0), |(s, n), ((k, x), _)| (s + k.x[0] - x, n + 1));
-    sum / n as f64
-}
-
 /// The literal rule's mean creep at Δt_ref, Δt_ref max(F/2, F − μ_s m g)/m (D28), holds in a
 /// packing, and `literal-mean` gives it at any Δt: the tiny packing, every grain pushed by
 /// 0.5 or 1.5 μ_s m g for 10 ms, moves its touching grains as far under `literal-mean` at
 /// 4 Δt_ref as at Δt_ref (within 1 %) and as under the literal rule at Δt_ref (within 3 %;
 /// measured 1.3 % and 0.3 %), while `regularized` moves them under a twentieth as far at 0.5
-/// and about two thirds as far at 1.5. The bound fails if the creep scaled with Δt (it would be 4× off).
+/// and about two thirds as far at 1.5. The bound fails if the creep scaled with Δt (it would
+/// be 4× off).
 #[test]
 fn literal_mean_creep_is_dt_independent_on_the_tiny_packing() {
     let dir = util::temp_dir("det-creep");
