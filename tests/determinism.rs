@@ -109,15 +109,20 @@ fn killed_pack_resumes_to_the_same_artifact() {
     assert!(resumes >= 1, "the journal shows no resume");
 }
 
+/// The tiny scene's packing, made by `dragnet pack` in `store` and loaded from it.
+fn tiny_packing(store: &std::path::Path) -> Packing {
+    let (id, _) = pack_id(store, &[], &[]);
+    Store::open(store)
+        .unwrap()
+        .load::<dragnet::artifact::Packing>(&id.parse().unwrap())
+        .unwrap()
+}
+
 /// Run 600 steps straight, or 300 + checkpoint + restore into a fresh world + 300: identical.
 #[test]
 fn restored_state_continues_bit_for_bit() {
     let dir = util::temp_dir("det-restore");
-    let (id, _) = pack_id(&dir.join("s"), &[], &[]);
-    let store = Store::open(&dir.join("s")).unwrap();
-    let packing: Packing = store
-        .load::<dragnet::artifact::Packing>(&id.parse().unwrap())
-        .unwrap();
+    let packing = tiny_packing(&dir.join("s"));
     let scene = dragnet::scene::load(std::path::Path::new(&tiny()), &[]).unwrap();
     let mut straight = build::traverse_world(&scene, &packing);
     for _ in 0..600 {
@@ -200,11 +205,7 @@ fn pushed(packing: &Packing, variant: &str, dt: f64, push: f64, touching_only: b
 #[test]
 fn regularized_hold_is_dt_independent_on_the_tiny_packing() {
     let dir = util::temp_dir("det-hold");
-    let (id, _) = pack_id(&dir.join("s"), &[], &[]);
-    let store = Store::open(&dir.join("s")).unwrap();
-    let packing: Packing = store
-        .load::<dragnet::artifact::Packing>(&id.parse().unwrap())
-        .unwrap();
+    let packing = tiny_packing(&dir.join("s"));
     let tau = 3.2e-6;
     let fine = pushed_packing(&packing, "regularized", tau, 10.0);
     let coarse = pushed_packing(&packing, "regularized", 4.0 * tau, 10.0);
@@ -239,11 +240,7 @@ fn regularized_hold_is_dt_independent_on_the_tiny_packing() {
 #[test]
 fn literal_mean_creep_is_dt_independent_on_the_tiny_packing() {
     let dir = util::temp_dir("det-creep");
-    let (id, _) = pack_id(&dir.join("s"), &[], &[]);
-    let store = Store::open(&dir.join("s")).unwrap();
-    let packing: Packing = store
-        .load::<dragnet::artifact::Packing>(&id.parse().unwrap())
-        .unwrap();
+    let packing = tiny_packing(&dir.join("s"));
     let tau = 3.2e-6;
     for (push, held_below) in [(0.5, 0.05), (1.5, 0.8)] {
         let fine = pushed_touching(&packing, "literal-mean", tau, push);

@@ -117,16 +117,7 @@ pub fn basal_friction(
             // the grain leaves the slow branch where the literal rule's does, at w > v'.
             let f = f2.sqrt();
             let creep = reference_dt * (f - grain.static_force) * inv_mass;
-            if creep <= v_threshold {
-                let s = creep / f;
-                BasalOutcome {
-                    force: [-f_contact[0], -f_contact[1]],
-                    set_velocity: Some([f_contact[0] * s, f_contact[1] * s]),
-                    stuck: true,
-                }
-            } else {
-                breakaway(grain, u, speed2, f_contact, f2)
-            }
+            creep_or_breakaway(grain, u, speed2, f_contact, f2, f, creep, v_threshold)
         }
         BasalVariant::LiteralMean { reference_dt } => {
             let f2 = f_contact[0] * f_contact[0] + f_contact[1] * f_contact[1];
@@ -140,16 +131,7 @@ pub fn basal_friction(
             // grain takes w with the net force zero, so the next drift is exactly w at any Δt.
             let f = f2.sqrt();
             let creep = reference_dt * (0.5 * f).max(f - grain.static_force) * inv_mass;
-            if creep <= v_threshold {
-                let s = creep / f;
-                BasalOutcome {
-                    force: [-f_contact[0], -f_contact[1]],
-                    set_velocity: Some([f_contact[0] * s, f_contact[1] * s]),
-                    stuck: true,
-                }
-            } else {
-                breakaway(grain, u, speed2, f_contact, f2)
-            }
+            creep_or_breakaway(grain, u, speed2, f_contact, f2, f, creep, v_threshold)
         }
         BasalVariant::Literal => {
             let force = if speed2 > 0.0 {
@@ -174,6 +156,33 @@ fn stick(f_contact: [f64; 2]) -> BasalOutcome {
         force: [-f_contact[0], -f_contact[1]],
         set_velocity: Some([0.0; 2]),
         stuck: true,
+    }
+}
+
+/// The regularized rules' slow branch: creep at speed `creep` along F_c with the net force
+/// zero (so the next drift is exactly `creep` at any Δt) while it is within v', else break
+/// away; `f` = |F_c| > 0, `f2` = |F_c|².
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn creep_or_breakaway(
+    grain: BasalGrain,
+    u: [f64; 2],
+    speed2: f64,
+    f_contact: [f64; 2],
+    f2: f64,
+    f: f64,
+    creep: f64,
+    v_threshold: f64,
+) -> BasalOutcome {
+    if creep <= v_threshold {
+        let s = creep / f;
+        BasalOutcome {
+            force: [-f_contact[0], -f_contact[1]],
+            set_velocity: Some([f_contact[0] * s, f_contact[1] * s]),
+            stuck: true,
+        }
+    } else {
+        breakaway(grain, u, speed2, f_contact, f2)
     }
 }
 
