@@ -118,31 +118,38 @@ fn tiny_packing(store: &std::path::Path) -> Packing {
         .unwrap()
 }
 
-/// Run 600 steps straight, or 300 + checkpoint + restore into a fresh world + 300: identical.
+/// Run 600 steps straight, or 300 + checkpoint + restore into a fresh world + 300: identical,
+/// under the CI scene's Coulomb-stick and under the default `literal-mean` rule.
 #[test]
 fn restored_state_continues_bit_for_bit() {
     let dir = util::temp_dir("det-restore");
     let packing = tiny_packing(&dir.join("s"));
-    let scene = dragnet::scene::load(std::path::Path::new(&tiny()), &[]).unwrap();
-    let mut straight = build::traverse_world(&scene, &packing);
+    for sets in [vec![], vec!["basal.variant=literal-mean".to_string()]] {
+        restored_state_continues_bit_for_bit_with(&packing, &sets);
+    }
+}
+
+fn restored_state_continues_bit_for_bit_with(packing: &Packing, sets: &[String]) {
+    let scene = dragnet::scene::load(std::path::Path::new(&tiny()), sets).unwrap();
+    let mut straight = build::traverse_world(&scene, packing);
     for _ in 0..600 {
         straight.step();
     }
-    let mut first = build::traverse_world(&scene, &packing);
+    let mut first = build::traverse_world(&scene, packing);
     for _ in 0..300 {
         first.step();
     }
     let saved = first.dyn_state();
     let encoded = dragnet::store::codec::encode(&saved);
     let decoded = dragnet::store::codec::decode(&encoded).unwrap();
-    let mut second = build::traverse_world(&scene, &packing);
+    let mut second = build::traverse_world(&scene, packing);
     second.restore(&decoded);
     for _ in 0..300 {
         second.step();
     }
     let a = dragnet::store::codec::encode(&straight.dyn_state());
     let b = dragnet::store::codec::encode(&second.dyn_state());
-    assert!(a == b, "restore changed the trajectory");
+    assert!(a == b, "{sets:?}: restore changed the trajectory");
     assert!(
         straight.intruder_force != [0.0, 0.0],
         "the intruder should be pushing grains"

@@ -18,10 +18,21 @@ fn tiny() -> String {
 }
 
 fn run_json(store: &std::path::Path, env: &[(&str, &str)]) -> serde_json::Value {
-    let out = util::run(
-        &["run", &tiny(), "--json", "--store", store.to_str().unwrap()],
-        env,
-    );
+    run_json_with(store, env, &[])
+}
+
+/// `run` on the tiny scene with `--set` for each of `sets`.
+fn run_json_with(
+    store: &std::path::Path,
+    env: &[(&str, &str)],
+    sets: &[&str],
+) -> serde_json::Value {
+    let tiny = tiny();
+    let mut args = vec!["run", &tiny, "--json", "--store", store.to_str().unwrap()];
+    for set in sets {
+        args.extend(["--set", set]);
+    }
+    let out = util::run(&args, env);
     assert!(
         out.status.success(),
         "{}",
@@ -90,18 +101,26 @@ fn traverse_killed_three_times_matches_uninterrupted() {
     assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stdout));
 }
 
+/// The CI scene's Coulomb-stick, and the default `literal-mean` rule, whose every loaded grain
+/// creeps (DECISIONS.md D28): the same run on 1 and 2 threads.
 #[test]
 fn traverse_is_thread_count_invariant() {
-    let dir = util::temp_dir("tr-threads");
-    let a = run_json(&dir.join("a"), &[("RAYON_NUM_THREADS", "1")]);
-    let b = run_json(
-        &dir.join("b"),
-        &[("RAYON_NUM_THREADS", "2"), ("DRAGNET_PARALLEL_TEST", "1")],
-    );
-    assert_eq!(a["traverse"]["artifact"], b["traverse"]["artifact"]);
-    let again = run_json(&dir.join("a"), &[]);
-    assert_eq!(again["traverse"]["cached"], true);
-    assert_eq!(again["pack"]["cached"], true);
+    for sets in [&[][..], &["basal.variant=literal-mean"][..]] {
+        let dir = util::temp_dir("tr-threads");
+        let a = run_json_with(&dir.join("a"), &[("RAYON_NUM_THREADS", "1")], sets);
+        let b = run_json_with(
+            &dir.join("b"),
+            &[("RAYON_NUM_THREADS", "2"), ("DRAGNET_PARALLEL_TEST", "1")],
+            sets,
+        );
+        assert_eq!(
+            a["traverse"]["artifact"], b["traverse"]["artifact"],
+            "{sets:?}"
+        );
+        let again = run_json_with(&dir.join("a"), &[], sets);
+        assert_eq!(again["traverse"]["cached"], true);
+        assert_eq!(again["pack"]["cached"], true);
+    }
 }
 
 #[test]
@@ -262,9 +281,13 @@ fn snapshots_reproduce_the_recorded_drag() {
 /// Δt = 1e-5 s, 0.065 % at 5e-6 s: a discretisation error, first order in Δt).
 #[test]
 fn energy_budget_closes() {
-    // The CI scene's Coulomb-stick, and the default regularized rule, whose creeping grains
-    // have their velocity reset to w ≠ 0 (its ledger terms, DECISIONS.md D21).
-    for sets in [&[][..], &["basal.variant=regularized"][..]] {
+    // The CI scene's Coulomb-stick, and the regularized and default literal-mean rules, whose
+    // creeping grains have their velocity reset to w ≠ 0 (their ledger terms, DECISIONS.md D21).
+    for sets in [
+        &[][..],
+        &["basal.variant=regularized"][..],
+        &["basal.variant=literal-mean"][..],
+    ] {
         energy_budget_closes_with(sets);
     }
 }

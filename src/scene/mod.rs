@@ -30,8 +30,8 @@ pub const SCENE_VERSION: i64 = 1;
 /// φ ≈ 0.84, and the soft grains tolerate a little more (docs/PHYSICS.md §6).
 pub const PHI_MAX: f64 = 0.85;
 
-/// Δt_ref of the regularized basal rule by default: the paper's step (§III), so that the rule
-/// holds and creeps as the paper's code did at its Δt (DECISIONS.md D21).
+/// Δt_ref of the `literal-mean` (default) and `regularized` basal rules: the paper's step (§III),
+/// so that the rule holds and creeps as the paper's code did at its Δt (DECISIONS.md D21, D28).
 pub const DEFAULT_REFERENCE_DT: f64 = 3.2e-6;
 
 /// The largest Δt_ref accepted (s): beyond it the hold m v'/Δt_ref is below any Coulomb limit

@@ -157,9 +157,9 @@ pub struct RawPair {
 pub struct RawBasal {
     /// Whether basal friction acts.
     pub enabled: Option<bool>,
-    /// `regularized`, `literal-mean`, `coulomb-stick` or `literal`.
+    /// `literal-mean` (default), `regularized`, `coulomb-stick` or `literal`.
     pub variant: Option<String>,
-    /// Δt_ref of the `regularized` and `literal-mean` rules (s).
+    /// Δt_ref of the `literal-mean` and `regularized` rules (s).
     pub reference_dt: Option<f64>,
     /// Table III factor.
     pub scale: Option<f64>,

@@ -412,7 +412,7 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
             .is_none_or(|v| v > 0.0 && v <= MAX_REFERENCE_DT),
         "allowed 0 < reference_dt ≤ 1e-3 s (the paper's Δt, 3.2e-6 s, reproduces its rule)",
     )?;
-    let variant = match rb.variant.as_deref().unwrap_or("regularized") {
+    let variant = match rb.variant.as_deref().unwrap_or("literal-mean") {
         "regularized" => BasalVariant::Regularized { reference_dt },
         "literal-mean" => BasalVariant::LiteralMean { reference_dt },
         "coulomb-stick" => BasalVariant::CoulombStick,
@@ -421,7 +421,7 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
             return Err(invalid(
                 "basal.variant",
                 other,
-                "allowed `regularized`, `literal-mean`, `coulomb-stick` or `literal`",
+                "allowed `literal-mean`, `regularized`, `coulomb-stick` or `literal`",
             ));
         }
     };
