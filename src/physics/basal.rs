@@ -75,7 +75,8 @@ pub struct BasalOutcome {
 
 /// Applies the basal rule to a grain with half-step velocity `u` and in-plane contact force
 /// resultant `f_contact` (docs/PHYSICS.md §4.3 for [`BasalVariant::CoulombStick`], §4.4 for
-/// [`BasalVariant::Literal`], D21 for [`BasalVariant::Regularized`]); `v_threshold` is v' and
+/// [`BasalVariant::Literal`], D21 for [`BasalVariant::Regularized`], D28 for
+/// [`BasalVariant::LiteralMean`]); `v_threshold` is v' and
 /// `inv_mass` the grain's 1/m.
 #[inline(always)]
 pub fn basal_friction(
@@ -96,9 +97,9 @@ pub fn basal_friction(
             stuck: false,
         };
     }
+    let f2 = f_contact[0] * f_contact[0] + f_contact[1] * f_contact[1];
     match variant {
         BasalVariant::CoulombStick => {
-            let f2 = f_contact[0] * f_contact[0] + f_contact[1] * f_contact[1];
             if f2 <= grain.static_force * grain.static_force {
                 stick(f_contact)
             } else {
@@ -106,7 +107,6 @@ pub fn basal_friction(
             }
         }
         BasalVariant::Regularized { reference_dt } => {
-            let f2 = f_contact[0] * f_contact[0] + f_contact[1] * f_contact[1];
             if f2 <= grain.static_force * grain.static_force {
                 return stick(f_contact);
             }
@@ -120,7 +120,6 @@ pub fn basal_friction(
             creep_or_breakaway(grain, u, speed2, f_contact, f2, f, creep, v_threshold)
         }
         BasalVariant::LiteralMean { reference_dt } => {
-            let f2 = f_contact[0] * f_contact[0] + f_contact[1] * f_contact[1];
             if f2 == 0.0 {
                 return stick(f_contact);
             }
