@@ -548,3 +548,39 @@ fn group_seeds_and_same_name_groups_expand_as_written() {
     assert_eq!(points[0]["label"], "base-s1", "{v}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Every sweep file the repository ships plans: its scene resolves and every override names
+/// a real key with an allowed value, so that a study documented in the README or in
+/// data/validation cannot silently rot (a renamed key would otherwise surface only hours into
+/// a run). The trade files also have their `reference` group.
+#[test]
+fn every_shipped_sweep_file_plans() {
+    let dir = util::root().join("pipeline");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 8, "{files:?}");
+    for f in &files {
+        let o = util::run(&["sweep", f.to_str().unwrap(), "--plan", "--json"], &[]);
+        assert!(
+            o.status.success(),
+            "{}: {}",
+            f.display(),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let v = util::json(&o);
+        let points = v["points"].as_array().unwrap();
+        assert!(!points.is_empty(), "{}: no points", f.display());
+        let name = f.file_name().unwrap().to_str().unwrap();
+        if name.starts_with("tradeoff") || name == "equivalence.toml" {
+            assert!(
+                points.iter().any(|p| p["group"] == "reference"),
+                "{}: a trade file without a reference group",
+                f.display()
+            );
+        }
+    }
+}

@@ -19,36 +19,52 @@ impl World {
         // chunk through the scalar one: every lane gives the scalar kernel's bits, so the
         // result does not depend on how pairs fall into batches.
         let run = |pairs: &mut [Pair], outs: &mut [PairOut]| {
-            let mut batch = [0usize; 4];
-            let mut seps = [[0.0f64; 3]; 4];
-            let mut nb = 0;
-            for k in 0..pairs.len() {
-                let p = &mut pairs[k];
-                let a = &kin[p.i as usize];
-                let b = &kin[p.j as usize];
-                let dx = a.x[0] - b.x[0];
-                let dy = a.x[1] - b.x[1];
-                let r2 = dx * dx + dy * dy;
-                if r2 >= p.r_sum * p.r_sum || r2 == 0.0 {
-                    // Only a contact that just opened has anything to clear.
-                    if p.touching {
-                        p.touching = false;
-                        p.xi = [0.0; 2];
-                        outs[k] = PairOut::default();
+            // In runs of up to SPAN pairs, two sweeps: which pairs touch (their separations
+            // kept), then those through the kernel, four at a time, so that the distance tests'
+            // scattered loads are not queued behind the kernel's square roots and divisions.
+            const SPAN: usize = 256;
+            let mut touching = [0usize; SPAN];
+            let mut seps = [[0.0f64; 3]; SPAN];
+            let mut base = 0;
+            while base < pairs.len() {
+                let end = (base + SPAN).min(pairs.len());
+                let mut nt = 0;
+                for k in base..end {
+                    let p = &mut pairs[k];
+                    let a = &kin[p.i as usize];
+                    let b = &kin[p.j as usize];
+                    let dx = a.x[0] - b.x[0];
+                    let dy = a.x[1] - b.x[1];
+                    let r2 = dx * dx + dy * dy;
+                    if r2 >= p.r_sum * p.r_sum || r2 == 0.0 {
+                        // Only a contact that just opened has anything to clear.
+                        if p.touching {
+                            p.touching = false;
+                            p.xi = [0.0; 2];
+                            outs[k] = PairOut::default();
+                        }
+                        continue;
                     }
-                    continue;
+                    touching[nt] = k;
+                    seps[nt] = [dx, dy, r2];
+                    nt += 1;
                 }
-                batch[nb] = k;
-                seps[nb] = [dx, dy, r2];
-                nb += 1;
-                if nb == 4 {
-                    eval_x4(&law, kin, pairs, outs, &batch, &seps, dt);
-                    nb = 0;
+                let full = nt - nt % 4;
+                for q in (0..full).step_by(4) {
+                    let batch = [
+                        touching[q],
+                        touching[q + 1],
+                        touching[q + 2],
+                        touching[q + 3],
+                    ];
+                    let sep = [seps[q], seps[q + 1], seps[q + 2], seps[q + 3]];
+                    eval_x4(&law, kin, pairs, outs, &batch, &sep, dt);
                 }
-            }
-            for l in 0..nb {
-                let k = batch[l];
-                outs[k] = eval_one(&law, kin, &mut pairs[k], seps[l], dt);
+                for q in full..nt {
+                    let k = touching[q];
+                    outs[k] = eval_one(&law, kin, &mut pairs[k], seps[q], dt);
+                }
+                base = end;
             }
         };
         debug_assert_eq!(self.pair_out.len(), self.pairs.len());
@@ -158,7 +174,8 @@ impl World {
     /// next step's first half-kick and drift. It works in blocks of [`REDUCE_CHUNK`] grains,
     /// each summing its grains' energy-ledger terms in grain order (and taking their largest
     /// displacement), the blocks then combined in order: the same bits on any thread count,
-    /// and one pass and one parallel region for what took three.
+    /// and one pass over memory (two sweeps of each cache-resident block) and one parallel
+    /// region for what took three.
     pub(super) fn gather_post_force_kick(&mut self, kick: bool, drift: bool) {
         let half = 0.5 * self.dt;
         let basal = self.laws.basal;
@@ -171,112 +188,124 @@ impl World {
         let intruder_contacts = &self.intruder_contacts;
         let wall_contacts = &self.wall_contacts;
         let dt = self.dt;
-        let finish =
-            |g: usize, k: &mut Kin, p: &GrainProps, stuck: &mut bool, lost: &mut [f64; 3]| {
-                // `applied` is normalised to +0.0 when zero (see `stages::build::grain_props`).
-                let mut f = p.applied;
-                let mut t = 0.0;
-                // Energy ledger: contact dissipation (each pair booked on its first grain) and
-                // basal + viscous losses of this grain.
-                let mut d_contact = 0.0;
-                let mut h_work = 0.0;
-                // Without a branch on the grain's role (which alternates unpredictably along
-                // a grain's list): the force enters with sign ±1 and the energies times 1 or 0,
-                // which gives the bits of the branchy sum exactly (a + (−1)·b = a − b, and
-                // adding 0·x = ±0 to a sum that is never −0 leaves it unchanged).
-                for &e in &inc[start[g] as usize..start[g + 1] as usize] {
-                    let role = (e >> 31) as usize;
-                    let pair = &pairs[(e & !SECOND) as usize];
-                    let sign = [1.0, -1.0][role];
-                    let first = [1.0, 0.0][role];
-                    f[0] += sign * pair.force[0];
-                    f[1] += sign * pair.force[1];
-                    t += pair.torque[role];
-                    d_contact += first * pair.dissipation;
-                    h_work += first * pair.history_work;
+        // Sweep 1 of a block: the sum of a grain's contact forces and torques (left in `k.f`
+        // and `k.torque` for sweep 2) and its contact energy-ledger terms.
+        let contacts = |g: usize, k: &mut Kin, p: &GrainProps| -> [f64; 2] {
+            // `applied` is normalised to +0.0 when zero (see `stages::build::grain_props`).
+            let mut f = p.applied;
+            let mut t = 0.0;
+            // Energy ledger: contact dissipation (each pair booked on its first grain) and the
+            // history model's work.
+            let mut d_contact = 0.0;
+            let mut h_work = 0.0;
+            // Without a branch on the grain's role (which alternates unpredictably along
+            // a grain's list): the force enters with sign ±1 and the energies times 1 or 0,
+            // which gives the bits of the branchy sum exactly (a + (−1)·b = a − b, and
+            // adding 0·x = ±0 to a sum that is never −0 leaves it unchanged).
+            for &e in &inc[start[g] as usize..start[g + 1] as usize] {
+                let role = (e >> 31) as usize;
+                let pair = &pairs[(e & !SECOND) as usize];
+                let sign = [1.0, -1.0][role];
+                let first = [1.0, 0.0][role];
+                f[0] += sign * pair.force[0];
+                f[1] += sign * pair.force[1];
+                t += pair.torque[role];
+                d_contact += first * pair.dissipation;
+                h_work += first * pair.history_work;
+            }
+            for &b in &body_refs[body_start[g] as usize..body_start[g + 1] as usize] {
+                let c = if b & SECOND == 0 {
+                    &intruder_contacts[b as usize]
+                } else {
+                    &wall_contacts[(b & !SECOND) as usize]
+                };
+                if c.touching {
+                    f[0] += c.force[0];
+                    f[1] += c.force[1];
+                    t += c.torque;
+                    d_contact += c.dissipation;
+                    h_work += c.history_work;
                 }
-                for &b in &body_refs[body_start[g] as usize..body_start[g + 1] as usize] {
-                    let c = if b & SECOND == 0 {
-                        &intruder_contacts[b as usize]
-                    } else {
-                        &wall_contacts[(b & !SECOND) as usize]
-                    };
-                    if c.touching {
-                        f[0] += c.force[0];
-                        f[1] += c.force[1];
-                        t += c.torque;
-                        d_contact += c.dissipation;
-                        h_work += c.history_work;
-                    }
+            }
+            k.f = f;
+            k.torque = t;
+            [d_contact, h_work]
+        };
+        // Sweep 2: the post-force modifiers on the contact resultant in `k.f`, the second
+        // half-kick; returns the grain's basal and viscous loss for the ledger.
+        let finish = |k: &mut Kin, p: &GrainProps, stuck: &mut bool| -> f64 {
+            let mut f = k.f;
+            // Non-contact forces, whose work over the step is booked below as F · v^n Δt
+            // (v^n = u + ½Δt F/m is the mean of the velocities before and after the step).
+            let mut f_loss = [0.0; 2];
+            let mut zeroed = 0.0;
+            // Half the drift velocity of a grain whose velocity is zeroed (see below).
+            let mut zeroed_drift = None;
+            if viscous > 0.0 {
+                f_loss[0] -= viscous * p.mass * k.v[0];
+                f_loss[1] -= viscous * p.mass * k.v[1];
+                f[0] += f_loss[0];
+                f[1] += f_loss[1];
+            }
+            if let Some(b) = basal {
+                let grain = BasalGrain {
+                    static_force: p.basal.static_force * b.scale,
+                    dynamic_force: p.basal.dynamic_force * b.scale,
+                };
+                let out = basal_friction(b.variant, grain, b.v_threshold, p.inv_mass, k.v, f);
+                if let Some(w) = out.set_velocity {
+                    // Kinetic energy the reset removes, ½m(|u|² − |w|²), and half the
+                    // change of drift velocity, ½(u − w) (both exact for w = 0).
+                    let u2 = k.v[0] * k.v[0] + k.v[1] * k.v[1];
+                    zeroed = 0.5 * p.mass * (u2 - (w[0] * w[0] + w[1] * w[1]));
+                    zeroed_drift = Some([0.5 * (k.v[0] - w[0]), 0.5 * (k.v[1] - w[1])]);
+                    k.v = w;
                 }
-                // Non-contact forces, whose work over the step is booked below as F · v^n Δt
-                // (v^n = u + ½Δt F/m is the mean of the velocities before and after the step).
-                let mut f_loss = [0.0; 2];
-                let mut zeroed = 0.0;
-                // Half the drift velocity of a grain whose velocity is zeroed (see below).
-                let mut zeroed_drift = None;
-                if viscous > 0.0 {
-                    f_loss[0] -= viscous * p.mass * k.v[0];
-                    f_loss[1] -= viscous * p.mass * k.v[1];
-                    f[0] += f_loss[0];
-                    f[1] += f_loss[1];
-                }
-                if let Some(b) = basal {
-                    let grain = BasalGrain {
-                        static_force: p.basal.static_force * b.scale,
-                        dynamic_force: p.basal.dynamic_force * b.scale,
-                    };
-                    let out = basal_friction(b.variant, grain, b.v_threshold, p.inv_mass, k.v, f);
-                    if let Some(w) = out.set_velocity {
-                        // Kinetic energy the reset removes, ½m(|u|² − |w|²), and half the
-                        // change of drift velocity, ½(u − w) (both exact for w = 0).
-                        let u2 = k.v[0] * k.v[0] + k.v[1] * k.v[1];
-                        zeroed = 0.5 * p.mass * (u2 - (w[0] * w[0] + w[1] * w[1]));
-                        zeroed_drift = Some([0.5 * (k.v[0] - w[0]), 0.5 * (k.v[1] - w[1])]);
-                        k.v = w;
-                    }
-                    f[0] += out.force[0];
-                    f[1] += out.force[1];
-                    f_loss[0] += out.force[0];
-                    f_loss[1] += out.force[1];
-                    *stuck = out.stuck;
-                }
-                k.f = f;
-                k.torque = t;
-                let v_mid = [
-                    k.v[0] + half * f[0] * p.inv_mass,
-                    k.v[1] + half * f[1] * p.inv_mass,
-                ];
-                // Leapfrog bookkeeping pairs each force with the mean of the drift velocities
-                // before and after it; for a free grain that is v^n = u + ½Δt F/m, and the
-                // contact side of the budget (ΔU from positions, W, D) is paired that way. A
-                // zeroed grain drifted at u but leaves at v^n, so the contact forces F_c on it
-                // are paired with v^n + ½u there: the kinetic energy misses F_c · ½u Δt, the
-                // work the contacts did on the grain during its last drift, which the base
-                // dissipates. Without this term the budget lost 17 % of the intruder's work at
-                // V0 = 0.1 mm/s, where grains stick and unstick all the time (issue: trade).
-                let mut basal_loss = zeroed - (f_loss[0] * v_mid[0] + f_loss[1] * v_mid[1]) * dt;
-                if let Some(u) = zeroed_drift {
-                    let f_contact = [f[0] - f_loss[0], f[1] - f_loss[1]];
-                    basal_loss += (f_contact[0] * u[0] + f_contact[1] * u[1]) * dt;
-                }
-                *lost = [d_contact, basal_loss, h_work];
-                if kick {
-                    k.v[0] += half * k.f[0] * p.inv_mass;
-                    k.v[1] += half * k.f[1] * p.inv_mass;
-                    k.omega += half * k.torque * p.inv_inertia;
-                }
-            };
-        // One block: its grains in order, their ledger terms summed from zero in that order.
+                f[0] += out.force[0];
+                f[1] += out.force[1];
+                f_loss[0] += out.force[0];
+                f_loss[1] += out.force[1];
+                *stuck = out.stuck;
+            }
+            k.f = f;
+            let v_mid = [
+                k.v[0] + half * f[0] * p.inv_mass,
+                k.v[1] + half * f[1] * p.inv_mass,
+            ];
+            // Leapfrog bookkeeping pairs each force with the mean of the drift velocities
+            // before and after it; for a free grain that is v^n = u + ½Δt F/m, and the
+            // contact side of the budget (ΔU from positions, W, D) is paired that way. A
+            // zeroed grain drifted at u but leaves at v^n, so the contact forces F_c on it
+            // are paired with v^n + ½u there: the kinetic energy misses F_c · ½u Δt, the
+            // work the contacts did on the grain during its last drift, which the base
+            // dissipates. Without this term the budget lost 17 % of the intruder's work at
+            // V0 = 0.1 mm/s, where grains stick and unstick all the time (issue: trade).
+            let mut basal_loss = zeroed - (f_loss[0] * v_mid[0] + f_loss[1] * v_mid[1]) * dt;
+            if let Some(u) = zeroed_drift {
+                let f_contact = [f[0] - f_loss[0], f[1] - f_loss[1]];
+                basal_loss += (f_contact[0] * u[0] + f_contact[1] * u[1]) * dt;
+            }
+            if kick {
+                k.v[0] += half * k.f[0] * p.inv_mass;
+                k.v[1] += half * k.f[1] * p.inv_mass;
+                k.omega += half * k.torque * p.inv_inertia;
+            }
+            basal_loss
+        };
+        // One block: its grains in order, their ledger terms summed from zero in that order
+        // (each sum on its own, so two sweeps add in the order one did). Two sweeps rather
+        // than one so that the second, free of the contact lists' variable-length loops,
+        // overlaps consecutive grains' square roots and divisions of the basal rule.
         let block =
             |c: usize, ks: &mut [Kin], ps: &[GrainProps], ss: &mut [bool], rx: &[[f64; 2]]| {
                 let mut sum = [0.0; 4];
+                for (o, (k, p)) in ks.iter_mut().zip(ps).enumerate() {
+                    let [d_contact, h_work] = contacts(c * REDUCE_CHUNK + o, k, p);
+                    sum[0] += d_contact;
+                    sum[2] += h_work;
+                }
                 for (o, ((k, p), s)) in ks.iter_mut().zip(ps).zip(ss.iter_mut()).enumerate() {
-                    let mut lost = [0.0; 3];
-                    finish(c * REDUCE_CHUNK + o, k, p, s, &mut lost);
-                    for a in 0..3 {
-                        sum[a] += lost[a];
-                    }
+                    sum[1] += finish(k, p, s);
                     if drift {
                         sum[3] = sum[3].max(super::kick_drift_grain(k, p, rx[o], half, dt));
                     }
