@@ -62,7 +62,7 @@ pub struct BasalGrain {
 }
 
 /// What the basal rule decided for one grain in one step.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BasalOutcome {
     /// Basal force F_b (N).
     pub force: [f64; 2],

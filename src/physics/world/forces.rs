@@ -4,7 +4,7 @@
 use rayon::prelude::*;
 
 use super::*;
-use crate::physics::basal::{BasalGrain, basal_friction};
+use crate::physics::basal::{BasalGrain, BasalOutcome, basal_friction};
 use crate::physics::contact::{
     ContactInput, ContactLanes, PairLaw, hertz_mindlin, hertz_mindlin_x4,
 };
@@ -231,9 +231,35 @@ impl World {
             k.torque = t;
             [d_contact, h_work]
         };
-        // Sweep 2: the post-force modifiers on the contact resultant in `k.f`, the second
-        // half-kick; returns the grain's basal and viscous loss for the ledger.
-        let finish = |k: &mut Kin, p: &GrainProps, stuck: &mut bool| -> f64 {
+        // Sweep 2: the resultant with viscous drag, the force sweep 3 books as lost.
+        let viscous_loss = |k: &Kin, p: &GrainProps| -> [f64; 2] {
+            let mut l = [0.0; 2];
+            if viscous > 0.0 {
+                l[0] -= viscous * p.mass * k.v[0];
+                l[1] -= viscous * p.mass * k.v[1];
+            }
+            l
+        };
+        // Sweep 2 (with basal friction only): the basal rule on the resultant of the other
+        // forces, a short loop of independent grains whose square roots and divisions the
+        // core overlaps from one grain to the next.
+        let rule = |k: &Kin, p: &GrainProps, b: &BasalLaw| {
+            let mut f = k.f;
+            if viscous > 0.0 {
+                let l = viscous_loss(k, p);
+                f[0] += l[0];
+                f[1] += l[1];
+            }
+            let grain = BasalGrain {
+                static_force: p.basal.static_force * b.scale,
+                dynamic_force: p.basal.dynamic_force * b.scale,
+            };
+            basal_friction(b.variant, grain, b.v_threshold, p.inv_mass, k.v, f)
+        };
+        // Sweep 3: the post-force modifiers on the contact resultant in `k.f` (the basal
+        // rule's outcome from sweep 2), the second half-kick; returns the grain's basal and
+        // viscous loss for the ledger.
+        let finish = |k: &mut Kin, p: &GrainProps, stuck: &mut bool, out: &BasalOutcome| -> f64 {
             let mut f = k.f;
             // Non-contact forces, whose work over the step is booked below as F · v^n Δt
             // (v^n = u + ½Δt F/m is the mean of the velocities before and after the step).
@@ -242,17 +268,11 @@ impl World {
             // Half the drift velocity of a grain whose velocity is zeroed (see below).
             let mut zeroed_drift = None;
             if viscous > 0.0 {
-                f_loss[0] -= viscous * p.mass * k.v[0];
-                f_loss[1] -= viscous * p.mass * k.v[1];
+                f_loss = viscous_loss(k, p);
                 f[0] += f_loss[0];
                 f[1] += f_loss[1];
             }
-            if let Some(b) = basal {
-                let grain = BasalGrain {
-                    static_force: p.basal.static_force * b.scale,
-                    dynamic_force: p.basal.dynamic_force * b.scale,
-                };
-                let out = basal_friction(b.variant, grain, b.v_threshold, p.inv_mass, k.v, f);
+            if basal.is_some() {
                 if let Some(w) = out.set_velocity {
                     // Kinetic energy the reset removes, ½m(|u|² − |w|²), and half the
                     // change of drift velocity, ½(u − w) (both exact for w = 0).
@@ -293,25 +313,40 @@ impl World {
             basal_loss
         };
         // One block: its grains in order, their ledger terms summed from zero in that order
-        // (each sum on its own, so two sweeps add in the order one did). Two sweeps rather
-        // than one so that the second, free of the contact lists' variable-length loops,
-        // overlaps consecutive grains' square roots and divisions of the basal rule.
-        let block =
-            |c: usize, ks: &mut [Kin], ps: &[GrainProps], ss: &mut [bool], rx: &[[f64; 2]]| {
-                let mut sum = [0.0; 4];
-                for (o, (k, p)) in ks.iter_mut().zip(ps).enumerate() {
-                    let [d_contact, h_work] = contacts(c * REDUCE_CHUNK + o, k, p);
-                    sum[0] += d_contact;
-                    sum[2] += h_work;
+        // (each sum on its own, so the sweeps add in the order one did). Sweeps rather than
+        // one loop so that the later ones, free of the contact lists' variable-length loops,
+        // overlap consecutive grains' square roots and divisions.
+        let block = |c: usize,
+                     ks: &mut [Kin],
+                     ps: &[GrainProps],
+                     ss: &mut [bool],
+                     rx: &[[f64; 2]],
+                     bo: &mut [BasalOutcome]| {
+            let mut sum = [0.0; 4];
+            for (o, (k, p)) in ks.iter_mut().zip(ps).enumerate() {
+                let [d_contact, h_work] = contacts(c * REDUCE_CHUNK + o, k, p);
+                sum[0] += d_contact;
+                sum[2] += h_work;
+            }
+            if let Some(b) = &basal {
+                for ((k, p), out) in ks.iter().zip(ps).zip(bo.iter_mut()) {
+                    *out = rule(k, p, b);
                 }
-                for (o, ((k, p), s)) in ks.iter_mut().zip(ps).zip(ss.iter_mut()).enumerate() {
-                    sum[1] += finish(k, p, s);
-                    if drift {
-                        sum[3] = sum[3].max(super::kick_drift_grain(k, p, rx[o], half, dt));
-                    }
+            }
+            for (o, (((k, p), s), out)) in ks
+                .iter_mut()
+                .zip(ps)
+                .zip(ss.iter_mut())
+                .zip(bo.iter())
+                .enumerate()
+            {
+                sum[1] += finish(k, p, s, out);
+                if drift {
+                    sum[3] = sum[3].max(super::kick_drift_grain(k, p, rx[o], half, dt));
                 }
-                sum
-            };
+            }
+            sum
+        };
         assert_eq!(
             self.ref_x.len(),
             self.kin.len(),
@@ -319,26 +354,32 @@ impl World {
         );
         self.partials
             .resize(self.kin.len().div_ceil(REDUCE_CHUNK), [0.0; 4]);
+        self.basal_out
+            .resize(self.kin.len(), BasalOutcome::default());
         if self.parallel() {
             self.kin
                 .par_chunks_mut(REDUCE_CHUNK)
                 .zip(self.props.par_chunks(REDUCE_CHUNK))
                 .zip(self.stuck.par_chunks_mut(REDUCE_CHUNK))
                 .zip(self.ref_x.par_chunks(REDUCE_CHUNK))
+                .zip(self.basal_out.par_chunks_mut(REDUCE_CHUNK))
                 .zip(self.partials.par_iter_mut())
                 .enumerate()
-                .for_each(|(c, ((((ks, ps), ss), rx), out))| *out = block(c, ks, ps, ss, rx));
+                .for_each(|(c, (((((ks, ps), ss), rx), bo), out))| {
+                    *out = block(c, ks, ps, ss, rx, bo)
+                });
         } else {
-            for (c, ((((ks, ps), ss), rx), out)) in self
+            for (c, (((((ks, ps), ss), rx), bo), out)) in self
                 .kin
                 .chunks_mut(REDUCE_CHUNK)
                 .zip(self.props.chunks(REDUCE_CHUNK))
                 .zip(self.stuck.chunks_mut(REDUCE_CHUNK))
                 .zip(self.ref_x.chunks(REDUCE_CHUNK))
+                .zip(self.basal_out.chunks_mut(REDUCE_CHUNK))
                 .zip(self.partials.iter_mut())
                 .enumerate()
             {
-                *out = block(c, ks, ps, ss, rx);
+                *out = block(c, ks, ps, ss, rx, bo);
             }
         }
         let mut total = [0.0; 3];

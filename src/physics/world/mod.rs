@@ -93,6 +93,8 @@ pub struct World {
     /// Per [`REDUCE_CHUNK`] block of grains: its energy-ledger sums (contact dissipation,
     /// basal loss, history work) and, on a fused step, its largest squared displacement.
     partials: Vec<[f64; 4]>,
+    /// Per grain, the basal rule's outcome of this step (scratch of the per-grain pass).
+    basal_out: Vec<crate::physics::basal::BasalOutcome>,
 
     pairs: Vec<Pair>,
     pair_out: Vec<PairOut>,
@@ -146,6 +148,7 @@ impl World {
             intruder_force: [0.0; 2],
             step_energy: StepEnergy::default(),
             partials: Vec::new(),
+            basal_out: Vec::new(),
             pairs: Vec::new(),
             pair_out: Vec::new(),
             spare_pairs: Vec::new(),
