@@ -16,7 +16,7 @@ impl World {
         let law = self.laws.grain_grain;
         let dt = self.dt;
         // Touching pairs go through the four-lane kernel in batches of four, the rest of a
-        // chunk through the scalar one: every lane gives the scalar kernel's bits, so the
+        // span through the scalar one: every lane gives the scalar kernel's bits, so the
         // result does not depend on how pairs fall into batches.
         let run = |pairs: &mut [Pair], outs: &mut [PairOut]| {
             // In runs of up to SPAN pairs, two sweeps: which pairs touch (their separations
@@ -174,7 +174,7 @@ impl World {
     /// next step's first half-kick and drift. It works in blocks of [`REDUCE_CHUNK`] grains,
     /// each summing its grains' energy-ledger terms in grain order (and taking their largest
     /// displacement), the blocks then combined in order: the same bits on any thread count,
-    /// and one pass over memory (two sweeps of each cache-resident block) and one parallel
+    /// and one pass over memory (three sweeps of each cache-resident block) and one parallel
     /// region for what took three.
     pub(super) fn gather_post_force_kick(&mut self, kick: bool, drift: bool) {
         let half = 0.5 * self.dt;
@@ -231,7 +231,8 @@ impl World {
             k.torque = t;
             [d_contact, h_work]
         };
-        // Sweep 2: the resultant with viscous drag, the force sweep 3 books as lost.
+        // The viscous drag on a grain (sweeps 2 and 3 both need it; the same operations give
+        // the same bits in each).
         let viscous_loss = |k: &Kin, p: &GrainProps| -> [f64; 2] {
             let mut l = [0.0; 2];
             if viscous > 0.0 {
@@ -240,9 +241,9 @@ impl World {
             }
             l
         };
-        // Sweep 2 (with basal friction only): the basal rule on the resultant of the other
-        // forces, a short loop of independent grains whose square roots and divisions the
-        // core overlaps from one grain to the next.
+        // Sweep 2 (only with basal friction): the basal rule on the resultant of the other
+        // forces, in a short loop of independent grains, so that the core can overlap one
+        // grain's square root and division with the next grain's.
         let rule = |k: &Kin, p: &GrainProps, b: &BasalLaw| {
             let mut f = k.f;
             if viscous > 0.0 {
