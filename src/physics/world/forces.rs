@@ -189,7 +189,7 @@ impl World {
         let wall_contacts = &self.wall_contacts;
         let dt = self.dt;
         // Sweep 1 of a block: the sum of a grain's contact forces and torques (left in `k.f`
-        // and `k.torque` for sweep 2) and its contact energy-ledger terms.
+        // and `k.torque` for sweeps 2 and 3) and its contact energy-ledger terms.
         let contacts = |g: usize, k: &mut Kin, p: &GrainProps| -> [f64; 2] {
             // `applied` is normalised to +0.0 when zero (see `stages::build::grain_props`).
             let mut f = p.applied;
@@ -231,15 +231,14 @@ impl World {
             k.torque = t;
             [d_contact, h_work]
         };
-        // The viscous drag on a grain (sweeps 2 and 3 both need it; the same operations give
-        // the same bits in each).
+        // The viscous drag on a grain, for a scene with `viscous > 0` (sweeps 2 and 3 both
+        // need it; the same operations give the same bits in each). Written as 0 − x, as the
+        // one-loop pass summed it, so that a zero drag is +0.0.
         let viscous_loss = |k: &Kin, p: &GrainProps| -> [f64; 2] {
-            let mut l = [0.0; 2];
-            if viscous > 0.0 {
-                l[0] -= viscous * p.mass * k.v[0];
-                l[1] -= viscous * p.mass * k.v[1];
-            }
-            l
+            [
+                0.0 - viscous * p.mass * k.v[0],
+                0.0 - viscous * p.mass * k.v[1],
+            ]
         };
         // Sweep 2 (only with basal friction): the basal rule on the resultant of the other
         // forces, in a short loop of independent grains, so that the core can overlap one
