@@ -11,70 +11,34 @@ use crate::physics::contact::{
 use wide::f64x4;
 
 impl World {
-    pub(super) fn pair_forces(&mut self) {
+    /// The grain–grain pairs through the contact law. On the parallel path each pair's
+    /// outputs wait in `pair_out` for the per-grain gather; on the serial path (one thread, or
+    /// a world too small to split) every touching pair also adds them to its two grains'
+    /// [`ContactSum`]s at once, which spares the gather its walk over each grain's pairs.
+    /// Both give the same bits: the list is sorted by (i, j), so a grain's pairs reach its
+    /// sums in partner-id order, the gather's order, and the pairs that do not touch, whose
+    /// exact zeros the gather adds, change no sum that starts at +0.0.
+    pub(super) fn pair_forces(&mut self, parallel: bool) {
         let kin = &self.kin;
         let law = self.laws.grain_grain;
         let dt = self.dt;
-        // Touching pairs go through the four-lane kernel in batches of four, the rest of a
-        // span through the scalar one: every lane gives the scalar kernel's bits, so the
-        // result does not depend on how pairs fall into batches.
-        let run = |pairs: &mut [Pair], outs: &mut [PairOut]| {
-            // In runs of up to SPAN pairs, two sweeps: which pairs touch (their separations
-            // kept), then those through the kernel, four at a time, so that the distance tests'
-            // scattered loads are not queued behind the kernel's square roots and divisions.
-            const SPAN: usize = 256;
-            let mut touching = [0usize; SPAN];
-            let mut seps = [[0.0f64; 3]; SPAN];
-            let mut base = 0;
-            while base < pairs.len() {
-                let end = (base + SPAN).min(pairs.len());
-                let mut nt = 0;
-                for k in base..end {
-                    let p = &mut pairs[k];
-                    let a = &kin[p.i as usize];
-                    let b = &kin[p.j as usize];
-                    let dx = a.x[0] - b.x[0];
-                    let dy = a.x[1] - b.x[1];
-                    let r2 = dx * dx + dy * dy;
-                    if r2 >= p.r_sum * p.r_sum || r2 == 0.0 {
-                        // Only a contact that just opened has anything to clear.
-                        if p.touching {
-                            p.touching = false;
-                            p.xi = [0.0; 2];
-                            outs[k] = PairOut::default();
-                        }
-                        continue;
-                    }
-                    touching[nt] = k;
-                    seps[nt] = [dx, dy, r2];
-                    nt += 1;
-                }
-                let full = nt - nt % 4;
-                for q in (0..full).step_by(4) {
-                    let batch = [
-                        touching[q],
-                        touching[q + 1],
-                        touching[q + 2],
-                        touching[q + 3],
-                    ];
-                    let sep = [seps[q], seps[q + 1], seps[q + 2], seps[q + 3]];
-                    eval_x4(&law, kin, pairs, outs, &batch, &sep, dt);
-                }
-                for q in full..nt {
-                    let k = touching[q];
-                    outs[k] = eval_one(&law, kin, &mut pairs[k], seps[q], dt);
-                }
-                base = end;
-            }
-        };
         debug_assert_eq!(self.pair_out.len(), self.pairs.len());
-        if self.parallel() {
+        if parallel {
+            self.contact_sums.clear();
             self.pairs
                 .par_chunks_mut(self.split.pair_chunk)
                 .zip(self.pair_out.par_chunks_mut(self.split.pair_chunk))
-                .for_each(|(c, o)| run(c, o));
+                .for_each(|(c, o)| pair_spans(&law, kin, c, o, dt, &mut NoSums));
         } else {
-            run(&mut self.pairs, &mut self.pair_out);
+            // `applied` is normalised to +0.0 when zero (see `stages::build::grain_props`).
+            self.contact_sums.clear();
+            self.contact_sums
+                .extend(self.props.iter().map(|p| ContactSum {
+                    force: p.applied,
+                    ..ContactSum::default()
+                }));
+            let sums = &mut self.contact_sums[..];
+            pair_spans(&law, kin, &mut self.pairs, &mut self.pair_out, dt, sums);
         }
     }
 
@@ -176,11 +140,12 @@ impl World {
     /// displacement), the blocks then combined in order: the same bits on any thread count,
     /// and one pass over memory (three sweeps of each cache-resident block) and one parallel
     /// region for what took three.
-    pub(super) fn gather_post_force_kick(&mut self, kick: bool, drift: bool) {
+    pub(super) fn gather_post_force_kick(&mut self, parallel: bool, kick: bool, drift: bool) {
         let half = 0.5 * self.dt;
         let basal = self.laws.basal;
         let viscous = self.laws.viscous;
         let pairs = &self.pair_out;
+        let sums = &self.contact_sums;
         let start = &self.incidence_start;
         let inc = &self.incidence;
         let body_start = &self.body_start;
@@ -191,27 +156,37 @@ impl World {
         // Sweep 1 of a block: the sum of a grain's contact forces and torques (left in `k.f`
         // and `k.torque` for sweeps 2 and 3) and its contact energy-ledger terms.
         let contacts = |g: usize, k: &mut Kin, p: &GrainProps| -> [f64; 2] {
-            // `applied` is normalised to +0.0 when zero (see `stages::build::grain_props`).
-            let mut f = p.applied;
-            let mut t = 0.0;
             // Energy ledger: contact dissipation (each pair booked on its first grain) and the
             // history model's work.
-            let mut d_contact = 0.0;
-            let mut h_work = 0.0;
-            // Without a branch on the grain's role (which alternates unpredictably along
-            // a grain's list): the force enters with sign ±1 and the energies times 1 or 0,
-            // which gives the bits of the branchy sum exactly (a + (−1)·b = a − b, and
-            // adding 0·x = ±0 to a sum that is never −0 leaves it unchanged).
-            for &e in &inc[start[g] as usize..start[g + 1] as usize] {
-                let role = (e >> 31) as usize;
-                let pair = &pairs[(e & !SECOND) as usize];
-                let sign = [1.0, -1.0][role];
-                let first = [1.0, 0.0][role];
-                f[0] += sign * pair.force[0];
-                f[1] += sign * pair.force[1];
-                t += pair.torque[role];
-                d_contact += first * pair.dissipation;
-                h_work += first * pair.history_work;
+            let (mut f, mut t, mut d_contact, mut h_work);
+            if parallel {
+                // `applied` is normalised to +0.0 when zero (see `stages::build::grain_props`).
+                f = p.applied;
+                t = 0.0;
+                d_contact = 0.0;
+                h_work = 0.0;
+                // Without a branch on the grain's role (which alternates unpredictably along
+                // a grain's list): the force enters with sign ±1 and the energies times 1 or
+                // 0, which gives the bits of the branchy sum exactly (a + (−1)·b = a − b, and
+                // adding 0·x = ±0 to a sum that is never −0 leaves it unchanged).
+                for &e in &inc[start[g] as usize..start[g + 1] as usize] {
+                    let role = (e >> 31) as usize;
+                    let pair = &pairs[(e & !SECOND) as usize];
+                    let sign = [1.0, -1.0][role];
+                    let first = [1.0, 0.0][role];
+                    f[0] += sign * pair.force[0];
+                    f[1] += sign * pair.force[1];
+                    t += pair.torque[role];
+                    d_contact += first * pair.dissipation;
+                    h_work += first * pair.history_work;
+                }
+            } else {
+                // The serial pair pass has summed them already (`pair_forces`).
+                let s = &sums[g];
+                f = s.force;
+                t = s.torque;
+                d_contact = s.dissipation;
+                h_work = s.history_work;
             }
             for &b in &body_refs[body_start[g] as usize..body_start[g + 1] as usize] {
                 let c = if b & SECOND == 0 {
@@ -356,7 +331,7 @@ impl World {
             .resize(self.kin.len().div_ceil(REDUCE_CHUNK), [0.0; 4]);
         self.basal_out
             .resize(self.kin.len(), BasalOutcome::default());
-        if self.parallel() {
+        if parallel {
             self.kin
                 .par_chunks_mut(REDUCE_CHUNK)
                 .zip(self.props.par_chunks(REDUCE_CHUNK))
@@ -403,6 +378,103 @@ impl World {
 #[inline]
 pub(super) fn wall_gaps(x: [f64; 2], h: [f64; 2]) -> [f64; 4] {
     [x[0] + h[0], h[0] - x[0], x[1] + h[1], h[1] - x[1]]
+}
+
+/// Where the pair pass puts a touching pair's outputs besides `pair_out`.
+trait PairSink {
+    fn add(&mut self, pair: &Pair, out: &PairOut);
+}
+
+/// The parallel path: the gather reads `pair_out`.
+struct NoSums;
+
+impl PairSink for NoSums {
+    #[inline(always)]
+    fn add(&mut self, _: &Pair, _: &PairOut) {}
+}
+
+/// The serial path: each grain's sums, the operations of the gather's loop (the second grain
+/// takes −F, which is the gather's `+ (−1)·F`; dissipation and history work are booked on
+/// the first grain).
+impl PairSink for [ContactSum] {
+    #[inline(always)]
+    fn add(&mut self, pair: &Pair, out: &PairOut) {
+        let a = &mut self[pair.i as usize];
+        a.force[0] += out.force[0];
+        a.force[1] += out.force[1];
+        a.torque += out.torque[0];
+        a.dissipation += out.dissipation;
+        a.history_work += out.history_work;
+        let b = &mut self[pair.j as usize];
+        b.force[0] -= out.force[0];
+        b.force[1] -= out.force[1];
+        b.torque += out.torque[1];
+    }
+}
+
+/// A run of listed pairs through the contact law. Touching pairs go through the four-lane
+/// kernel in batches of four, the rest of a span through the scalar one: every lane gives the
+/// scalar kernel's bits, so the result does not depend on how pairs fall into batches. In
+/// runs of up to `SPAN` pairs, two sweeps: which pairs touch (their separations kept), then
+/// those through the kernel, four at a time, so that the distance tests' scattered loads are
+/// not queued behind the kernel's square roots and divisions. Touching pairs reach `sink` in
+/// list order.
+fn pair_spans<S: PairSink + ?Sized>(
+    law: &PairLaw,
+    kin: &[Kin],
+    pairs: &mut [Pair],
+    outs: &mut [PairOut],
+    dt: f64,
+    sink: &mut S,
+) {
+    const SPAN: usize = 256;
+    let mut touching = [0usize; SPAN];
+    let mut seps = [[0.0f64; 3]; SPAN];
+    let mut base = 0;
+    while base < pairs.len() {
+        let end = (base + SPAN).min(pairs.len());
+        let mut nt = 0;
+        for k in base..end {
+            let p = &mut pairs[k];
+            let a = &kin[p.i as usize];
+            let b = &kin[p.j as usize];
+            let dx = a.x[0] - b.x[0];
+            let dy = a.x[1] - b.x[1];
+            let r2 = dx * dx + dy * dy;
+            if r2 >= p.r_sum * p.r_sum || r2 == 0.0 {
+                // Only a contact that just opened has anything to clear.
+                if p.touching {
+                    p.touching = false;
+                    p.xi = [0.0; 2];
+                    outs[k] = PairOut::default();
+                }
+                continue;
+            }
+            touching[nt] = k;
+            seps[nt] = [dx, dy, r2];
+            nt += 1;
+        }
+        let full = nt - nt % 4;
+        for q in (0..full).step_by(4) {
+            let batch = [
+                touching[q],
+                touching[q + 1],
+                touching[q + 2],
+                touching[q + 3],
+            ];
+            let sep = [seps[q], seps[q + 1], seps[q + 2], seps[q + 3]];
+            eval_x4(law, kin, pairs, outs, &batch, &sep, dt);
+            for k in batch {
+                sink.add(&pairs[k], &outs[k]);
+            }
+        }
+        for q in full..nt {
+            let k = touching[q];
+            outs[k] = eval_one(law, kin, &mut pairs[k], seps[q], dt);
+            sink.add(&pairs[k], &outs[k]);
+        }
+        base = end;
+    }
 }
 
 /// One touching pair through the scalar kernel; `sep` = [dx, dy, r²].

@@ -96,6 +96,9 @@ pub struct World {
     /// Per grain, the basal rule's outcome of this step (scratch of the per-grain pass).
     basal_out: Vec<crate::physics::basal::BasalOutcome>,
 
+    /// Per grain, the serial pair pass's scattered contact sums (empty on the parallel path).
+    contact_sums: Vec<ContactSum>,
+
     pairs: Vec<Pair>,
     pair_out: Vec<PairOut>,
     spare_pairs: Vec<Pair>,
@@ -149,6 +152,7 @@ impl World {
             step_energy: StepEnergy::default(),
             partials: Vec::new(),
             basal_out: Vec::new(),
+            contact_sums: Vec::new(),
             pairs: Vec::new(),
             pair_out: Vec::new(),
             spare_pairs: Vec::new(),
@@ -279,9 +283,11 @@ impl World {
         if !self.list_valid || self.needs_rebuild() {
             self.rebuild();
         }
-        self.pair_forces();
+        // One decision per evaluation, so that the pair pass and the gather agree on it.
+        let parallel = self.parallel();
+        self.pair_forces(parallel);
         self.body_forces();
-        self.gather_post_force_kick(kick, drift);
+        self.gather_post_force_kick(parallel, kick, drift);
     }
 
     /// First half-kick and drift; also measures the largest displacement since the last

@@ -72,6 +72,20 @@ pub(crate) struct PairOut {
     pub(crate) history_work: f64,
 }
 
+/// One grain's running contact sums, scattered into by the serial pair pass (see
+/// `World::pair_forces`): the force starts at the grain's applied force and every touching
+/// pair adds to both its grains in list order, which is the partner-id order of the per-grain
+/// gather, so the sums are the gather's bits.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct ContactSum {
+    pub(crate) force: [f64; 2],
+    pub(crate) torque: f64,
+    /// Dissipation of the pairs whose first grain this is (J).
+    pub(crate) dissipation: f64,
+    /// History work of the pairs whose first grain this is (J).
+    pub(crate) history_work: f64,
+}
+
 /// A grain listed near the intruder or a wall.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct BodyContact {
