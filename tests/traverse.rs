@@ -672,7 +672,8 @@ fn failed_write_leaves_nothing_behind_and_resumes() {
 
 /// `bench --from RUN --at T` times the step on a stored state of a run rather than on the
 /// packing: every thread count starts from that state (so all end in the same state, which is
-/// not the packing bench's), and a run of another scene is refused with the field named.
+/// not the packing bench's), with the skin the scene asks for, and a run of another scene is
+/// refused with the field named.
 #[test]
 fn bench_times_a_stored_state_of_a_run() {
     let dir = util::temp_dir("bench-from");
@@ -720,6 +721,25 @@ fn bench_times_a_stored_state_of_a_run() {
     assert_ne!(
         packing["results"][0]["final_state"].as_str().unwrap(),
         states[0]
+    );
+    // The skin is performance only (not part of the run), so `--set integration.skin` is
+    // timed from the stored state too: a skin of 10 nm rebuilds the list more often, to the
+    // same state.
+    let wide = util::json(&bench(&[
+        "--from",
+        &run_id[..12],
+        "--at",
+        "0.5",
+        "--set",
+        "integration.skin=1e-8",
+    ]));
+    assert_eq!(
+        wide["results"][0]["final_state"].as_str().unwrap(),
+        states[0]
+    );
+    assert_ne!(
+        wide["results"][0]["rebuilds"], v["results"][0]["rebuilds"],
+        "{wide} against {v}"
     );
     let other = bench(&["--from", &run_id[..12], "--at", "0.5", "--set", "seed=7"]);
     assert!(!other.status.success());

@@ -112,7 +112,12 @@ fn stored_world(
         snap.t,
         snap.step
     );
-    Ok((label, traverse::world_at(store, &run_obj, snap)?))
+    let mut world = traverse::world_at(store, &run_obj, snap)?;
+    // The skin is performance only (D9), so it is not part of the stored run: time the one
+    // this scene asks for.
+    world.skin = scene.integration.skin;
+    world.invalidate_neighbours();
+    Ok((label, world))
 }
 
 /// The packing of a cell `scale` times the scene's, or an error naming the value.
