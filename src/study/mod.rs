@@ -295,11 +295,34 @@ pub fn checks(aggs: &[Aggregate]) -> Vec<Check> {
             pass,
         })
     };
+    // Each point's seed mean with its standard error (module docs), where the study has one.
     let list = |v: &[(f64, &Aggregate)], m: usize, scale: f64, unit: &str| {
         v.iter()
-            .map(|(x, a)| format!("{x}: {:.3}{unit}", a.mean[m] * scale))
+            .map(|(x, a)| {
+                if a.se[m].is_finite() {
+                    format!(
+                        "{x}: {:.3} ± {:.3}{unit}",
+                        a.mean[m] * scale,
+                        a.se[m] * scale
+                    )
+                } else {
+                    format!("{x}: {:.3}{unit}", a.mean[m] * scale)
+                }
+            })
             .collect::<Vec<_>>()
             .join(", ")
+    };
+    // A ratio of two points' means a/b, shown with its standard error
+    // r √((σa/a)² + (σb/b)²) (independent seeds) where both have one.
+    let ratio = |a: &Aggregate, b: &Aggregate, m: usize, digits: usize| -> (f64, String) {
+        let r = a.mean[m] / b.mean[m];
+        let rel = ((a.se[m] / a.mean[m]).powi(2) + (b.se[m] / b.mean[m]).powi(2)).sqrt();
+        let shown = if rel.is_finite() {
+            format!("{r:.digits$} ± {:.digits$}", (r * rel).abs())
+        } else {
+            format!("{r:.digits$}")
+        };
+        (r, shown)
     };
 
     let speed = along(aggs, "traverse.v0");
@@ -339,33 +362,32 @@ pub fn checks(aggs: &[Aggregate]) -> Vec<Check> {
                 .filter(|(x, _)| *x <= 0.80 + 1e-9)
                 .map(|(_, a)| (a.mean[fd] / base - 1.0).abs())
                 .fold(0.0, f64::max);
-            let rise = phi[hi].1.mean[fd] / base;
+            let (rise, rise_shown) = ratio(phi[hi].1, phi[lo].1, fd, 2);
             push(
                 9,
                 "⟨F_D,total⟩ vs φ",
                 "roughly constant up to φ ≈ 0.80–0.81, strong rise from 0.81",
                 format!(
-                    "{}; φ ≤ 0.80 within {:.0} % of φ = 0.76; F(0.83)/F(0.76) = {rise:.2}",
+                    "{}; φ ≤ 0.80 within {:.0} % of φ = 0.76; F(0.83)/F(0.76) = {rise_shown}",
                     list(&phi, fd, 1.0, " N"),
                     100.0 * flat
                 ),
                 "φ ≤ 0.80 within ±30 % of φ = 0.76, and F(0.83) ≥ 2 F(0.76)",
                 Some(flat <= 0.3 && rise >= 2.0),
             );
-            let c0 = phi[lo].1.mean[cav];
-            let r80 = at(&phi, 0.80).map(|k| phi[k].1.mean[cav] / c0);
-            let r83 = phi[hi].1.mean[cav] / c0;
+            let r80 = at(&phi, 0.80).map(|k| ratio(phi[k].1, phi[lo].1, cav, 2));
+            let (r83, r83_shown) = ratio(phi[hi].1, phi[lo].1, cav, 2);
             push(
                 10,
                 "cavity area vs φ (mm²)",
                 "shrinks as φ rises; almost gone at 0.80; absent at 0.83",
                 format!(
-                    "{}; A(0.80)/A(0.76) = {}, A(0.83)/A(0.76) = {r83:.2}",
+                    "{}; A(0.80)/A(0.76) = {}, A(0.83)/A(0.76) = {r83_shown}",
                     list(&phi, cav, 1e6, ""),
-                    r80.map_or("—".into(), |r| format!("{r:.2}"))
+                    r80.as_ref().map_or("—", |r| r.1.as_str())
                 ),
                 "A(0.80) ≤ 0.25 A(0.76) and A(0.83) ≤ 0.1 A(0.76)",
-                r80.map(|r| r <= 0.25 && r83 <= 0.1),
+                r80.map(|r| r.0 <= 0.25 && r83 <= 0.1),
             );
         }
         (lo, hi) => {
@@ -397,37 +419,37 @@ pub fn checks(aggs: &[Aggregate]) -> Vec<Check> {
     match (at(&basal, 1.0), at(&basal, 0.001)) {
         (Some(full), Some(least)) => {
             let (f, l) = (basal[full].1, basal[least].1);
-            let lr = l.mean[reach] / f.mean[reach];
+            let (lr, lr_shown) = ratio(l, f, reach, 2);
             push(
                 24,
                 "⟨L⟩/d_g vs basal factor",
                 "about 30 % lower at 0.1 % than at 100 %",
                 format!(
-                    "{}; L(0.1 %)/L(100 %) = {lr:.2}",
+                    "{}; L(0.1 %)/L(100 %) = {lr_shown}",
                     list(&basal, reach, 1.0, "")
                 ),
                 "ratio between 0.55 and 0.85",
                 Some((0.55..=0.85).contains(&lr)),
             );
-            let fr = f.mean[fd] / l.mean[fd];
+            let (fr, fr_shown) = ratio(f, l, fd, 1);
             push(
                 25,
                 "⟨F_D,total⟩ vs basal factor",
                 "drops about one order of magnitude from 100 % to 0.1 %",
                 format!(
-                    "{}; F(100 %)/F(0.1 %) = {fr:.1}",
+                    "{}; F(100 %)/F(0.1 %) = {fr_shown}",
                     list(&basal, fd, 1.0, " N")
                 ),
                 "ratio between 5 and 20",
                 Some((5.0..=20.0).contains(&fr)),
             );
-            let cr = l.mean[cav] / f.mean[cav];
+            let (cr, cr_shown) = ratio(l, f, cav, 2);
             push(
                 26,
                 "cavity area vs basal factor (mm²)",
                 "shrinks steadily; only a slight cavity at 0.1 %",
                 format!(
-                    "{}; A(0.1 %)/A(100 %) = {cr:.2}",
+                    "{}; A(0.1 %)/A(100 %) = {cr_shown}",
                     list(&basal, cav, 1e6, "")
                 ),
                 "A(0.1 %) ≤ 0.5 A(100 %)",
@@ -642,5 +664,20 @@ mod tests {
         assert_eq!(get(24).pass, Some(false)); // L unchanged: ratio 1
         assert_eq!(get(7).pass, Some(false)); // 0.2 vs 0.4: ±33 % of the mean
         assert_eq!(get(9).pass, None); // no φ group
+        // Two seeds a point: every mean and ratio carries its seed standard error. Seeds
+        // {0.20, 0.22} and {0.020, 0.022}: SEs 0.01 and 0.001 (4.8 % each), so the ratio is
+        // 10 ± 10·√2·0.0476 = 10.0 ± 0.7.
+        let rows = [
+            row("basal", "basal.scale", 1.0, 1, 0.2),
+            row("basal", "basal.scale", 1.0, 2, 0.22),
+            row("basal", "basal.scale", 0.001, 1, 0.02),
+            row("basal", "basal.scale", 0.001, 2, 0.022),
+        ];
+        let c = checks(&aggregate(&rows));
+        let fd = &c.iter().find(|c| c.target == 25).expect("listed").ours;
+        assert!(
+            fd.contains("1: 0.210 ± 0.010 N") && fd.contains("F(100 %)/F(0.1 %) = 10.0 ± 0.7"),
+            "{fd}"
+        );
     }
 }
