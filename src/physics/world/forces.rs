@@ -1,5 +1,5 @@
 //! The force passes of a step: grain–grain pairs in parallel, grain–intruder and grain–wall
-//! contacts, then the per-grain gather with basal friction and the second half-kick.
+//! contacts, then the per-grain pass with basal friction and the second half-kick.
 
 use rayon::prelude::*;
 
@@ -11,35 +11,50 @@ use crate::physics::contact::{
 use wide::f64x4;
 
 impl World {
-    /// The grain–grain pairs through the contact law. On the parallel path each pair's
-    /// outputs wait in `pair_out` for the per-grain gather; on the serial path (one thread, or
-    /// a world too small to split) every touching pair also adds them to its two grains'
-    /// [`ContactSum`]s at once, which spares the gather its walk over each grain's pairs.
-    /// Both give the same bits: the list is sorted by (i, j), so a grain's pairs reach its
-    /// sums in partner-id order, the gather's order, and the pairs that do not touch, whose
-    /// exact zeros the gather adds, change no sum that starts at +0.0.
-    pub(super) fn pair_forces(&mut self, parallel: bool) {
-        let kin = &self.kin;
+    /// The grain–grain pairs through the contact law, each touching pair's outputs added to
+    /// its two grains' [`ContactSum`]s, so that the per-grain pass finds them summed.
+    ///
+    /// The sums are those of a walk over each grain's pairs in partner-id order, on any
+    /// thread count. The work items are runs of consecutive grains with the pairs whose first
+    /// grain is among them ([`PairRange`]; the list is sorted by (i, j)). A pair within one
+    /// range adds to both its grains there, in list order, which is each grain's partner-id
+    /// order. A *cross* pair, whose second grain lies in a later range, is evaluated first, on
+    /// this thread; its second grain's range starts that grain's sum with it (its first grain
+    /// has a lower id than any partner from the grain's own range), and its first grain's
+    /// range adds it where the pair stands in the list. A pair that does not touch adds
+    /// nothing, as its exact zeros would leave a sum that starts at +0.0 unchanged.
+    pub(super) fn pair_forces(&mut self) {
+        let parallel = self.parallel();
+        let kin = &self.kin[..];
         let law = self.laws.grain_grain;
         let dt = self.dt;
         debug_assert_eq!(self.pair_out.len(), self.pairs.len());
-        if parallel {
-            self.contact_sums.clear();
-            self.pairs
-                .par_chunks_mut(self.split.pair_chunk)
-                .zip(self.pair_out.par_chunks_mut(self.split.pair_chunk))
-                .for_each(|(c, o)| pair_spans(&law, kin, c, o, dt, &mut NoSums));
-        } else {
-            // `applied` is normalised to +0.0 when zero (see `stages::build::grain_props`).
-            self.contact_sums.clear();
-            self.contact_sums
-                .extend(self.props.iter().map(|p| ContactSum {
-                    force: p.applied,
-                    ..ContactSum::default()
-                }));
-            let sums = &mut self.contact_sums[..];
-            pair_spans(&law, kin, &mut self.pairs, &mut self.pair_out, dt, sums);
+        for (c, &k) in self.cross.iter().enumerate() {
+            let k = k as usize;
+            let out = match separation(kin, &mut self.pairs[k]) {
+                Some(sep) => eval_one(&law, kin, &mut self.pairs[k], sep, dt),
+                None => PairOut::default(),
+            };
+            self.pair_out[k] = out;
+            self.cross_out[c] = out;
         }
+        self.contact_sums
+            .resize(self.kin.len(), ContactSum::default());
+        let shared = Shared {
+            law: &law,
+            kin,
+            props: &self.props,
+            cross_out: &self.cross_out,
+            cross_in: &self.cross_in,
+            dt,
+        };
+        let work = Work {
+            ranges: &self.ranges,
+            pairs: &mut self.pairs,
+            outs: &mut self.pair_out,
+            sums: &mut self.contact_sums,
+        };
+        work.run(&shared, parallel);
     }
 
     /// Grain–intruder and grain–wall contact forces (few, sequential), each stored on its
@@ -140,54 +155,25 @@ impl World {
     /// displacement), the blocks then combined in order: the same bits on any thread count,
     /// and one pass over memory (three sweeps of each cache-resident block) and one parallel
     /// region for what took three.
-    pub(super) fn gather_post_force_kick(&mut self, parallel: bool, kick: bool, drift: bool) {
+    pub(super) fn per_grain_pass(&mut self, kick: bool, drift: bool) {
         let half = 0.5 * self.dt;
         let basal = self.laws.basal;
         let viscous = self.laws.viscous;
-        let pairs = &self.pair_out;
         let sums = &self.contact_sums;
-        let start = &self.incidence_start;
-        let inc = &self.incidence;
         let body_start = &self.body_start;
         let body_refs = &self.body_refs;
         let intruder_contacts = &self.intruder_contacts;
         let wall_contacts = &self.wall_contacts;
         let dt = self.dt;
         // Sweep 1 of a block: the sum of a grain's contact forces and torques (left in `k.f`
-        // and `k.torque` for sweeps 2 and 3) and its contact energy-ledger terms.
-        let contacts = |g: usize, k: &mut Kin, p: &GrainProps| -> [f64; 2] {
-            // Energy ledger: contact dissipation (each pair booked on its first grain) and the
-            // history model's work.
-            let (mut f, mut t, mut d_contact, mut h_work);
-            if parallel {
-                // `applied` is normalised to +0.0 when zero (see `stages::build::grain_props`).
-                f = p.applied;
-                t = 0.0;
-                d_contact = 0.0;
-                h_work = 0.0;
-                // Without a branch on the grain's role (which alternates unpredictably along
-                // a grain's list): the force enters with sign ±1 and the energies times 1 or
-                // 0, which gives the bits of the branchy sum exactly (a + (−1)·b = a − b, and
-                // adding 0·x = ±0 to a sum that is never −0 leaves it unchanged).
-                for &e in &inc[start[g] as usize..start[g + 1] as usize] {
-                    let role = (e >> 31) as usize;
-                    let pair = &pairs[(e & !SECOND) as usize];
-                    let sign = [1.0, -1.0][role];
-                    let first = [1.0, 0.0][role];
-                    f[0] += sign * pair.force[0];
-                    f[1] += sign * pair.force[1];
-                    t += pair.torque[role];
-                    d_contact += first * pair.dissipation;
-                    h_work += first * pair.history_work;
-                }
-            } else {
-                // The serial pair pass has summed them already (`pair_forces`).
-                let s = &sums[g];
-                f = s.force;
-                t = s.torque;
-                d_contact = s.dissipation;
-                h_work = s.history_work;
-            }
+        // and `k.torque` for sweeps 2 and 3) and its contact energy-ledger terms (contact
+        // dissipation, each pair booked on its first grain, and the history model's work):
+        // the pair pass's sums of its grain pairs (`pair_forces`), then the intruder and the
+        // walls.
+        let contacts = |g: usize, k: &mut Kin| -> [f64; 2] {
+            let s = &sums[g];
+            let (mut f, mut t) = (s.force, s.torque);
+            let (mut d_contact, mut h_work) = (s.dissipation, s.history_work);
             for &b in &body_refs[body_start[g] as usize..body_start[g + 1] as usize] {
                 let c = if b & SECOND == 0 {
                     &intruder_contacts[b as usize]
@@ -298,8 +284,8 @@ impl World {
                      rx: &[[f64; 2]],
                      bo: &mut [BasalOutcome]| {
             let mut sum = [0.0; 4];
-            for (o, (k, p)) in ks.iter_mut().zip(ps).enumerate() {
-                let [d_contact, h_work] = contacts(c * REDUCE_CHUNK + o, k, p);
+            for (o, k) in ks.iter_mut().enumerate() {
+                let [d_contact, h_work] = contacts(c * REDUCE_CHUNK + o, k);
                 sum[0] += d_contact;
                 sum[2] += h_work;
             }
@@ -325,13 +311,13 @@ impl World {
         assert_eq!(
             self.ref_x.len(),
             self.kin.len(),
-            "gather before the first list build"
+            "the per-grain pass before the first list build"
         );
         self.partials
             .resize(self.kin.len().div_ceil(REDUCE_CHUNK), [0.0; 4]);
         self.basal_out
             .resize(self.kin.len(), BasalOutcome::default());
-        if parallel {
+        if self.parallel() {
             self.kin
                 .par_chunks_mut(REDUCE_CHUNK)
                 .zip(self.props.par_chunks(REDUCE_CHUNK))
@@ -380,98 +366,195 @@ pub(super) fn wall_gaps(x: [f64; 2], h: [f64; 2]) -> [f64; 4] {
     [x[0] + h[0], h[0] - x[0], x[1] + h[1], h[1] - x[1]]
 }
 
-/// Where the pair pass puts a touching pair's outputs besides `pair_out`.
-trait PairSink {
-    fn add(&mut self, pair: &Pair, out: &PairOut);
+/// What every work item of the pair pass reads.
+struct Shared<'a> {
+    law: &'a PairLaw,
+    kin: &'a [Kin],
+    props: &'a [GrainProps],
+    cross_out: &'a [PairOut],
+    cross_in: &'a [(u32, u32)],
+    dt: f64,
 }
 
-/// The parallel path: the gather reads `pair_out`.
-struct NoSums;
-
-impl PairSink for NoSums {
-    #[inline(always)]
-    fn add(&mut self, _: &Pair, _: &PairOut) {}
+/// Consecutive work items of the pair pass with the parts of the pair list, of the outputs
+/// and of the sums that they alone write.
+struct Work<'a> {
+    ranges: &'a [PairRange],
+    pairs: &'a mut [Pair],
+    outs: &'a mut [PairOut],
+    sums: &'a mut [ContactSum],
 }
 
-/// The serial path: each grain's sums, the operations of the gather's loop (the second grain
-/// takes −F, which is the gather's `+ (−1)·F`; dissipation and history work are booked on
-/// the first grain).
-impl PairSink for [ContactSum] {
-    #[inline(always)]
-    fn add(&mut self, pair: &Pair, out: &PairOut) {
-        let a = &mut self[pair.i as usize];
-        a.force[0] += out.force[0];
-        a.force[1] += out.force[1];
-        a.torque += out.torque[0];
-        a.dissipation += out.dissipation;
-        a.history_work += out.history_work;
-        let b = &mut self[pair.j as usize];
-        b.force[0] -= out.force[0];
-        b.force[1] -= out.force[1];
-        b.torque += out.torque[1];
+impl Work<'_> {
+    /// Runs the items, halving them into `rayon::join` while `parallel`, else in order.
+    fn run(self, shared: &Shared<'_>, parallel: bool) {
+        match self.ranges {
+            [] => {}
+            [range] => pair_range(shared, range, self.pairs, self.outs, self.sums),
+            ranges => {
+                let mid = ranges.len() / 2;
+                let (first, rest) = (&ranges[0], &ranges[mid]);
+                let pair_cut = rest.pair_lo - first.pair_lo;
+                let grain_cut = rest.grain_lo - first.grain_lo;
+                let (pairs_a, pairs_b) = self.pairs.split_at_mut(pair_cut);
+                let (outs_a, outs_b) = self.outs.split_at_mut(pair_cut);
+                let (sums_a, sums_b) = self.sums.split_at_mut(grain_cut);
+                let a = Work {
+                    ranges: &ranges[..mid],
+                    pairs: pairs_a,
+                    outs: outs_a,
+                    sums: sums_a,
+                };
+                let b = Work {
+                    ranges: &ranges[mid..],
+                    pairs: pairs_b,
+                    outs: outs_b,
+                    sums: sums_b,
+                };
+                if parallel {
+                    rayon::join(|| a.run(shared, true), || b.run(shared, true));
+                } else {
+                    a.run(shared, false);
+                    b.run(shared, false);
+                }
+            }
+        }
     }
 }
 
-/// A run of listed pairs through the contact law. Touching pairs go through the four-lane
-/// kernel in batches of four, the rest of a span through the scalar one: every lane gives the
-/// scalar kernel's bits, so the result does not depend on how pairs fall into batches. In
-/// runs of up to `SPAN` pairs, two sweeps: which pairs touch (their separations kept), then
-/// those through the kernel, four at a time, so that the distance tests' scattered loads are
-/// not queued behind the kernel's square roots and divisions. Touching pairs reach `sink` in
-/// list order.
-fn pair_spans<S: PairSink + ?Sized>(
-    law: &PairLaw,
-    kin: &[Kin],
+/// The separation [dx, dy, r²] of a listed pair if it touches; else `None`, clearing the
+/// history of a contact that just opened.
+#[inline(always)]
+fn separation(kin: &[Kin], p: &mut Pair) -> Option<[f64; 3]> {
+    let a = &kin[p.i as usize];
+    let b = &kin[p.j as usize];
+    let dx = a.x[0] - b.x[0];
+    let dy = a.x[1] - b.x[1];
+    let r2 = dx * dx + dy * dy;
+    if r2 >= p.r_sum * p.r_sum || r2 == 0.0 {
+        if p.touching {
+            p.touching = false;
+            p.xi = [0.0; 2];
+        }
+        None
+    } else {
+        Some([dx, dy, r2])
+    }
+}
+
+/// Adds a pair's outputs to its first grain's sums (the pair's dissipation and history work
+/// are booked there).
+#[inline(always)]
+fn add_first(s: &mut ContactSum, out: &PairOut) {
+    s.force[0] += out.force[0];
+    s.force[1] += out.force[1];
+    s.torque += out.torque[0];
+    s.dissipation += out.dissipation;
+    s.history_work += out.history_work;
+}
+
+/// Adds a pair's outputs to its second grain's sums: −F, as a walk over the grain's pairs
+/// adds (−1)·F.
+#[inline(always)]
+fn add_second(s: &mut ContactSum, out: &PairOut) {
+    s.force[0] -= out.force[0];
+    s.force[1] -= out.force[1];
+    s.torque += out.torque[1];
+}
+
+/// One work item of the pair pass: the range's sums started at the grains' applied forces
+/// and the cross pairs from earlier ranges; then its pairs in spans of up to `SPAN`, two
+/// sweeps each: which pairs touch (their separations kept; the range's own cross pairs were
+/// evaluated before), then those through the kernel, four at a time (every lane gives the
+/// scalar kernel's bits, so batching changes nothing), each into the sums as it comes.
+/// Splitting the sweeps keeps the distance tests' scattered loads from queueing behind the
+/// kernel's square roots and divisions. `pairs`, `outs` and `sums` are the range's parts.
+fn pair_range(
+    shared: &Shared<'_>,
+    range: &PairRange,
     pairs: &mut [Pair],
     outs: &mut [PairOut],
-    dt: f64,
-    sink: &mut S,
+    sums: &mut [ContactSum],
 ) {
     const SPAN: usize = 256;
-    let mut touching = [0usize; SPAN];
+    let &Shared {
+        law,
+        kin,
+        props,
+        cross_out,
+        cross_in,
+        dt,
+    } = shared;
+    let g0 = range.grain_lo;
+    let mut incoming = cross_in[range.cross_in_lo..].iter().peekable();
+    for (o, (s, p)) in sums.iter_mut().zip(&props[g0..range.grain_hi]).enumerate() {
+        // `applied` is normalised to +0.0 when zero (see `stages::build::grain_props`).
+        *s = ContactSum {
+            force: p.applied,
+            ..ContactSum::default()
+        };
+        while let Some(&&(g, c)) = incoming.peek() {
+            if g as usize != g0 + o {
+                break;
+            }
+            add_second(s, &cross_out[c as usize]);
+            incoming.next();
+        }
+    }
+    // Positions (in the range's slices) of the span's pairs to evaluate with their
+    // separations, and of its touching cross pairs (evaluated before the ranges, their
+    // outputs in `outs`).
+    let mut eval = [0usize; SPAN];
     let mut seps = [[0.0f64; 3]; SPAN];
+    let mut cross = [0usize; SPAN];
     let mut base = 0;
     while base < pairs.len() {
         let end = (base + SPAN).min(pairs.len());
-        let mut nt = 0;
+        let (mut ne, mut nc) = (0, 0);
         for k in base..end {
             let p = &mut pairs[k];
-            let a = &kin[p.i as usize];
-            let b = &kin[p.j as usize];
-            let dx = a.x[0] - b.x[0];
-            let dy = a.x[1] - b.x[1];
-            let r2 = dx * dx + dy * dy;
-            if r2 >= p.r_sum * p.r_sum || r2 == 0.0 {
-                // Only a contact that just opened has anything to clear.
+            if p.j as usize >= range.grain_hi {
                 if p.touching {
-                    p.touching = false;
-                    p.xi = [0.0; 2];
-                    outs[k] = PairOut::default();
+                    cross[nc] = k;
+                    nc += 1;
                 }
                 continue;
             }
-            touching[nt] = k;
-            seps[nt] = [dx, dy, r2];
-            nt += 1;
+            match separation(kin, p) {
+                Some(sep) => {
+                    eval[ne] = k;
+                    seps[ne] = sep;
+                    ne += 1;
+                }
+                None => outs[k] = PairOut::default(),
+            }
         }
-        let full = nt - nt % 4;
+        // Into the sums as they come, which keeps each grain's partner-id order: the pairs
+        // evaluated here in list order, then the cross pairs' first grains, whose cross pairs
+        // are the last of their pairs (the partners of highest id) and whose pairs as second
+        // grain all come earlier in the list.
+        let mut add = |pairs: &[Pair], outs: &[PairOut], k: usize| {
+            let (i, j) = (pairs[k].i as usize - g0, pairs[k].j as usize - g0);
+            add_first(&mut sums[i], &outs[k]);
+            add_second(&mut sums[j], &outs[k]);
+        };
+        let full = ne - ne % 4;
         for q in (0..full).step_by(4) {
-            let batch = [
-                touching[q],
-                touching[q + 1],
-                touching[q + 2],
-                touching[q + 3],
-            ];
+            let batch = [eval[q], eval[q + 1], eval[q + 2], eval[q + 3]];
             let sep = [seps[q], seps[q + 1], seps[q + 2], seps[q + 3]];
             eval_x4(law, kin, pairs, outs, &batch, &sep, dt);
             for k in batch {
-                sink.add(&pairs[k], &outs[k]);
+                add(pairs, outs, k);
             }
         }
-        for q in full..nt {
-            let k = touching[q];
+        for q in full..ne {
+            let k = eval[q];
             outs[k] = eval_one(law, kin, &mut pairs[k], seps[q], dt);
-            sink.add(&pairs[k], &outs[k]);
+            add(pairs, outs, k);
+        }
+        // A cross pair's second grain took it when its own range started.
+        for &k in &cross[..nc] {
+            add_first(&mut sums[pairs[k].i as usize - g0], &outs[k]);
         }
         base = end;
     }

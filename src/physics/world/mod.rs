@@ -4,14 +4,15 @@
 //! One [`World::step`]:
 //! 1. first half-kick and drift of every grain; kinematic bodies move to t_{n+1};
 //! 2. Verlet-list rebuild if some grain, wall or the intruder moved more than the skin allows;
-//! 3. grain–grain contact forces, in parallel, one slot per listed pair;
-//! 4. per grain, in parallel: the sum of its pair forces in partner-id order;
-//! 5. grain–intruder then grain–wall contacts (few, sequential, in grain order);
-//! 6. per grain, in parallel: basal friction and viscous drag (post-force), second half-kick.
+//! 3. grain–grain contact forces, in parallel over runs of grains, each touching pair added
+//!    to its two grains' sums so that every grain sums its pairs in partner-id order;
+//! 4. grain–intruder then grain–wall contacts (few, sequential, in grain order);
+//! 5. per grain, in parallel: its pair sums plus its intruder and wall contacts, basal
+//!    friction and viscous drag (post-force), second half-kick.
 //!
-//! [`World::step`] and [`World::step_light`] do 1 of the next step inside 6 (one pass over
+//! [`World::step`] and [`World::step_light`] do 1 of the next step inside 5 (one pass over
 //! the grains fewer); [`World::step_observed`], whose observer sees the full-step state
-//! between 6 and 1, keeps them apart. Both compute the same bits.
+//! between 5 and 1, keeps them apart. Both compute the same bits.
 //!
 //! Floating-point sums are always taken in an order fixed by grain ids, never by thread
 //! scheduling or by when the neighbour list was built, so a run is bitwise identical on any
@@ -38,7 +39,8 @@ use crate::physics::neighbor::CellList;
 #[derive(Debug, Clone, Copy)]
 struct Split {
     grain_chunk: usize,
-    pair_chunk: usize,
+    /// Grains of one work item of the pair pass ([`PairRange`]).
+    range_grains: usize,
     parallel_min_grains: usize,
 }
 
@@ -52,13 +54,13 @@ fn split() -> Split {
         if std::env::var_os("DRAGNET_PARALLEL_TEST").is_some_and(|v| v == "1") {
             Split {
                 grain_chunk: 64,
-                pair_chunk: 64,
+                range_grains: 64,
                 parallel_min_grains: 0,
             }
         } else {
             Split {
                 grain_chunk: 512,
-                pair_chunk: 1024,
+                range_grains: 2048,
                 parallel_min_grains: 2048,
             }
         }
@@ -96,14 +98,21 @@ pub struct World {
     /// Per grain, the basal rule's outcome of this step (scratch of the per-grain pass).
     basal_out: Vec<crate::physics::basal::BasalOutcome>,
 
-    /// Per grain, the serial pair pass's scattered contact sums (empty on the parallel path).
+    /// Per grain, its contact sums, added to by the pair pass.
     contact_sums: Vec<ContactSum>,
+    /// The pair pass's work items, fixed at each list build ([`Split`]).
+    ranges: Vec<PairRange>,
+    /// The cross pairs (first grain in one range, second in a later one), in list order.
+    cross: Vec<u32>,
+    /// Their outputs of this step, by position in `cross`.
+    cross_out: Vec<PairOut>,
+    /// (second grain, position in `cross`) of every cross pair, sorted: what each grain gets
+    /// from earlier ranges, in partner-id order.
+    cross_in: Vec<(u32, u32)>,
 
     pairs: Vec<Pair>,
     pair_out: Vec<PairOut>,
     spare_pairs: Vec<Pair>,
-    incidence_start: Vec<u32>,
-    incidence: Vec<u32>,
     /// Per grain (CSR), its entries in the intruder list (plain index) and the wall list
     /// (index | [`SECOND`]), intruder first, walls by index.
     body_start: Vec<u32>,
@@ -113,7 +122,6 @@ pub struct World {
     spare_bodies: Vec<BodyContact>,
     cells: CellList,
     pair_ids: Vec<(u32, u32)>,
-    fill: Vec<u32>,
     /// Largest squared displacement since the last list build, measured by the drift.
     max_disp2: f64,
     positions: Vec<[f64; 2]>,
@@ -129,7 +137,7 @@ pub struct World {
     pub rebuilds: u64,
 }
 
-/// Bit marking an incidence entry in which the grain is the second member j of the pair.
+/// Bit marking a grain's body reference as a wall contact (unmarked: the intruder).
 pub(crate) const SECOND: u32 = 1 << 31;
 
 impl World {
@@ -153,11 +161,13 @@ impl World {
             partials: Vec::new(),
             basal_out: Vec::new(),
             contact_sums: Vec::new(),
+            ranges: Vec::new(),
+            cross: Vec::new(),
+            cross_out: Vec::new(),
+            cross_in: Vec::new(),
             pairs: Vec::new(),
             pair_out: Vec::new(),
             spare_pairs: Vec::new(),
-            incidence_start: Vec::new(),
-            incidence: Vec::new(),
             body_start: Vec::new(),
             body_refs: Vec::new(),
             intruder_contacts: Vec::new(),
@@ -165,7 +175,6 @@ impl World {
             spare_bodies: Vec::new(),
             cells: CellList::default(),
             pair_ids: Vec::new(),
-            fill: Vec::new(),
             max_disp2: 0.0,
             positions: Vec::new(),
             radii: Vec::new(),
@@ -283,11 +292,9 @@ impl World {
         if !self.list_valid || self.needs_rebuild() {
             self.rebuild();
         }
-        // One decision per evaluation, so that the pair pass and the gather agree on it.
-        let parallel = self.parallel();
-        self.pair_forces(parallel);
+        self.pair_forces();
         self.body_forces();
-        self.gather_post_force_kick(parallel, kick, drift);
+        self.per_grain_pass(kick, drift);
     }
 
     /// First half-kick and drift; also measures the largest displacement since the last

@@ -74,26 +74,44 @@ impl World {
         self.pair_out.clear();
         self.pair_out.resize(self.pairs.len(), PairOut::default());
 
-        // Per-grain incidence lists (CSR), in partner-id order (see module docs).
-        self.incidence_start.clear();
-        self.incidence_start.resize(n + 1, 0);
-        for p in &self.pairs {
-            self.incidence_start[p.i as usize + 1] += 1;
-            self.incidence_start[p.j as usize + 1] += 1;
-        }
-        for g in 0..n {
-            self.incidence_start[g + 1] += self.incidence_start[g];
-        }
-        self.incidence.clear();
-        self.incidence.resize(2 * self.pairs.len(), 0);
-        self.fill.clear();
-        self.fill.extend_from_slice(&self.incidence_start[..n]);
-        for (k, p) in self.pairs.iter().enumerate() {
-            for (g, tag) in [(p.i, 0), (p.j, SECOND)] {
-                let slot = &mut self.fill[g as usize];
-                self.incidence[*slot as usize] = k as u32 | tag;
-                *slot += 1;
+        // The pair pass's work items: runs of `range_grains` grains with their pairs, and
+        // the cross pairs between them (see `World::pair_forces`).
+        self.ranges.clear();
+        self.cross.clear();
+        let step = self.split.range_grains.max(1);
+        let mut pair_lo = 0;
+        for grain_lo in (0..n).step_by(step) {
+            let grain_hi = (grain_lo + step).min(n);
+            let pair_hi =
+                pair_lo + self.pairs[pair_lo..].partition_point(|p| (p.i as usize) < grain_hi);
+            for (k, p) in self.pairs[pair_lo..pair_hi].iter().enumerate() {
+                if p.j as usize >= grain_hi {
+                    self.cross.push((pair_lo + k) as u32);
+                }
             }
+            self.ranges.push(PairRange {
+                grain_lo,
+                grain_hi,
+                pair_lo,
+                pair_hi,
+                cross_in_lo: 0,
+            });
+            pair_lo = pair_hi;
+        }
+        self.cross_out.clear();
+        self.cross_out.resize(self.cross.len(), PairOut::default());
+        self.cross_in.clear();
+        self.cross_in.extend(
+            self.cross
+                .iter()
+                .enumerate()
+                .map(|(c, &k)| (self.pairs[k as usize].j, c as u32)),
+        );
+        self.cross_in.sort_unstable();
+        for r in self.ranges.iter_mut() {
+            r.cross_in_lo = self
+                .cross_in
+                .partition_point(|&(g, _)| (g as usize) < r.grain_lo);
         }
 
         // Intruder and wall lists, sorted by grain (then wall).

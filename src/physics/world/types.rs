@@ -56,15 +56,13 @@ pub(crate) struct Pair {
     pub(crate) xi: [f64; 2],
 }
 
-/// What the pair pass leaves for the per-grain gather: a compact array (32 bytes a pair) that
-/// stays in cache. A listed pair that does not touch holds exact zeros, which leave any sum
-/// that starts at +0.0 unchanged bit for bit (a running sum from +0.0 is never −0.0), so the
-/// gather needs no branch and its result does not depend on which pairs are listed.
+/// The outputs of a listed pair's last evaluation, which the pair pass adds to its grains'
+/// sums and observers read ([`super::World::contacts`]); exact zeros for a pair that does not
+/// touch.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct PairOut {
     pub(crate) force: [f64; 2],
-    /// Torque on grain i, then on grain j: indexed by the grain's role, so that the gather
-    /// picks its torque without a branch.
+    /// Torque on grain i, then on grain j.
     pub(crate) torque: [f64; 2],
     /// Energy the contact dissipated this step (J).
     pub(crate) dissipation: f64,
@@ -72,10 +70,9 @@ pub(crate) struct PairOut {
     pub(crate) history_work: f64,
 }
 
-/// One grain's running contact sums, scattered into by the serial pair pass (see
-/// `World::pair_forces`): the force starts at the grain's applied force and every touching
-/// pair adds to both its grains in list order, which is the partner-id order of the per-grain
-/// gather, so the sums are the gather's bits.
+/// One grain's running contact sums, which the pair pass adds each touching pair to (see
+/// `World::pair_forces`): the force starts at the grain's applied force, and a grain's pairs
+/// arrive in partner-id order.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct ContactSum {
     pub(crate) force: [f64; 2],
@@ -84,6 +81,20 @@ pub(crate) struct ContactSum {
     pub(crate) dissipation: f64,
     /// History work of the pairs whose first grain this is (J).
     pub(crate) history_work: f64,
+}
+
+/// A run of consecutive grains and the listed pairs whose first grain is among them (the list
+/// is sorted by (i, j), so those pairs are consecutive too): one work item of the pair pass.
+/// The pairs that reach a later range (j ≥ `grain_hi`), the *cross* pairs, are evaluated
+/// before the ranges (see `World::pair_forces`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct PairRange {
+    pub(crate) grain_lo: usize,
+    pub(crate) grain_hi: usize,
+    pub(crate) pair_lo: usize,
+    pub(crate) pair_hi: usize,
+    /// First entry of `World::cross_in` whose grain is in this range.
+    pub(crate) cross_in_lo: usize,
 }
 
 /// A grain listed near the intruder or a wall.
