@@ -29,14 +29,39 @@ impl World {
         let law = self.laws.grain_grain;
         let dt = self.dt;
         debug_assert_eq!(self.pair_out.len(), self.pairs.len());
-        for (c, &k) in self.cross.iter().enumerate() {
+        // The cross pairs, four at a time where they touch, as in `pair_range`.
+        let mut eval = [0usize; 4];
+        let mut seps = [[0.0f64; 3]; 4];
+        let mut ne = 0;
+        for &k in &self.cross {
             let k = k as usize;
-            let out = match separation(kin, &mut self.pairs[k]) {
-                Some(sep) => eval_one(&law, kin, &mut self.pairs[k], sep, dt),
-                None => PairOut::default(),
-            };
-            self.pair_out[k] = out;
-            self.cross_out[c] = out;
+            match separation(kin, &mut self.pairs[k]) {
+                Some(sep) => {
+                    eval[ne] = k;
+                    seps[ne] = sep;
+                    ne += 1;
+                    if ne == 4 {
+                        eval_x4(
+                            &law,
+                            kin,
+                            &mut self.pairs,
+                            &mut self.pair_out,
+                            &eval,
+                            &seps,
+                            dt,
+                        );
+                        ne = 0;
+                    }
+                }
+                None => self.pair_out[k] = PairOut::default(),
+            }
+        }
+        for q in 0..ne {
+            let k = eval[q];
+            self.pair_out[k] = eval_one(&law, kin, &mut self.pairs[k], seps[q], dt);
+        }
+        for (out, &k) in self.cross_out.iter_mut().zip(&self.cross) {
+            *out = self.pair_out[k as usize];
         }
         self.contact_sums
             .resize(self.kin.len(), ContactSum::default());

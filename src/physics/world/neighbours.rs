@@ -78,7 +78,10 @@ impl World {
         // the cross pairs between them (see `World::pair_forces`).
         self.ranges.clear();
         self.cross.clear();
-        let step = self.split.range_grains.max(1);
+        // At least an eighth of the grains a run, so that a large cell has few runs and few
+        // cross pairs (the boundary between two runs crosses about the same number of pairs
+        // whatever their length).
+        let step = self.split.range_grains.max(n / 8).max(1);
         let mut pair_lo = 0;
         for grain_lo in (0..n).step_by(step) {
             let grain_hi = (grain_lo + step).min(n);
