@@ -545,13 +545,17 @@ fn pair_range(
                 }
                 continue;
             }
+            let was_touching = p.touching;
             match separation(kin, p) {
                 Some(sep) => {
                     eval[ne] = k;
                     seps[ne] = sep;
                     ne += 1;
                 }
-                None => outs[k] = PairOut::default(),
+                // Only a contact that just opened has outputs to clear (the others' are
+                // zero since the list was built).
+                None if was_touching => outs[k] = PairOut::default(),
+                None => {}
             }
         }
         // Into the sums as they come, which keeps each grain's partner-id order: the pairs
