@@ -550,6 +550,16 @@ pub fn trade(rows: &[PointResult], reference: &str) -> Option<(Aggregate, Vec<Tr
                 } else {
                     abs_error[m] = a.mean[m] - r.mean[m];
                     abs_error_se[m] = (a.se[m].powi(2) + r.se[m].powi(2)).sqrt();
+                    // A variant that only analyses the reference's own traverse differently
+                    // (the snapshot cadence) and gets the very same value, as every quantity
+                    // of the series does, differs by exactly zero: no noise to combine.
+                    if let [(v, q)] = pairs[..]
+                        && !v.run.is_empty()
+                        && v.run == q.run
+                        && v.values[m] == q.values[m]
+                    {
+                        abs_error_se[m] = 0.0;
+                    }
                     rel_error[m] = abs_error[m] / r.mean[m];
                     rel_error_se[m] = abs_error_se[m] / r.mean[m].abs();
                 }
@@ -635,6 +645,14 @@ mod tests {
         assert!((t[0].cost_steps - 0.25).abs() < 1e-15);
         assert_eq!(t[0].cost_wall, Some(0.25));
         assert!(trade(&rows, "nothing").is_none());
+        // An analysis-only variant of the same traverse: the drag (from the series) is the
+        // same number, so its error is 0 ± 0, not the two block SEs combined.
+        let mut same = row("cadence", "analyze.snapshot_stride", 5.0, 1, 0.2);
+        let mut reference = row("reference", "k", 1.0, 1, 0.2);
+        same.run = "abc".into();
+        reference.run = "abc".into();
+        let (_, t) = trade(&[reference, same], "reference").expect("a reference");
+        assert_eq!((t[0].rel_error[0], t[0].rel_error_se[0]), (0.0, 0.0));
         // Two seeds whose packings differ a lot, the variant 10 % up on each: the paired
         // error is 10 %, with the spread of the differences only.
         let rows = [
