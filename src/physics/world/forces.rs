@@ -342,32 +342,17 @@ impl World {
             .resize(self.kin.len().div_ceil(REDUCE_CHUNK), [0.0; 4]);
         self.basal_out
             .resize(self.kin.len(), BasalOutcome::default());
-        if self.parallel() {
-            self.kin
-                .par_chunks_mut(REDUCE_CHUNK)
-                .zip(self.props.par_chunks(REDUCE_CHUNK))
-                .zip(self.stuck.par_chunks_mut(REDUCE_CHUNK))
-                .zip(self.ref_x.par_chunks(REDUCE_CHUNK))
-                .zip(self.basal_out.par_chunks_mut(REDUCE_CHUNK))
-                .zip(self.partials.par_iter_mut())
-                .enumerate()
-                .for_each(|(c, (((((ks, ps), ss), rx), bo), out))| {
-                    *out = block(c, ks, ps, ss, rx, bo)
-                });
-        } else {
-            for (c, (((((ks, ps), ss), rx), bo), out)) in self
-                .kin
-                .chunks_mut(REDUCE_CHUNK)
-                .zip(self.props.chunks(REDUCE_CHUNK))
-                .zip(self.stuck.chunks_mut(REDUCE_CHUNK))
-                .zip(self.ref_x.chunks(REDUCE_CHUNK))
-                .zip(self.basal_out.chunks_mut(REDUCE_CHUNK))
-                .zip(self.partials.iter_mut())
-                .enumerate()
-            {
-                *out = block(c, ks, ps, ss, rx, bo);
-            }
-        }
+        let min_items = self.min_items();
+        self.kin
+            .par_chunks_mut(REDUCE_CHUNK)
+            .zip(self.props.par_chunks(REDUCE_CHUNK))
+            .zip(self.stuck.par_chunks_mut(REDUCE_CHUNK))
+            .zip(self.ref_x.par_chunks(REDUCE_CHUNK))
+            .zip(self.basal_out.par_chunks_mut(REDUCE_CHUNK))
+            .zip(self.partials.par_iter_mut())
+            .enumerate()
+            .with_min_len(min_items)
+            .for_each(|(c, (((((ks, ps), ss), rx), bo), out))| *out = block(c, ks, ps, ss, rx, bo));
         let mut total = [0.0; 3];
         let mut disp2 = 0.0f64;
         for p in &self.partials {

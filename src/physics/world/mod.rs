@@ -192,6 +192,14 @@ impl World {
         self.kin.len() >= self.split.parallel_min_grains && rayon::current_num_threads() > 1
     }
 
+    /// The fewest work items a per-grain pass gives one task: 1 on the parallel path (split
+    /// freely), all of them on the serial one, where the iterator then folds them in order on
+    /// the calling thread and never hands work to the pool. So each pass is one iterator for
+    /// both paths.
+    fn min_items(&self) -> usize {
+        if self.parallel() { 1 } else { usize::MAX }
+    }
+
     /// Number of grains.
     pub fn len(&self) -> usize {
         self.kin.len()
@@ -312,20 +320,15 @@ impl World {
             self.kin.len(),
             "drift before the first list build"
         );
-        self.max_disp2 = if self.parallel() {
-            self.kin
-                .par_chunks_mut(chunk)
-                .zip(self.props.par_chunks(chunk))
-                .zip(self.ref_x.par_chunks(chunk))
-                .map(|((k, p), r)| k.iter_mut().zip(p).zip(r).fold(0.0, kick_drift))
-                .reduce(|| 0.0, f64::max)
-        } else {
-            self.kin
-                .iter_mut()
-                .zip(&self.props)
-                .zip(&self.ref_x)
-                .fold(0.0, kick_drift)
-        };
+        let min_items = self.min_items();
+        self.max_disp2 = self
+            .kin
+            .par_chunks_mut(chunk)
+            .zip(self.props.par_chunks(chunk))
+            .zip(self.ref_x.par_chunks(chunk))
+            .with_min_len(min_items)
+            .map(|((k, p), r)| k.iter_mut().zip(p).zip(r).fold(0.0, kick_drift))
+            .reduce(|| 0.0, f64::max);
     }
 }
 
