@@ -299,15 +299,8 @@ pub fn checks(aggs: &[Aggregate]) -> Vec<Check> {
     let list = |v: &[(f64, &Aggregate)], m: usize, scale: f64, unit: &str| {
         v.iter()
             .map(|(x, a)| {
-                if a.se[m].is_finite() {
-                    format!(
-                        "{x}: {:.3} ± {:.3}{unit}",
-                        a.mean[m] * scale,
-                        a.se[m] * scale
-                    )
-                } else {
-                    format!("{x}: {:.3}{unit}", a.mean[m] * scale)
-                }
+                let s = validate::Stat::new(a.mean[m] * scale, a.se[m] * scale);
+                format!("{x}: {}{unit}", s.show(3))
             })
             .collect::<Vec<_>>()
             .join(", ")
@@ -317,12 +310,7 @@ pub fn checks(aggs: &[Aggregate]) -> Vec<Check> {
     let ratio = |a: &Aggregate, b: &Aggregate, m: usize, digits: usize| -> (f64, String) {
         let r = a.mean[m] / b.mean[m];
         let rel = ((a.se[m] / a.mean[m]).powi(2) + (b.se[m] / b.mean[m]).powi(2)).sqrt();
-        let shown = if rel.is_finite() {
-            format!("{r:.digits$} ± {:.digits$}", (r * rel).abs())
-        } else {
-            format!("{r:.digits$}")
-        };
-        (r, shown)
+        (r, validate::Stat::new(r, (r * rel).abs()).show(digits))
     };
 
     let speed = along(aggs, "traverse.v0");

@@ -33,12 +33,20 @@ pub struct Check {
 
 /// A value over the seeds: mean, seed-to-seed standard error (σ/√n, `None` for one seed).
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Stat {
-    mean: f64,
-    se: Option<f64>,
+pub(crate) struct Stat {
+    pub(crate) mean: f64,
+    pub(crate) se: Option<f64>,
 }
 
 impl Stat {
+    /// A mean and its standard error, `None` where that is not finite (NaN: not known).
+    pub(crate) fn new(mean: f64, se: f64) -> Stat {
+        Stat {
+            mean,
+            se: se.is_finite().then_some(se),
+        }
+    }
+
     /// The mean and standard error of `values`, or `None` if any run lacks the value.
     fn of(values: &[Option<f64>]) -> Option<Stat> {
         let v: Vec<f64> = values.iter().copied().collect::<Option<_>>()?;
@@ -55,7 +63,7 @@ impl Stat {
     }
 
     /// `mean ± se` with `digits` decimals (just the mean for one seed).
-    fn show(self, digits: usize) -> String {
+    pub(crate) fn show(self, digits: usize) -> String {
         match self.se {
             Some(se) => format!("{:.digits$} ± {se:.digits$}", self.mean),
             None => format!("{:.digits$}", self.mean),
