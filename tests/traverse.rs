@@ -392,6 +392,90 @@ fn unstable_dt_fails_well_and_a_smaller_dt_continues() {
     assert!(run.series.iter().all(|r| r.max_overlap < 0.5 * 0.004));
 }
 
+/// A traverse continued from a checkpoint far along another run's path (the intruder 20 mm
+/// on, so the packing's contacts with it are out of reach) starts from that run's state: at
+/// the same Δt its first drag sample is the original's (the clocks differ only by rounding,
+/// t0 + k Δt against (k0 + k) Δt); at a quarter of the Δt (a fork of the run with another
+/// step) it starts from the same state, so its first sample is near the original's and far
+/// from the drag at the start of the path.
+#[test]
+fn a_run_continues_from_a_checkpoint_far_along_the_path() {
+    let dir = util::temp_dir("tr-fork");
+    let store = dir.join("s");
+    let s = store.to_str().unwrap();
+    let out = util::run(&["traverse", tiny_str(), "--store", s, "--json"], &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = util::json(&out);
+    let key = v["key"].as_str().unwrap().to_string();
+    let original = load_run(&store, v["artifact"].as_str().unwrap());
+    let (checkpoint, t0) = Store::open(&store)
+        .unwrap()
+        .journal()
+        .read()
+        .unwrap()
+        .into_iter()
+        .find_map(|e| match e.event {
+            Event::Checkpoint {
+                key: k, object, t, ..
+            } if k == key && (t - 1.0).abs() < 1e-9 => Some((object, t)),
+            _ => None,
+        })
+        .expect("the run checkpoints at t = 1 s");
+    let drag = |r: &dragnet::artifact::SeriesRow| r.fc_x + r.fb_x;
+    let at = |t: f64| {
+        original
+            .series
+            .iter()
+            .find(|r| (r.t - t).abs() < 1e-9)
+            .expect("the original samples that time")
+    };
+    for (dt, tolerance) in [("1e-5", 1e-6), ("2.5e-6", 0.1)] {
+        let out = util::run(
+            &[
+                "traverse",
+                tiny_str(),
+                "--store",
+                s,
+                "--json",
+                "--from",
+                &checkpoint,
+                "--set",
+                &format!("integration.dt={dt}"),
+                "--set",
+                "traverse.distance=0.024",
+            ],
+            &[],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let run = load_run(&store, util::json(&out)["artifact"].as_str().unwrap());
+        assert_eq!(run.continued.expect("a continuation").t0, t0);
+        let first = run.series.first().unwrap();
+        let same = at(first.t);
+        let rel = (drag(first) - drag(same)).abs() / drag(same).abs();
+        assert!(
+            rel < tolerance,
+            "Δt = {dt}: first drag {} against the original's {} at t = {}",
+            drag(first),
+            drag(same),
+            first.t
+        );
+        let start = drag(original.series.first().unwrap());
+        assert!(
+            (drag(first) - start).abs() > 2.0 * tolerance * drag(same).abs(),
+            "the drag at t0 differs from the drag at the start of the path"
+        );
+        assert!((run.series.last().unwrap().x_intruder - (first.x_intruder + 0.004)).abs() < 1e-3);
+    }
+}
+
 fn tiny_str() -> &'static str {
     static T: std::sync::OnceLock<String> = std::sync::OnceLock::new();
     T.get_or_init(tiny)

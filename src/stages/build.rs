@@ -184,7 +184,10 @@ pub fn traverse_world(scene: &Scene, packing: &Packing) -> World {
 
 /// [`traverse_world`] with the clock started at `t0`: the intruder is where it is at t0
 /// (x0 + V0 t0, the same value the run that reached t0 computed) and the step counter is 0.
-/// A continuation restores its state on top.
+/// A continuation restores its state on top. The packing's own contact histories with the
+/// intruder are those at x0, so at t0 > 0 they are dropped: the intruder has moved on (its
+/// grains of t = 0 may be out of reach), and the state restored on top brings the histories
+/// of t0.
 pub fn traverse_world_at(scene: &Scene, packing: &Packing, t0: f64) -> World {
     let v0 = scene.traverse.v0;
     let intruder = packing.intruder.map(|origin| IntruderMotion {
@@ -202,6 +205,9 @@ pub fn traverse_world_at(scene: &Scene, packing: &Packing, t0: f64) -> World {
     );
     let mut state = packing.state.clone();
     state.step = 0;
+    if t0 != 0.0 {
+        state.intruder.clear();
+    }
     w.restore(&state);
     w
 }
