@@ -56,6 +56,8 @@ fn drive_from(
 ) -> Result<TraverseOutcome, StageError> {
     let cad = traverse::Cadence::of(scene);
     let dt = scene.integration.dt;
+    // A continuation counts its steps from its own start; the line prints the run's clock.
+    let t0 = continued.map_or(0.0, |c| c.t0);
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = indicatif::ProgressBar::new(cad.total);
         b.set_style(
@@ -74,11 +76,12 @@ fn drive_from(
         let rate = (step - s0) as f64 / start.elapsed().as_secs_f64().max(1e-9);
         let msg = format!(
             "t = {:.3} s, x_I = {:+.1} mm, F_D = {fd:.3} N, {rate:.0} steps/s",
-            step as f64 * dt,
+            t0 + step as f64 * dt,
             1e3 * x
         );
         match &bar {
             Some(b) => {
+                b.set_length(total);
                 b.set_position(step);
                 b.set_message(msg);
             }

@@ -1,0 +1,111 @@
+"""Paired forks: the step's effect on the drag and the ROI fabric from a common state.
+
+Reads the outputs of the fork experiment (data/validation/README.md, "The step's effect from
+a common state"): for each start time t0, one `traverse --from <checkpoint at t0>` per step
+(`ref` = Δt_ref, `x4`, `x8`), each running TAU seconds, and its `analyze` tables in
+`ana-<t0>-<name>/`. Prints, per variant against `ref`, the mean paired difference of
+⟨F_D,total⟩ (relative to the ref mean over all forks), of ROI ⟨Z⟩ and of ROI ⟨ρ⟩ (all,
+bearing, dissipative), with the standard error from the scatter of the per-fork differences
+(forks start 3 s apart, the window blocks of issue 12). The state at t0 itself (the same in
+every variant) is left out of the fabric means. Also the drag difference by 0.5 s sub-window
+after the fork, which says how fast the step's effect sets in.
+
+usage: python forks.py DIR
+"""
+
+import math
+import os
+import sys
+
+import pyarrow.parquet as pq
+
+DIR = sys.argv[1]
+VARIANTS = ["ref", "x4", "x8"]
+
+
+def mean(xs):
+    return sum(xs) / len(xs)
+
+
+def se(xs):
+    m = mean(xs)
+    if len(xs) < 2:
+        return float("nan")
+    return math.sqrt(sum((x - m) ** 2 for x in xs) / (len(xs) - 1) / len(xs))
+
+
+def fork(t0, name):
+    ana = os.path.join(DIR, f"ana-{t0}-{name}")
+    if not os.path.exists(os.path.join(DIR, f"fork-{t0}-{name}.ana.json")):
+        return None
+    drag = pq.read_table(os.path.join(ana, "drag.parquet")).to_pylist()
+    t0f = float(t0)
+    rows = [r for r in drag if r["t"] > t0f + 1e-9]
+    out = {"fd": mean([r["fd_total"] for r in rows])}
+    for k in range(4):
+        sub = [r["fd_total"] for r in rows if t0f + 0.5 * k < r["t"] <= t0f + 0.5 * (k + 1) + 1e-9]
+        out[f"fd{k}"] = mean(sub)
+    fabric = pq.read_table(os.path.join(ana, "fabric.parquet")).to_pylist()
+    for net in ["all", "bearing", "dissipative"]:
+        fr = [r for r in fabric if r["region"] == "roi" and r["network"] == net and r["t"] > t0f + 1e-9]
+        out[f"z_{net}"] = mean([r["z"] for r in fr])
+        out[f"rho_{net}"] = mean([r["rho"] for r in fr])
+    return out
+
+
+starts = sorted({f.split("-")[1] for f in os.listdir(DIR) if f.startswith("fork-") and f.endswith(".ana.json")}, key=float)
+data = {}
+for t0 in starts:
+    d = {v: fork(t0, v) for v in VARIANTS}
+    if all(d.values()):
+        data[t0] = d
+print(f"{len(data)} complete start times: {', '.join(data)}")
+ref_fd = mean([d["ref"]["fd"] for d in data.values()])
+print(f"ref: <F_D,total> = {ref_fd:.4f} N over all forks")
+for v in VARIANTS[1:]:
+    dfd = [100 * (d[v]["fd"] - d["ref"]["fd"]) / ref_fd for d in data.values()]
+    line = f"{v}: dF_D {mean(dfd):+.2f} +- {se(dfd):.2f} %"
+    for key in ["z_all", "rho_all", "z_bearing", "rho_bearing", "z_dissipative", "rho_dissipative"]:
+        if key.startswith("z"):
+            dx = [100 * (d[v][key] - d["ref"][key]) / d["ref"][key] for d in data.values()]
+            line += f"; d{key} {mean(dx):+.2f} +- {se(dx):.2f} %"
+        else:
+            dx = [d[v][key] - d["ref"][key] for d in data.values()]
+            line += f"; d{key} {mean(dx):+.4f} +- {se(dx):.4f}"
+    print(line)
+    subs = []
+    for k in range(4):
+        dk = [100 * (d[v][f"fd{k}"] - d["ref"][f"fd{k}"]) / ref_fd for d in data.values()]
+        subs.append(f"{0.5 * k:.1f}-{0.5 * (k + 1):.1f} s: {mean(dk):+.2f} +- {se(dk):.2f} %")
+    print("   by time after the fork: " + "; ".join(subs))
+# The noise floor of the pairing: the x8 fork against the base run itself over the same
+# window. They start from the same state with the same step and differ only by the rounding
+# of the continued clock (t0 + k dt against (k0 + k) dt), so what separates them is chaos.
+base_dir = os.path.join(DIR, "ana-base")
+if os.path.exists(os.path.join(base_dir, "drag.parquet")):
+    bdrag = pq.read_table(os.path.join(base_dir, "drag.parquet")).to_pylist()
+    bfab = [r for r in pq.read_table(os.path.join(base_dir, "fabric.parquet")).to_pylist() if r["region"] == "roi"]
+    diffs, dz, drho = [], [], []
+    subs = [[] for _ in range(4)]
+    for t0, d in data.items():
+        a = float(t0)
+        rows = [r for r in bdrag if a + 1e-9 < r["t"] <= a + 2.0 + 1e-6]
+        diffs.append(100 * (d["x8"]["fd"] - mean([r["fd_total"] for r in rows])) / ref_fd)
+        for k in range(4):
+            sub = [r["fd_total"] for r in rows if a + 0.5 * k < r["t"] <= a + 0.5 * (k + 1) + 1e-9]
+            subs[k].append(100 * (d["x8"][f"fd{k}"] - mean(sub)) / ref_fd)
+        fr = [r for r in bfab if r["network"] == "all" and a + 1e-9 < r["t"] <= a + 2.0 + 1e-6]
+        dz.append(100 * (d["x8"]["z_all"] - mean([r["z"] for r in fr])) / d["x8"]["z_all"])
+        drho.append(d["x8"]["rho_all"] - mean([r["rho"] for r in fr]))
+    print(f"x8 fork - base run (noise floor): dF_D {mean(diffs):+.2f} +- {se(diffs):.2f} % "
+          f"(one fork's |d| rms {math.sqrt(mean([x * x for x in diffs])):.2f} %); "
+          f"dZ {mean(dz):+.2f} +- {se(dz):.2f} %; drho {mean(drho):+.4f} +- {se(drho):.4f}")
+    print("   by time after the fork: " + "; ".join(
+        f"{0.5 * k:.1f}-{0.5 * (k + 1):.1f} s: rms {math.sqrt(mean([x * x for x in subs[k]])):.2f} %" for k in range(4)))
+# How much the pairing helps: the scatter of the ref forks' own means against that of the differences.
+fds = [d["ref"]["fd"] for d in data.values()]
+print(f"scatter of the ref forks' means: {100 * se(fds) * math.sqrt(len(fds)) / ref_fd:.1f} % (one fork), "
+      f"of x8 - ref: {se([100 * (d['x8']['fd'] - d['ref']['fd']) / ref_fd for d in data.values()]) * math.sqrt(len(fds)):.1f} %")
+for t0, d in data.items():
+    print(f"  t0 = {float(t0):7.3f} s: ref {d['ref']['fd']:.4f}, x4 {d['x4']['fd']:.4f}, x8 {d['x8']['fd']:.4f} N; "
+          f"ROI rho all {d['ref']['rho_all']:.3f} {d['x4']['rho_all']:.3f} {d['x8']['rho_all']:.3f}")
