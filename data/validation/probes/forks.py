@@ -6,7 +6,8 @@ a common state"): for each start time t0, one `traverse --from <checkpoint at t0
 `ana-<t0>-<name>/`. Prints, per variant against `ref`, the mean paired difference of
 ⟨F_D,total⟩ (relative to the ref mean over all forks), of ROI ⟨Z⟩ and of ROI ⟨ρ⟩ (all,
 bearing, dissipative), with the standard error from the scatter of the per-fork differences
-(forks start 3 s apart, the window blocks of issue 12). The state at t0 itself (the same in
+(forks start 1 or more seconds apart; the drag decorrelates within about a second, which the
+noise floor below and the correlation of neighbouring forks' differences check). The state at t0 itself (the same in
 every variant) is left out of the fabric means. Also the drag difference by 0.5 s sub-window
 after the fork, which says how fast the step's effect sets in.
 
@@ -45,6 +46,8 @@ def fork(t0, name):
     for k in range(4):
         sub = [r["fd_total"] for r in rows if t0f + 0.5 * k < r["t"] <= t0f + 0.5 * (k + 1) + 1e-9]
         out[f"fd{k}"] = mean(sub)
+    frames = pq.read_table(os.path.join(ana, "frames.parquet")).to_pylist()
+    out["cavity"] = mean([1e6 * r["cavity_area_small"] for r in frames if r["t"] > t0f + 1e-9])
     fabric = pq.read_table(os.path.join(ana, "fabric.parquet")).to_pylist()
     for net in ["all", "bearing", "dissipative"]:
         fr = [r for r in fabric if r["region"] == "roi" and r["network"] == net and r["t"] > t0f + 1e-9]
@@ -72,12 +75,26 @@ for v in VARIANTS[1:]:
         else:
             dx = [d[v][key] - d["ref"][key] for d in data.values()]
             line += f"; d{key} {mean(dx):+.4f} +- {se(dx):.4f}"
+    dc = [100 * (d[v]["cavity"] - d["ref"]["cavity"]) / d["ref"]["cavity"] for d in data.values()]
+    line += f"; dcavity {mean(dc):+.1f} +- {se(dc):.1f} %"
     print(line)
     subs = []
     for k in range(4):
         dk = [100 * (d[v][f"fd{k}"] - d["ref"][f"fd{k}"]) / ref_fd for d in data.values()]
         subs.append(f"{0.5 * k:.1f}-{0.5 * (k + 1):.1f} s: {mean(dk):+.2f} +- {se(dk):.2f} %")
     print("   by time after the fork: " + "; ".join(subs))
+# Are forks that start 1 s apart independent samples (what the standard errors above assume)?
+# The correlation of their paired drag differences says.
+keys = list(data)
+for v in VARIANTS[1:]:
+    pairs = [(data[a][v]["fd"] - data[a]["ref"]["fd"], data[b][v]["fd"] - data[b]["ref"]["fd"])
+             for a, b in zip(keys, keys[1:]) if abs(float(b) - float(a) - 1.001) < 0.01]
+    if len(pairs) >= 3:
+        xs, ys = [p[0] for p in pairs], [p[1] for p in pairs]
+        mx, my = mean(xs), mean(ys)
+        c = sum((x - mx) * (y - my) for x, y in pairs)
+        r = c / math.sqrt(sum((x - mx) ** 2 for x in xs) * sum((y - my) ** 2 for y in ys))
+        print(f"{v}: correlation of the drag differences of forks 1 s apart: {r:+.2f} over {len(pairs)} pairs")
 # The noise floor of the pairing: the x8 fork against the base run itself over the same
 # window. They start from the same state with the same step and differ only by the rounding
 # of the continued clock (t0 + k dt against (k0 + k) dt), so what separates them is chaos.
