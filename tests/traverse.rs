@@ -433,6 +433,15 @@ fn a_run_continues_from_a_checkpoint_far_along_the_path() {
             .find(|r| (r.t - t).abs() < 1e-9)
             .expect("the original samples that time")
     };
+    // The fork's 10 % band below must exclude a continuation that started from the packing:
+    // the original's drag at t0 is more than 20 % from the drag at the path's start.
+    let same = at(t0);
+    let start = drag(original.series.first().unwrap());
+    assert!(
+        util::rel(start, drag(same)) > 0.2,
+        "the drag at t0 ({}) differs from the drag at the start of the path ({start})",
+        drag(same)
+    );
     for (dt, tolerance) in [("1e-5", 1e-6), ("2.5e-6", 0.1)] {
         let out = util::run(
             &[
@@ -458,19 +467,16 @@ fn a_run_continues_from_a_checkpoint_far_along_the_path() {
         let run = load_run(&store, util::json(&out)["artifact"].as_str().unwrap());
         assert_eq!(run.continued.expect("a continuation").t0, t0);
         let first = run.series.first().unwrap();
-        let same = at(first.t);
-        let rel = (drag(first) - drag(same)).abs() / drag(same).abs();
         assert!(
-            rel < tolerance,
+            (first.t - t0).abs() < 1e-9,
+            "the continuation's first sample is at t0"
+        );
+        assert!(
+            util::rel(drag(first), drag(same)) < tolerance,
             "Δt = {dt}: first drag {} against the original's {} at t = {}",
             drag(first),
             drag(same),
             first.t
-        );
-        let start = drag(original.series.first().unwrap());
-        assert!(
-            (drag(first) - start).abs() > 2.0 * tolerance * drag(same).abs(),
-            "the drag at t0 differs from the drag at the start of the path"
         );
         assert!((run.series.last().unwrap().x_intruder - (first.x_intruder + 0.004)).abs() < 1e-3);
     }
