@@ -8,19 +8,25 @@
 # Run from the repository root. The base run is made first (cached if it is in the store):
 #   dragnet traverse data/scenes/paper.toml --set integration.dt=2.56e-5 --set traverse.distance=0.240
 # Its checkpoints are 1.00096 s apart (39 100 steps of 25.6 µs), so index k is at t = 1.00096 k s.
+# Another base run: BASE_KEY=<its traverse key> and SET="--set seed=2 ..." (the settings it was
+# made with besides Δt and distance, which every fork then repeats), e.g. session 15's fourth batch:
+#   BASE_KEY=8310e027c6a3… SET="--set seed=2" … forks.sh 30 3 114   (the seed-2 4 Δt_ref base case)
 set -u
+SET=${SET:-}
 : "${DRAGNET:?}" "${STORE:?}" "${OUT:?}"
 first=${1:-30}; stride=${2:-3}; last=${3:-84}
 tau=2.0
 mkdir -p "$OUT"
-if [ ! -s "$OUT/base8.json" ]; then
+if [ -n "${BASE_KEY:-}" ]; then
+  key=$BASE_KEY
+elif [ ! -s "$OUT/base8.json" ]; then
   RAYON_NUM_THREADS=2 "$DRAGNET" traverse data/scenes/paper.toml --set integration.dt=2.56e-5 \
     --set traverse.distance=0.240 --store "$STORE" --json > "$OUT/base8.json" 2> "$OUT/base8.err"
   base=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['artifact'])" "$OUT/base8.json")
   RAYON_NUM_THREADS=2 "$DRAGNET" analyze "$base" --chain-frames 0 --no-figures --vtk-every 0 \
     --store "$STORE" --out "$OUT/ana-base" --json > "$OUT/base8.ana.json"
 fi
-key=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['key'])" "$OUT/base8.json")
+[ -n "${BASE_KEY:-}" ] || key=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['key'])" "$OUT/base8.json")
 # One job line per (checkpoint, step): t0, checkpoint id, name, Δt. Start times in van der
 # Corput order, so that a batch cut short still spreads over the window.
 "$DRAGNET" log --store "$STORE" --json | python3 -c "
@@ -29,7 +35,7 @@ key, first, stride, last = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(
 cps = {}
 for line in sys.stdin:
     e = json.loads(line)
-    if e['type'] == 'checkpoint' and e['key'] == key:
+    if e['type'] == 'checkpoint' and e['key'].startswith(key):
         cps[e['step']] = (e['t'], e['object'])
 ts = [cps[s] for s in sorted(cps)]
 pick = [ts[k] for k in range(first, last + 1, stride)]
@@ -50,7 +56,8 @@ fork() {
   local d start mid run
   d=$(python3 -c "print(f'{2.7e-3 * ($t + $tau):.9f}')")
   start=$(date +%s)
-  RAYON_NUM_THREADS=1 "$DRAGNET" traverse data/scenes/paper.toml --from "$cp" \
+  # shellcheck disable=SC2086 # SET is a list of --set options
+  RAYON_NUM_THREADS=1 "$DRAGNET" traverse data/scenes/paper.toml --from "$cp" $SET \
     --set integration.dt="$dt" --set traverse.distance="$d" --store "$STORE" --json \
     > "$out.json" 2> "$out.err" || { echo "traverse failed" >> "$out.err"; return 0; }
   mid=$(date +%s)
@@ -61,5 +68,5 @@ fork() {
   echo "$t $name dt=$dt traverse_s=$((mid - start)) analyze_s=$(($(date +%s) - mid))" >> "$OUT/timings.txt"
 }
 export -f fork
-export DRAGNET STORE OUT tau
+export DRAGNET STORE OUT tau SET
 xargs -P 2 -L 1 bash -c 'fork "$@"' _ < "$OUT/jobs-$first-$stride-$last.txt"
