@@ -11,7 +11,10 @@ noise floor below and the correlation of neighbouring forks' differences check).
 every variant) is left out of the fabric means. Also the drag difference by 0.5 s sub-window
 after the fork, which says how fast the step's effect sets in.
 
-usage: python forks.py DIR
+usage: python forks.py DIR [DIR ...]
+
+Several DIRs (forks from different base runs, `forks.sh` with BASE_KEY) are pooled: every
+complete start time of every DIR is one sample; the per-DIR figures are printed as well.
 """
 
 import math
@@ -20,7 +23,7 @@ import sys
 
 import pyarrow.parquet as pq
 
-DIR = sys.argv[1]
+DIRS = sys.argv[1:]
 VARIANTS = ["ref", "x4", "x8"]
 
 
@@ -35,7 +38,7 @@ def se(xs):
     return math.sqrt(sum((x - m) ** 2 for x in xs) / (len(xs) - 1) / len(xs))
 
 
-def fork(t0, name):
+def fork(DIR, t0, name):
     ana = os.path.join(DIR, f"ana-{t0}-{name}")
     if not os.path.exists(os.path.join(DIR, f"fork-{t0}-{name}.ana.json")):
         return None
@@ -56,18 +59,39 @@ def fork(t0, name):
     return out
 
 
-starts = sorted({f.split("-")[1] for f in os.listdir(DIR) if f.startswith("fork-") and f.endswith(".ana.json")}, key=float)
+# Samples keyed (DIR, t0), in DIR order then time order.
 data = {}
-for t0 in starts:
-    d = {v: fork(t0, v) for v in VARIANTS}
-    if all(d.values()):
-        data[t0] = d
-print(f"{len(data)} complete start times: {', '.join(data)}")
+for DIR in DIRS:
+    starts = sorted({f.split("-")[1] for f in os.listdir(DIR) if f.startswith("fork-") and f.endswith(".ana.json")}, key=float)
+    for t0 in starts:
+        d = {v: fork(DIR, t0, v) for v in VARIANTS}
+        if all(d.values()):
+            data[(DIR, t0)] = d
+for DIR in DIRS:
+    ts = [t0 for (dd, t0) in data if dd == DIR]
+    print(f"{DIR}: {len(ts)} complete start times: {', '.join(ts)}")
+print(f"{len(data)} complete start times in all")
 ref_fd = mean([d["ref"]["fd"] for d in data.values()])
 print(f"ref: <F_D,total> = {ref_fd:.4f} N over all forks")
 for v in VARIANTS[1:]:
     dfd = [100 * (d[v]["fd"] - d["ref"]["fd"]) / ref_fd for d in data.values()]
     line = f"{v}: dF_D {mean(dfd):+.2f} +- {se(dfd):.2f} %"
+    # Forks 1 s apart overlap for 1 s of their 2; the means of groups of start times in the
+    # same 3 s (whole seconds 3k, 3k+1, 3k+2 of one DIR) are independent, whatever the
+    # correlation within a group.
+    groups = {}
+    for (dd, t0), d in data.items():
+        groups.setdefault((dd, int(round(float(t0))) // 3), []).append(100 * (d[v]["fd"] - d["ref"]["fd"]) / ref_fd)
+    gm = [mean(xs) for xs in groups.values()]
+    gw = [len(xs) for xs in groups.values()]
+    wm = sum(m * w for m, w in zip(gm, gw)) / sum(gw)
+    gse = math.sqrt(sum(w * w * (m - wm) ** 2 for m, w in zip(gm, gw)) / sum(gw) ** 2 * len(gm) / (len(gm) - 1))
+    line += f" (+- {gse:.2f} % from {len(gm)} groups of 3 s)"
+    if len(DIRS) > 1:
+        for DIR in DIRS:
+            xs = [100 * (d[v]["fd"] - d["ref"]["fd"]) / ref_fd for (dd, _), d in data.items() if dd == DIR]
+            if xs:
+                line += f" [{DIR}: {mean(xs):+.2f} +- {se(xs):.2f} % over {len(xs)}]"
     for key in ["z_all", "rho_all", "z_bearing", "rho_bearing", "z_dissipative", "rho_dissipative"]:
         if key.startswith("z"):
             dx = [100 * (d[v][key] - d["ref"][key]) / d["ref"][key] for d in data.values()]
@@ -88,7 +112,7 @@ for v in VARIANTS[1:]:
 keys = list(data)
 for v in VARIANTS[1:]:
     pairs = [(data[a][v]["fd"] - data[a]["ref"]["fd"], data[b][v]["fd"] - data[b]["ref"]["fd"])
-             for a, b in zip(keys, keys[1:]) if abs(float(b) - float(a) - 1.001) < 0.01]
+             for a, b in zip(keys, keys[1:]) if a[0] == b[0] and abs(float(b[1]) - float(a[1]) - 1.0) < 0.01]
     if len(pairs) >= 3:
         xs, ys = [p[0] for p in pairs], [p[1] for p in pairs]
         mx, my = mean(xs), mean(ys)
@@ -98,13 +122,15 @@ for v in VARIANTS[1:]:
 # The noise floor of the pairing: the x8 fork against the base run itself over the same
 # window. They start from the same state with the same step and differ only by the rounding
 # of the continued clock (t0 + k dt against (k0 + k) dt), so what separates them is chaos.
-base_dir = os.path.join(DIR, "ana-base")
+base_dir = os.path.join(DIRS[0], "ana-base")
 if os.path.exists(os.path.join(base_dir, "drag.parquet")):
     bdrag = pq.read_table(os.path.join(base_dir, "drag.parquet")).to_pylist()
     bfab = [r for r in pq.read_table(os.path.join(base_dir, "fabric.parquet")).to_pylist() if r["region"] == "roi"]
     diffs, dz, drho = [], [], []
     subs = [[] for _ in range(4)]
-    for t0, d in data.items():
+    for (dd, t0), d in data.items():
+        if dd != DIRS[0]:
+            continue
         a = float(t0)
         rows = [r for r in bdrag if a + 1e-9 < r["t"] <= a + 2.0 + 1e-6]
         diffs.append(100 * (d["x8"]["fd"] - mean([r["fd_total"] for r in rows])) / ref_fd)
@@ -123,6 +149,6 @@ if os.path.exists(os.path.join(base_dir, "drag.parquet")):
 fds = [d["ref"]["fd"] for d in data.values()]
 print(f"scatter of the ref forks' means: {100 * se(fds) * math.sqrt(len(fds)) / ref_fd:.1f} % (one fork), "
       f"of x8 - ref: {se([100 * (d['x8']['fd'] - d['ref']['fd']) / ref_fd for d in data.values()]) * math.sqrt(len(fds)):.1f} %")
-for t0, d in data.items():
-    print(f"  t0 = {float(t0):7.3f} s: ref {d['ref']['fd']:.4f}, x4 {d['x4']['fd']:.4f}, x8 {d['x8']['fd']:.4f} N; "
+for (dd, t0), d in data.items():
+    print(f"  {dd} t0 = {float(t0):7.3f} s: ref {d['ref']['fd']:.4f}, x4 {d['x4']['fd']:.4f}, x8 {d['x8']['fd']:.4f} N; "
           f"ROI rho all {d['ref']['rho_all']:.3f} {d['x4']['rho_all']:.3f} {d['x8']['rho_all']:.3f}")
