@@ -65,7 +65,9 @@ for DIR in DIRS:
     starts = sorted({f.split("-")[1] for f in os.listdir(DIR) if f.startswith("fork-") and f.endswith(".ana.json")}, key=float)
     for t0 in starts:
         d = {v: fork(DIR, t0, v) for v in VARIANTS}
-        if all(d.values()):
+        # A batch may run without x4 (`VARIANTS="ref x8" forks.sh …`): each comparison uses
+        # the start times that have both of its forks.
+        if d["ref"] and d["x8"]:
             data[(DIR, t0)] = d
 for DIR in DIRS:
     ts = [t0 for (dd, t0) in data if dd == DIR]
@@ -74,13 +76,14 @@ print(f"{len(data)} complete start times in all")
 ref_fd = mean([d["ref"]["fd"] for d in data.values()])
 print(f"ref: <F_D,total> = {ref_fd:.4f} N over all forks")
 for v in VARIANTS[1:]:
-    dfd = [100 * (d[v]["fd"] - d["ref"]["fd"]) / ref_fd for d in data.values()]
+    vdata = {key: d for key, d in data.items() if d[v]}
+    dfd = [100 * (d[v]["fd"] - d["ref"]["fd"]) / ref_fd for d in vdata.values()]
     line = f"{v}: dF_D {mean(dfd):+.2f} +- {se(dfd):.2f} %"
     # Forks 1 s apart overlap for 1 s of their 2; the means of groups of start times in the
     # same 3 s (whole seconds 3k, 3k+1, 3k+2 of one DIR) are independent, whatever the
     # correlation within a group.
     groups = {}
-    for (dd, t0), d in data.items():
+    for (dd, t0), d in vdata.items():
         groups.setdefault((dd, int(round(float(t0))) // 3), []).append(100 * (d[v]["fd"] - d["ref"]["fd"]) / ref_fd)
     gm = [mean(xs) for xs in groups.values()]
     gw = [len(xs) for xs in groups.values()]
@@ -89,29 +92,30 @@ for v in VARIANTS[1:]:
     line += f" (+- {gse:.2f} % from {len(gm)} groups of 3 s)"
     if len(DIRS) > 1:
         for DIR in DIRS:
-            xs = [100 * (d[v]["fd"] - d["ref"]["fd"]) / ref_fd for (dd, _), d in data.items() if dd == DIR]
+            xs = [100 * (d[v]["fd"] - d["ref"]["fd"]) / ref_fd for (dd, _), d in vdata.items() if dd == DIR]
             if xs:
                 line += f" [{DIR}: {mean(xs):+.2f} +- {se(xs):.2f} % over {len(xs)}]"
     for key in ["z_all", "rho_all", "z_bearing", "rho_bearing", "z_dissipative", "rho_dissipative"]:
         if key.startswith("z"):
-            dx = [100 * (d[v][key] - d["ref"][key]) / d["ref"][key] for d in data.values()]
+            dx = [100 * (d[v][key] - d["ref"][key]) / d["ref"][key] for d in vdata.values()]
             line += f"; d{key} {mean(dx):+.2f} +- {se(dx):.2f} %"
         else:
-            dx = [d[v][key] - d["ref"][key] for d in data.values()]
+            dx = [d[v][key] - d["ref"][key] for d in vdata.values()]
             line += f"; d{key} {mean(dx):+.4f} +- {se(dx):.4f}"
-    dc = [100 * (d[v]["cavity"] - d["ref"]["cavity"]) / d["ref"]["cavity"] for d in data.values()]
+    dc = [100 * (d[v]["cavity"] - d["ref"]["cavity"]) / d["ref"]["cavity"] for d in vdata.values()]
     line += f"; dcavity {mean(dc):+.1f} +- {se(dc):.1f} %"
     print(line)
     subs = []
     for k in range(4):
-        dk = [100 * (d[v][f"fd{k}"] - d["ref"][f"fd{k}"]) / ref_fd for d in data.values()]
+        dk = [100 * (d[v][f"fd{k}"] - d["ref"][f"fd{k}"]) / ref_fd for d in vdata.values()]
         subs.append(f"{0.5 * k:.1f}-{0.5 * (k + 1):.1f} s: {mean(dk):+.2f} +- {se(dk):.2f} %")
     print("   by time after the fork: " + "; ".join(subs))
 # Are forks that start 1 s apart independent samples (what the standard errors above assume)?
 # The correlation of their paired drag differences says.
-keys = list(data)
 for v in VARIANTS[1:]:
-    pairs = [(data[a][v]["fd"] - data[a]["ref"]["fd"], data[b][v]["fd"] - data[b]["ref"]["fd"])
+    vdata = {key: d for key, d in data.items() if d[v]}
+    keys = list(vdata)
+    pairs = [(vdata[a][v]["fd"] - vdata[a]["ref"]["fd"], vdata[b][v]["fd"] - vdata[b]["ref"]["fd"])
              for a, b in zip(keys, keys[1:]) if a[0] == b[0] and abs(float(b[1]) - float(a[1]) - 1.0) < 0.01]
     if len(pairs) >= 3:
         xs, ys = [p[0] for p in pairs], [p[1] for p in pairs]
@@ -150,5 +154,6 @@ fds = [d["ref"]["fd"] for d in data.values()]
 print(f"scatter of the ref forks' means: {100 * se(fds) * math.sqrt(len(fds)) / ref_fd:.1f} % (one fork), "
       f"of x8 - ref: {se([100 * (d['x8']['fd'] - d['ref']['fd']) / ref_fd for d in data.values()]) * math.sqrt(len(fds)):.1f} %")
 for (dd, t0), d in data.items():
-    print(f"  {dd} t0 = {float(t0):7.3f} s: ref {d['ref']['fd']:.4f}, x4 {d['x4']['fd']:.4f}, x8 {d['x8']['fd']:.4f} N; "
-          f"ROI rho all {d['ref']['rho_all']:.3f} {d['x4']['rho_all']:.3f} {d['x8']['rho_all']:.3f}")
+    x4 = d["x4"] or {"fd": math.nan, "rho_all": math.nan}
+    print(f"  {dd} t0 = {float(t0):7.3f} s: ref {d['ref']['fd']:.4f}, x4 {x4['fd']:.4f}, x8 {d['x8']['fd']:.4f} N; "
+          f"ROI rho all {d['ref']['rho_all']:.3f} {x4['rho_all']:.3f} {d['x8']['rho_all']:.3f}")

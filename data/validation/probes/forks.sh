@@ -11,8 +11,10 @@
 # Another base run: BASE_KEY=<its traverse key> and SET="--set seed=2 ..." (the settings it was
 # made with besides Δt and distance, which every fork then repeats), e.g. session 15's fourth batch:
 #   BASE_KEY=8310e027c6a3… SET="--set seed=2" … forks.sh 30 3 114   (the seed-2 4 Δt_ref base case)
+# VARIANTS="ref x8" skips the 4 Δt_ref forks (forks.py compares each step where it ran).
 set -u
 SET=${SET:-}
+VARIANTS=${VARIANTS:-ref x4 x8}
 : "${DRAGNET:?}" "${STORE:?}" "${OUT:?}"
 first=${1:-30}; stride=${2:-3}; last=${3:-84}
 tau=2.0
@@ -47,8 +49,9 @@ def vdc(i):
 for i in sorted(range(len(pick)), key=vdc):
     t, o = pick[i]
     for name, dt in (('ref', '3.2e-6'), ('x4', '1.28e-5'), ('x8', '2.56e-5')):
-        print(f'{t:.5f} {o} {name} {dt}')
-" "$key" "$first" "$stride" "$last" > "$OUT/jobs-$first-$stride-$last.txt"
+        if name in sys.argv[5].split():
+            print(f'{t:.5f} {o} {name} {dt}')
+" "$key" "$first" "$stride" "$last" "$VARIANTS" > "$OUT/jobs-$first-$stride-$last.txt"
 fork() {
   local t=$1 cp=$2 name=$3 dt=$4
   local out=$OUT/fork-$t-$name
