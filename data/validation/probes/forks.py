@@ -75,16 +75,24 @@ for DIR in DIRS:
 print(f"{len(data)} complete start times in all")
 ref_fd = mean([d["ref"]["fd"] for d in data.values()])
 print(f"ref: <F_D,total> = {ref_fd:.4f} N over all forks")
-for v in VARIANTS[1:]:
-    vdata = {key: d for key, d in data.items() if d[v]}
-    dfd = [100 * (d[v]["fd"] - d["ref"]["fd"]) / ref_fd for d in vdata.values()]
+# Per variant, the start times that have its fork.
+by_variant = {v: {key: d for key, d in data.items() if d[v]} for v in VARIANTS[1:]}
+
+
+def dfd_of(d, v):
+    """A fork's paired drag difference, in % of the ref forks' mean."""
+    return 100 * (d[v]["fd"] - d["ref"]["fd"]) / ref_fd
+
+
+for v, vdata in by_variant.items():
+    dfd = [dfd_of(d, v) for d in vdata.values()]
     line = f"{v}: dF_D {mean(dfd):+.2f} +- {se(dfd):.2f} %"
     # Forks 1 s apart overlap for 1 s of their 2; the means of groups of start times in the
     # same 3 s (whole seconds 3k, 3k+1, 3k+2 of one DIR) are independent, whatever the
     # correlation within a group.
     groups = {}
     for (dd, t0), d in vdata.items():
-        groups.setdefault((dd, int(round(float(t0))) // 3), []).append(100 * (d[v]["fd"] - d["ref"]["fd"]) / ref_fd)
+        groups.setdefault((dd, int(round(float(t0))) // 3), []).append(dfd_of(d, v))
     gm = [mean(xs) for xs in groups.values()]
     gw = [len(xs) for xs in groups.values()]
     wm = sum(m * w for m, w in zip(gm, gw)) / sum(gw)
@@ -92,7 +100,7 @@ for v in VARIANTS[1:]:
     line += f" (+- {gse:.2f} % from {len(gm)} groups of 3 s)"
     if len(DIRS) > 1:
         for DIR in DIRS:
-            xs = [100 * (d[v]["fd"] - d["ref"]["fd"]) / ref_fd for (dd, _), d in vdata.items() if dd == DIR]
+            xs = [dfd_of(d, v) for (dd, _), d in vdata.items() if dd == DIR]
             if xs:
                 line += f" [{DIR}: {mean(xs):+.2f} +- {se(xs):.2f} % over {len(xs)}]"
     for key in ["z_all", "rho_all", "z_bearing", "rho_bearing", "z_dissipative", "rho_dissipative"]:
@@ -112,8 +120,7 @@ for v in VARIANTS[1:]:
     print("   by time after the fork: " + "; ".join(subs))
 # Are forks that start 1 s apart independent samples (what the standard errors above assume)?
 # The correlation of their paired drag differences says.
-for v in VARIANTS[1:]:
-    vdata = {key: d for key, d in data.items() if d[v]}
+for v, vdata in by_variant.items():
     keys = list(vdata)
     pairs = [(vdata[a][v]["fd"] - vdata[a]["ref"]["fd"], vdata[b][v]["fd"] - vdata[b]["ref"]["fd"])
              for a, b in zip(keys, keys[1:]) if a[0] == b[0] and abs(float(b[1]) - float(a[1]) - 1.0) < 0.01]

@@ -21,14 +21,16 @@ tau=2.0
 mkdir -p "$OUT"
 if [ -n "${BASE_KEY:-}" ]; then
   key=$BASE_KEY
-elif [ ! -s "$OUT/base8.json" ]; then
-  RAYON_NUM_THREADS=2 "$DRAGNET" traverse data/scenes/paper.toml --set integration.dt=2.56e-5 \
-    --set traverse.distance=0.240 --store "$STORE" --json > "$OUT/base8.json" 2> "$OUT/base8.err"
-  base=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['artifact'])" "$OUT/base8.json")
-  RAYON_NUM_THREADS=2 "$DRAGNET" analyze "$base" --chain-frames 0 --no-figures --vtk-every 0 \
-    --store "$STORE" --out "$OUT/ana-base" --json > "$OUT/base8.ana.json"
+else
+  if [ ! -s "$OUT/base8.json" ]; then
+    RAYON_NUM_THREADS=2 "$DRAGNET" traverse data/scenes/paper.toml --set integration.dt=2.56e-5 \
+      --set traverse.distance=0.240 --store "$STORE" --json > "$OUT/base8.json" 2> "$OUT/base8.err"
+    base=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['artifact'])" "$OUT/base8.json")
+    RAYON_NUM_THREADS=2 "$DRAGNET" analyze "$base" --chain-frames 0 --no-figures --vtk-every 0 \
+      --store "$STORE" --out "$OUT/ana-base" --json > "$OUT/base8.ana.json"
+  fi
+  key=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['key'])" "$OUT/base8.json")
 fi
-[ -n "${BASE_KEY:-}" ] || key=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['key'])" "$OUT/base8.json")
 # One job line per (checkpoint, step): t0, checkpoint id, name, Δt. Start times in van der
 # Corput order, so that a batch cut short still spreads over the window.
 "$DRAGNET" log --store "$STORE" --json | python3 -c "
