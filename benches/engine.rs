@@ -9,6 +9,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use dragnet::physics::contact::{
     ContactInput, ContactLanes, Elastic, PairLaw, hertz_mindlin, hertz_mindlin_x4,
 };
+use dragnet::physics::lanes::{self, WithLanes};
 use dragnet::physics::neighbor::CellList;
 use dragnet::rng::Rng;
 use dragnet::stages::build::{self, LawOptions};
@@ -79,6 +80,66 @@ fn kernel(c: &mut Criterion) {
             black_box(f)
         })
     });
+    // The same contacts laid into lanes and through the kernel, in the portable lanes and in
+    // the CPU's best (one AVX register on x86-64-v3; `lanes_in_use` says which): what the
+    // step's run-time choice of lanes is worth on the kernel alone.
+    let groups: Vec<[ContactInput; 4]> = inputs
+        .chunks_exact(4)
+        .map(|q| [q[0], q[1], q[2], q[3]])
+        .collect();
+    let mut springs = vec![[[0.0f64; 2]; 4]; groups.len()];
+    c.bench_function("hertz_mindlin_x4 laid into lanes × 2048, portable", |b| {
+        b.iter(|| {
+            LanesSweep {
+                law: &law,
+                groups: black_box(&groups),
+                springs: &mut springs,
+            }
+            .run::<f64x4>(())
+        })
+    });
+    let best = format!(
+        "hertz_mindlin_x4 laid into lanes × 2048, {}",
+        lanes::lanes_in_use()
+    );
+    c.bench_function(&best, |b| {
+        b.iter(|| {
+            lanes::with_best_lanes(LanesSweep {
+                law: &law,
+                groups: black_box(&groups),
+                springs: &mut springs,
+            })
+        })
+    });
+}
+
+/// Groups of four contacts laid into lanes and through the four-lane kernel, their springs
+/// kept; returns the sum of the forces' x lanes (so that nothing is optimised away).
+struct LanesSweep<'a> {
+    law: &'a PairLaw,
+    groups: &'a [[ContactInput; 4]],
+    springs: &'a mut [[[f64; 2]; 4]],
+}
+
+impl lanes::WithLanes for LanesSweep<'_> {
+    type Output = f64;
+    #[inline(always)]
+    fn run<L: lanes::Lanes>(self, isa: L::Isa) -> f64 {
+        let mut f = L::splat(isa, 0.0);
+        for (g, xi) in self.groups.iter().zip(self.springs.iter_mut()) {
+            let c = ContactLanes::<L>::from_inputs_in(isa, [&g[0], &g[1], &g[2], &g[3]]);
+            let mut xi4 = [
+                L::from_array(isa, [xi[0][0], xi[1][0], xi[2][0], xi[3][0]]),
+                L::from_array(isa, [xi[0][1], xi[1][1], xi[2][1], xi[3][1]]),
+            ];
+            f = f + hertz_mindlin_x4(self.law, &c, &mut xi4, 3.2e-6).0[0];
+            let (a, b) = (xi4[0].to_array(), xi4[1].to_array());
+            for l in 0..4 {
+                xi[l] = [a[l], b[l]];
+            }
+        }
+        f.to_array().iter().sum()
+    }
 }
 
 fn rebuild(c: &mut Criterion) {

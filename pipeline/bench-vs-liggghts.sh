@@ -43,11 +43,13 @@ def liggghts(f):
     return loop / (int(m.group(3)) * (atoms - 1)) * 1e9, z[-1] if z else "?"
 lig = {c: [liggghts(f"l{c}-{r}.out")[0] for r in range(1, rounds + 1)] for c in (1, 2)}
 z_lig = liggghts("l1-1.out")[1]
-dr = [{x["threads"]: x for x in json.load(open(f"{work}/dragnet-{r}.json"))["results"]}
-      for r in range(1, rounds + 1)]
+runs = [json.load(open(f"{work}/dragnet-{r}.json")) for r in range(1, rounds + 1)]
+dr = [{x["threads"]: x for x in run["results"]} for run in runs]
+lanes = runs[0].get("lanes", "portable (before the lane choice)")
 dra = {c: [d[c]["ns_per_particle_step"] for d in dr] for c in (1, 2)}
 med = lambda v: statistics.median(v)
 print(f"same packing, {steps} steps, {rounds} alternating rounds, load average before {load};")
+print(f"dragnet's contact lanes: {lanes}")
 print("ns per particle-step, median (fastest round):")
 print(f"  {'':8} {'dragnet':>15} {'LIGGGHTS':>15} {'ratio':>6}")
 for c, name in ((1, "1 core"), (2, "2 cores")):

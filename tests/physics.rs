@@ -615,12 +615,49 @@ fn listed_grain_scenes_run_from_the_cli() {
     assert_eq!(slide[0]["stuck"].as_bool(), Some(true));
 }
 
+/// The four-lane kernel on four contacts, in whatever lanes it is run with: forces x and y,
+/// the torque lever n × F_t, dissipation, history work and the updated spring, lane k from
+/// contact k.
+struct KernelInLanes {
+    law: PairLaw,
+    inputs: [ContactInput; 4],
+    xi: [[f64; 2]; 4],
+    dt: f64,
+}
+
+impl dragnet::physics::lanes::WithLanes for KernelInLanes {
+    type Output = [[f64; 4]; 7];
+    #[inline(always)]
+    fn run<L: dragnet::physics::lanes::Lanes>(self, isa: L::Isa) -> [[f64; 4]; 7] {
+        use dragnet::physics::contact::{ContactLanes, hertz_mindlin_x4};
+        let i = &self.inputs;
+        let lanes = ContactLanes::<L>::from_inputs_in(isa, [&i[0], &i[1], &i[2], &i[3]]);
+        let x = self.xi;
+        let mut xi4 = [
+            L::from_array(isa, [x[0][0], x[1][0], x[2][0], x[3][0]]),
+            L::from_array(isa, [x[0][1], x[1][1], x[2][1], x[3][1]]),
+        ];
+        let (force, n_cross_ft, dissipation, history_work) =
+            hertz_mindlin_x4(&self.law, &lanes, &mut xi4, self.dt);
+        [
+            force[0].to_array(),
+            force[1].to_array(),
+            n_cross_ft.to_array(),
+            dissipation.to_array(),
+            history_work.to_array(),
+            xi4[0].to_array(),
+            xi4[1].to_array(),
+        ]
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
     /// The four-lane Hertz–Mindlin kernel gives every lane the scalar kernel's bits: forces,
     /// torque lever, dissipation, history work and the updated spring, for sticking and
-    /// sliding contacts mixed in one batch, with and without the tensile cut-off.
+    /// sliding contacts mixed in one batch, with and without the tensile cut-off; in the
+    /// portable lanes and in the CPU's best (one AVX register on x86-64-v3).
     #[test]
     fn four_lane_kernel_is_the_scalar_kernel_bit_for_bit(
         cases in proptest::collection::vec(
@@ -631,10 +668,7 @@ proptest! {
         friction in 0.0f64..1.5,
         limit in proptest::bool::ANY,
     ) {
-        use dragnet::physics::contact::{
-            ContactInput, ContactLanes, Elastic, PairLaw, hertz_mindlin, hertz_mindlin_x4,
-        };
-        use wide::f64x4;
+        use dragnet::physics::lanes::{WithLanes, with_best_lanes};
         let grain = Elastic { young: 4.14e6, poisson: 0.5 };
         let law = PairLaw::new(grain, grain, 0.3, friction, limit);
         let dt = 2.56e-5;
@@ -656,32 +690,29 @@ proptest! {
                 )
             })
             .collect();
-        let lanes = ContactLanes::from_inputs([
-            &inputs[0].0,
-            &inputs[1].0,
-            &inputs[2].0,
-            &inputs[3].0,
-        ]);
-        let mut xi4 = [
-            f64x4::from([inputs[0].1[0], inputs[1].1[0], inputs[2].1[0], inputs[3].1[0]]),
-            f64x4::from([inputs[0].1[1], inputs[1].1[1], inputs[2].1[1], inputs[3].1[1]]),
-        ];
-        let (force, n_cross_ft, dissipation, history_work) =
-            hertz_mindlin_x4(&law, &lanes, &mut xi4, dt);
+        let job = || KernelInLanes {
+            law,
+            inputs: [inputs[0].0, inputs[1].0, inputs[2].0, inputs[3].0],
+            xi: [inputs[0].1, inputs[1].1, inputs[2].1, inputs[3].1],
+            dt,
+        };
+        let portable = job().run::<wide::f64x4>(());
+        let best = with_best_lanes(job());
         for (l, (input, xi)) in inputs.iter().enumerate() {
             let mut xi = *xi;
             let out = hertz_mindlin(&law, input, &mut xi, dt);
-            let pairs = [
-                (out.force[0], force[0].to_array()[l]),
-                (out.force[1], force[1].to_array()[l]),
-                (out.n_cross_ft, n_cross_ft.to_array()[l]),
-                (out.dissipation, dissipation.to_array()[l]),
-                (out.history_work, history_work.to_array()[l]),
-                (xi[0], xi4[0].to_array()[l]),
-                (xi[1], xi4[1].to_array()[l]),
+            let scalar = [
+                out.force[0],
+                out.force[1],
+                out.n_cross_ft,
+                out.dissipation,
+                out.history_work,
+                xi[0],
+                xi[1],
             ];
-            for (k, (scalar, wide)) in pairs.iter().enumerate() {
-                prop_assert_eq!(scalar.to_bits(), wide.to_bits(), "lane {} quantity {}: {} vs {}", l, k, scalar, wide);
+            for (k, s) in scalar.iter().enumerate() {
+                prop_assert_eq!(s.to_bits(), portable[k][l].to_bits(), "portable lane {} quantity {}: {} vs {}", l, k, s, portable[k][l]);
+                prop_assert_eq!(s.to_bits(), best[k][l].to_bits(), "best lane {} quantity {}: {} vs {}", l, k, s, best[k][l]);
             }
         }
     }

@@ -119,6 +119,45 @@ fn traverse_is_thread_count_invariant() {
     }
 }
 
+/// The contact kernel in one AVX register (chosen at run time where the CPU has x86-64-v3)
+/// and in the portable lanes (`DRAGNET_LANES=portable`) computes the same run: the artefact
+/// ids do not depend on the CPU (DECISIONS.md D27). On a CPU without AVX2 both runs are
+/// portable and the test checks only the switch.
+#[test]
+fn traverse_is_the_same_in_avx_and_portable_lanes() {
+    for sets in [&[][..], &["basal.variant=literal-mean"][..]] {
+        let dir = util::temp_dir("tr-lanes");
+        let a = run_json_with(&dir.join("a"), &[("RAYON_NUM_THREADS", "1")], sets);
+        let b = run_json_with(
+            &dir.join("b"),
+            &[("RAYON_NUM_THREADS", "1"), ("DRAGNET_LANES", "portable")],
+            sets,
+        );
+        assert_eq!(
+            a["traverse"]["artifact"], b["traverse"]["artifact"],
+            "{sets:?}"
+        );
+    }
+}
+
+/// A lane choice that does not exist is refused before any work, naming the variable, the
+/// value and what is allowed.
+#[test]
+fn unknown_lane_choice_is_refused() {
+    let dir = util::temp_dir("tr-lanes-bad");
+    let store = dir.join("s");
+    let out = util::run(
+        &["run", &tiny(), "--store", store.to_str().unwrap()],
+        &[("DRAGNET_LANES", "avx512")],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    for part in ["DRAGNET_LANES", "\"avx512\"", "\"auto\"", "\"portable\""] {
+        assert!(err.contains(part), "{part} missing from: {err}");
+    }
+    assert!(!store.exists(), "a refused command created the store");
+}
+
 #[test]
 fn sigterm_checkpoints_and_resumes() {
     let dir = util::temp_dir("tr-term");

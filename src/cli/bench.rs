@@ -200,8 +200,10 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
             progress_line(
                 "bench",
                 &format!(
-                    "{} listed pairs, {} touching",
-                    timing.listed_pairs, timing.touching
+                    "{} listed pairs, {} touching; contact lanes: {}",
+                    timing.listed_pairs,
+                    timing.touching,
+                    dragnet::physics::lanes::lanes_in_use()
                 ),
             );
             let StepTiming {
@@ -263,7 +265,7 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
     }
     let v = serde_json::json!({
         "stage": "bench", "grains": packed.packing.bodies.len(), "steps": args.steps, "packing": packed.artifact.hex(),
-        "from": from_label, "results": rows,
+        "from": from_label, "lanes": dragnet::physics::lanes::lanes_in_use(), "results": rows,
     });
     if args.json {
         println!("{v}");

@@ -198,6 +198,13 @@ pub fn main() -> ExitCode {
         default_hook(info);
     }));
     let cli = Cli::parse();
+    // The lane choice is read once inside the step; a bad value is refused here, before any
+    // work.
+    if let Err(e) = dragnet::physics::lanes::lanes_from_env() {
+        let e = CliError::Usage(e);
+        eprintln!("error: {e}");
+        return ExitCode::from(e.exit_code());
+    }
     let result = match cli.command {
         Command::Pack(a) => in_pool(|| pack::cmd_pack(a)).map_err(|e| io_in_stage("pack", e)),
         Command::Traverse(a) => {

@@ -7,6 +7,7 @@
 //! partner differ between them (§2.1, §2.2, §3.5).
 
 use serde::{Deserialize, Serialize};
+use crate::physics::lanes::Lanes;
 
 /// Elastic constants of one material (docs/PHYSICS.md Table I).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -232,27 +233,36 @@ pub fn hertz_mindlin(law: &PairLaw, c: &ContactInput, xi: &mut [f64; 2], dt: f64
     }
 }
 
-/// Four contacts' inputs, lane k holding contact k (structure of arrays for [`hertz_mindlin_x4`]).
+/// Four contacts' inputs, lane k holding contact k (structure of arrays for
+/// [`hertz_mindlin_x4`]), in lanes `L` ([`crate::physics::lanes`]; the portable
+/// [`wide::f64x4`] by default).
 #[derive(Debug, Clone, Copy)]
-pub struct ContactLanes {
+pub struct ContactLanes<L = wide::f64x4> {
     /// Unit normals, x and y.
-    pub n: [wide::f64x4; 2],
+    pub n: [L; 2],
     /// Overlaps (m).
-    pub delta: wide::f64x4,
+    pub delta: L,
     /// √R* (√m).
-    pub sqrt_r_eff: wide::f64x4,
+    pub sqrt_r_eff: L,
     /// √m* (√kg).
-    pub sqrt_m_eff: wide::f64x4,
+    pub sqrt_m_eff: L,
     /// Relative velocities, x and y (m/s).
-    pub v_rel: [wide::f64x4; 2],
+    pub v_rel: [L; 2],
     /// Spin terms c_i ω_i + c_j ω_j (m/s).
-    pub spin: wide::f64x4,
+    pub spin: L,
 }
 
 impl ContactLanes {
-    /// Four scalar inputs laid into lanes, lane k holding `c[k]`.
+    /// Four scalar inputs laid into portable lanes, lane k holding `c[k]`.
     pub fn from_inputs(c: [&ContactInput; 4]) -> Self {
-        let lane = |f: fn(&ContactInput) -> f64| wide::f64x4::from(c.map(f));
+        Self::from_inputs_in((), c)
+    }
+}
+
+impl<L: Lanes> ContactLanes<L> {
+    /// Four scalar inputs laid into lanes of the instruction set `isa`, lane k holding `c[k]`.
+    pub fn from_inputs_in(isa: L::Isa, c: [&ContactInput; 4]) -> Self {
+        let lane = |f: fn(&ContactInput) -> f64| L::from_array(isa, c.map(f));
         ContactLanes {
             n: [lane(|c| c.n[0]), lane(|c| c.n[1])],
             delta: lane(|c| c.delta),
@@ -266,32 +276,33 @@ impl ContactLanes {
 
 /// [`hertz_mindlin`] on four contacts at once, each lane computed with the very operations of
 /// the scalar kernel in the same order (no fused multiply–add), so every lane equals the
-/// scalar result bit for bit. The sliding branch is computed only if a lane slides, and
-/// blended in where one does.
+/// scalar result bit for bit, in any [`Lanes`]. The sliding branch is computed only if a lane
+/// slides, and blended in where one does.
 #[inline(always)]
-pub fn hertz_mindlin_x4(
+pub fn hertz_mindlin_x4<L: Lanes>(
     law: &PairLaw,
-    c: &ContactLanes,
-    xi: &mut [wide::f64x4; 2],
+    c: &ContactLanes<L>,
+    xi: &mut [L; 2],
     dt: f64,
-) -> ([wide::f64x4; 2], wide::f64x4, wide::f64x4, wide::f64x4) {
-    use wide::f64x4;
+) -> ([L; 2], L, L, L) {
+    let isa = c.delta.isa();
+    let splat = |x: f64| L::splat(isa, x);
     let [nx, ny] = c.n;
     let root = c.sqrt_r_eff * c.delta.sqrt();
     let quarter = root.sqrt();
-    let k_n = f64x4::splat(4.0 / 3.0 * law.y_eff) * root;
-    let k_t = f64x4::splat(8.0 * law.g_eff) * root;
+    let k_n = splat(4.0 / 3.0 * law.y_eff) * root;
+    let k_t = splat(8.0 * law.g_eff) * root;
     let damp = quarter * c.sqrt_m_eff;
-    let gamma_n = f64x4::splat(law.damping_n) * damp;
-    let gamma_t = f64x4::splat(law.damping_t) * damp;
-    let dt4 = f64x4::splat(dt);
-    let zero = f64x4::splat(0.0);
+    let gamma_n = splat(law.damping_n) * damp;
+    let gamma_t = splat(law.damping_t) * damp;
+    let dt4 = splat(dt);
+    let zero = splat(0.0);
 
     let [vx, vy] = c.v_rel;
     let v_n = vx * nx + vy * ny;
     let mut f_n = k_n * c.delta - gamma_n * v_n;
     if law.limit_force {
-        f_n = f_n.simd_lt(zero).select(zero, f_n);
+        f_n = f_n.lt(zero).select(zero, f_n);
     }
     let (tx, ty) = (-ny, nx);
     let vtr_x = vx - v_n * nx - c.spin * tx;
@@ -303,13 +314,13 @@ pub fn hertz_mindlin_x4(
     let sn = sx * nx + sy * ny;
     sx -= sn * nx;
     sy -= sn * ny;
-    let history_work = f64x4::splat(-0.25) * k_t * v_n * dt4 / c.delta * xi2_old
-        - f64x4::splat(0.5) * k_t * sn * sn;
+    let history_work =
+        splat(-0.25) * k_t * v_n * dt4 / c.delta * xi2_old - splat(0.5) * k_t * sn * sn;
     let mut ftx = -k_t * sx;
     let mut fty = -k_t * sy;
-    let cap = f64x4::splat(law.friction) * f_n.abs();
+    let cap = splat(law.friction) * f_n.abs();
     let trial2 = ftx * ftx + fty * fty;
-    let sliding = trial2.simd_gt(cap * cap);
+    let sliding = trial2.gt(cap * cap);
     let mut dissipation = (k_n * c.delta - f_n) * v_n * dt4;
     // The sticking branch, for every lane.
     let st_ftx = ftx - gamma_t * vtr_x;
@@ -317,7 +328,7 @@ pub fn hertz_mindlin_x4(
     let st_diss = dissipation + gamma_t * (vtr_x * vtr_x + vtr_y * vtr_y) * dt4;
     if sliding.any() {
         let trial = trial2.sqrt();
-        let positive = trial.simd_gt(zero);
+        let positive = trial.gt(zero);
         let scale = cap / trial;
         let sl_ftx = positive.select(ftx * scale, zero);
         let sl_fty = positive.select(fty * scale, zero);

@@ -3,6 +3,7 @@
 
 pub mod basal;
 pub mod contact;
+pub mod lanes;
 pub mod neighbor;
 pub mod stability;
 pub mod world;
