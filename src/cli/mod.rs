@@ -201,7 +201,7 @@ pub fn main() -> ExitCode {
     // The lane choice is read once inside the step; a bad value is refused here, before any
     // work.
     if let Err(e) = dragnet::physics::lanes::lanes_from_env() {
-        let e = CliError::Usage(e);
+        let e = CliError::Usage(e.to_string());
         eprintln!("error: {e}");
         return ExitCode::from(e.exit_code());
     }

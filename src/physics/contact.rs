@@ -6,8 +6,8 @@
 //! contacts; only the effective radius `R*`, the effective mass `m*` and the lever arm of the
 //! partner differ between them (§2.1, §2.2, §3.5).
 
-use serde::{Deserialize, Serialize};
 use crate::physics::lanes::Lanes;
+use serde::{Deserialize, Serialize};
 
 /// Elastic constants of one material (docs/PHYSICS.md Table I).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -99,17 +99,27 @@ pub const LANES_ENV: &str = "DRAGNET_LANES";
 
 /// Which lanes the step uses, from [`LANES_ENV`]; the error names the value and what is
 /// allowed (the CLI checks it before any work, so the step itself never meets a bad one).
-pub fn lanes_from_env() -> Result<LaneChoice, String> {
+pub fn lanes_from_env() -> Result<LaneChoice, LaneChoiceError> {
     match std::env::var(LANES_ENV) {
         Err(std::env::VarError::NotPresent) => Ok(LaneChoice::Auto),
         Ok(v) if v == "auto" => Ok(LaneChoice::Auto),
         Ok(v) if v == "portable" => Ok(LaneChoice::Portable),
-        Ok(v) => Err(format!(
-            "{LANES_ENV} = {v:?} is not a lane choice: allowed are \"auto\" (the CPU's best) \
-             and \"portable\""
-        )),
-        Err(e) => Err(format!("{LANES_ENV}: {e}")),
+        Ok(v) => Err(LaneChoiceError { value: v }),
+        Err(std::env::VarError::NotUnicode(v)) => Err(LaneChoiceError {
+            value: v.to_string_lossy().into_owned(),
+        }),
     }
+}
+
+/// A value of [`LANES_ENV`] that names no lane choice.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "{LANES_ENV} = {value:?} is not a lane choice: allowed are \"auto\" (the CPU's best) and \
+     \"portable\""
+)]
+pub struct LaneChoiceError {
+    /// The value found.
+    pub value: String,
 }
 
 /// The lanes asked for: the CPU's best, or the portable form everywhere.
@@ -267,11 +277,7 @@ mod avx {
         }
         #[inline(always)]
         fn select(self, if_true: Self, if_false: Self) -> Self {
-            self.with(
-                self.v3
-                    .avx
-                    ._mm256_blendv_pd(if_false.v, if_true.v, self.v),
-            )
+            self.with(self.v3.avx._mm256_blendv_pd(if_false.v, if_true.v, self.v))
         }
         #[inline(always)]
         fn any(self) -> bool {

@@ -25,6 +25,7 @@ mod forces;
 mod history;
 mod neighbours;
 mod observe;
+mod per_grain;
 mod types;
 
 pub use types::*;

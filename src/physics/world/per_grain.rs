@@ -1,0 +1,278 @@
+//! The per-grain pass of a step: each grain's contact resultant, basal friction and viscous
+//! drag, the second half-kick, and (fused) the next step's first half-kick and drift.
+
+use rayon::prelude::*;
+
+use super::*;
+use crate::physics::basal::{BasalGrain, BasalOutcome, basal_friction};
+use crate::physics::lanes::{Lanes, WithLanes, with_best_lanes};
+
+impl World {
+    /// The per-grain pass: the sum of the grain's contact forces in a fixed order (grain
+    /// partners by id, then the intruder, then the walls by index), the post-force modifiers
+    /// (viscous drag, basal friction, §4.2), if `kick` the second half-kick, and if `drift` the
+    /// next step's first half-kick and drift. It works in blocks of [`REDUCE_CHUNK`] grains,
+    /// each summing its grains' energy-ledger terms in grain order (and taking their largest
+    /// displacement), the blocks then combined in order: the same bits on any thread count,
+    /// and one pass over memory (three sweeps of each cache-resident block) and one parallel
+    /// region for what took three.
+    pub(super) fn per_grain_pass(&mut self, kick: bool, drift: bool) {
+        let pass = PerGrain {
+            half: 0.5 * self.dt,
+            dt: self.dt,
+            kick,
+            drift,
+            basal: self.laws.basal,
+            viscous: self.laws.viscous,
+            sums: &self.scratch.contact_sums,
+            body_start: &self.lists.body_start,
+            body_refs: &self.lists.body_refs,
+            intruder_contacts: &self.lists.intruder_contacts,
+            wall_contacts: &self.lists.wall_contacts,
+        };
+        assert_eq!(
+            self.verlet.ref_x.len(),
+            self.kin.len(),
+            "the per-grain pass before the first list build"
+        );
+        self.scratch
+            .partials
+            .resize(self.kin.len().div_ceil(REDUCE_CHUNK), [0.0; 4]);
+        self.scratch
+            .basal_out
+            .resize(self.kin.len(), BasalOutcome::default());
+        let min_items = self.min_items();
+        self.kin
+            .par_chunks_mut(REDUCE_CHUNK)
+            .zip(self.props.par_chunks(REDUCE_CHUNK))
+            .zip(self.stuck.par_chunks_mut(REDUCE_CHUNK))
+            .zip(self.verlet.ref_x.par_chunks(REDUCE_CHUNK))
+            .zip(self.scratch.basal_out.par_chunks_mut(REDUCE_CHUNK))
+            .zip(self.scratch.partials.par_iter_mut())
+            .enumerate()
+            .with_min_len(min_items)
+            .for_each(|(c, (((((ks, ps), ss), rx), bo), out))| {
+                *out = with_best_lanes(BlockJob {
+                    pass: &pass,
+                    c,
+                    ks,
+                    ps,
+                    ss,
+                    rx,
+                    bo,
+                })
+            });
+        let mut total = [0.0; 3];
+        let mut disp2 = 0.0f64;
+        for p in &self.scratch.partials {
+            for a in 0..3 {
+                total[a] += p[a];
+            }
+            disp2 = disp2.max(p[3]);
+        }
+        if drift {
+            self.verlet.max_disp2 = disp2;
+        }
+        self.step_energy.contact_dissipation = total[0];
+        self.step_energy.basal_dissipation = total[1];
+        self.step_energy.history_work = total[2];
+    }
+}
+
+/// What the per-grain pass reads besides its blocks of grains. The sweeps are methods, each
+/// `#[inline(always)]`, so that a block compiles into one function in the region that
+/// [`with_best_lanes`] picks (closures in another codegen unit would stay outside it).
+struct PerGrain<'a> {
+    half: f64,
+    dt: f64,
+    kick: bool,
+    drift: bool,
+    basal: Option<BasalLaw>,
+    viscous: f64,
+    sums: &'a [ContactSum],
+    body_start: &'a [u32],
+    body_refs: &'a [u32],
+    intruder_contacts: &'a [BodyContact],
+    wall_contacts: &'a [BodyContact],
+}
+
+impl PerGrain<'_> {
+    /// Sweep 1 of a block: the sum of a grain's contact forces and torques (left in `k.f`
+    /// and `k.torque` for sweeps 2 and 3) and its contact energy-ledger terms (contact
+    /// dissipation, each pair booked on its first grain, and the history model's work):
+    /// the pair pass's sums of its grain pairs (`pair_forces`), then the intruder and the
+    /// walls.
+    #[inline(always)]
+    fn contacts(&self, g: usize, k: &mut Kin) -> [f64; 2] {
+        let s = &self.sums[g];
+        let (mut f, mut t) = (s.force, s.torque);
+        let (mut d_contact, mut h_work) = (s.dissipation, s.history_work);
+        let refs = &self.body_refs[self.body_start[g] as usize..self.body_start[g + 1] as usize];
+        for &b in refs {
+            let c = if b & SECOND == 0 {
+                &self.intruder_contacts[b as usize]
+            } else {
+                &self.wall_contacts[(b & !SECOND) as usize]
+            };
+            if c.touching {
+                f[0] += c.force[0];
+                f[1] += c.force[1];
+                t += c.torque;
+                d_contact += c.dissipation;
+                h_work += c.history_work;
+            }
+        }
+        k.f = f;
+        k.torque = t;
+        [d_contact, h_work]
+    }
+
+    /// The viscous drag on a grain, for a scene with `viscous > 0` (sweeps 2 and 3 both
+    /// need it; the same operations give the same bits in each). Written as 0 − x, as the
+    /// one-loop pass summed it, so that a zero drag is +0.0.
+    #[inline(always)]
+    fn viscous_loss(&self, k: &Kin, p: &GrainProps) -> [f64; 2] {
+        [
+            0.0 - self.viscous * p.mass * k.v[0],
+            0.0 - self.viscous * p.mass * k.v[1],
+        ]
+    }
+
+    /// Sweep 2 (only with basal friction): the basal rule on the resultant of the other
+    /// forces, in a short loop of independent grains, so that the core can overlap one
+    /// grain's square root and division with the next grain's.
+    #[inline(always)]
+    fn rule(&self, k: &Kin, p: &GrainProps, b: &BasalLaw) -> BasalOutcome {
+        let mut f = k.f;
+        if self.viscous > 0.0 {
+            let l = self.viscous_loss(k, p);
+            f[0] += l[0];
+            f[1] += l[1];
+        }
+        let grain = BasalGrain {
+            static_force: p.basal.static_force * b.scale,
+            dynamic_force: p.basal.dynamic_force * b.scale,
+        };
+        basal_friction(b.variant, grain, b.v_threshold, p.inv_mass, k.v, f)
+    }
+
+    /// Sweep 3: the post-force modifiers on the contact resultant in `k.f` (the basal
+    /// rule's outcome from sweep 2), the second half-kick; returns the grain's basal and
+    /// viscous loss for the ledger.
+    #[inline(always)]
+    fn finish(&self, k: &mut Kin, p: &GrainProps, stuck: &mut bool, out: &BasalOutcome) -> f64 {
+        let (half, dt) = (self.half, self.dt);
+        let mut f = k.f;
+        // Non-contact forces, whose work over the step is booked below as F · v^n Δt
+        // (v^n = u + ½Δt F/m is the mean of the velocities before and after the step).
+        let mut f_loss = [0.0; 2];
+        let mut zeroed = 0.0;
+        // Half the drift velocity of a grain whose velocity is zeroed (see below).
+        let mut zeroed_drift = None;
+        if self.viscous > 0.0 {
+            f_loss = self.viscous_loss(k, p);
+            f[0] += f_loss[0];
+            f[1] += f_loss[1];
+        }
+        if self.basal.is_some() {
+            if let Some(w) = out.set_velocity {
+                // Kinetic energy the reset removes, ½m(|u|² − |w|²), and half the
+                // change of drift velocity, ½(u − w) (both exact for w = 0).
+                let u2 = k.v[0] * k.v[0] + k.v[1] * k.v[1];
+                zeroed = 0.5 * p.mass * (u2 - (w[0] * w[0] + w[1] * w[1]));
+                zeroed_drift = Some([0.5 * (k.v[0] - w[0]), 0.5 * (k.v[1] - w[1])]);
+                k.v = w;
+            }
+            f[0] += out.force[0];
+            f[1] += out.force[1];
+            f_loss[0] += out.force[0];
+            f_loss[1] += out.force[1];
+            *stuck = out.stuck;
+        }
+        k.f = f;
+        let v_mid = [
+            k.v[0] + half * f[0] * p.inv_mass,
+            k.v[1] + half * f[1] * p.inv_mass,
+        ];
+        // Leapfrog bookkeeping pairs each force with the mean of the drift velocities
+        // before and after it; for a free grain that is v^n = u + ½Δt F/m, and the
+        // contact side of the budget (ΔU from positions, W, D) is paired that way. A
+        // zeroed grain drifted at u but leaves at v^n, so the contact forces F_c on it
+        // are paired with v^n + ½u there: the kinetic energy misses F_c · ½u Δt, the
+        // work the contacts did on the grain during its last drift, which the base
+        // dissipates. Without this term the budget lost 17 % of the intruder's work at
+        // V0 = 0.1 mm/s, where grains stick and unstick all the time (issue: trade).
+        let mut basal_loss = zeroed - (f_loss[0] * v_mid[0] + f_loss[1] * v_mid[1]) * dt;
+        if let Some(u) = zeroed_drift {
+            let f_contact = [f[0] - f_loss[0], f[1] - f_loss[1]];
+            basal_loss += (f_contact[0] * u[0] + f_contact[1] * u[1]) * dt;
+        }
+        if self.kick {
+            k.v[0] += half * k.f[0] * p.inv_mass;
+            k.v[1] += half * k.f[1] * p.inv_mass;
+            k.omega += half * k.torque * p.inv_inertia;
+        }
+        basal_loss
+    }
+
+    /// One block (number `c`): its grains in order, their ledger terms summed from zero in
+    /// that order (each sum on its own, so the sweeps add in the order one did). Sweeps
+    /// rather than one loop so that the later ones, free of the contact lists'
+    /// variable-length loops, overlap consecutive grains' square roots and divisions.
+    #[inline(always)]
+    fn block(
+        &self,
+        c: usize,
+        ks: &mut [Kin],
+        ps: &[GrainProps],
+        ss: &mut [bool],
+        rx: &[[f64; 2]],
+        bo: &mut [BasalOutcome],
+    ) -> [f64; 4] {
+        let mut sum = [0.0; 4];
+        for (o, k) in ks.iter_mut().enumerate() {
+            let [d_contact, h_work] = self.contacts(c * REDUCE_CHUNK + o, k);
+            sum[0] += d_contact;
+            sum[2] += h_work;
+        }
+        if let Some(b) = &self.basal {
+            for ((k, p), out) in ks.iter().zip(ps).zip(bo.iter_mut()) {
+                *out = self.rule(k, p, b);
+            }
+        }
+        for (o, (((k, p), s), out)) in ks
+            .iter_mut()
+            .zip(ps)
+            .zip(ss.iter_mut())
+            .zip(bo.iter())
+            .enumerate()
+        {
+            sum[1] += self.finish(k, p, s, out);
+            if self.drift {
+                sum[3] = sum[3].max(super::kick_drift_grain(k, p, rx[o], self.half, self.dt));
+            }
+        }
+        sum
+    }
+}
+
+/// One block of the per-grain pass, for the dispatch to the CPU's best instruction set
+/// (the block has no lanes of its own; the region's encoding is what it gains).
+struct BlockJob<'p, 'a, 'b> {
+    pass: &'p PerGrain<'a>,
+    c: usize,
+    ks: &'b mut [Kin],
+    ps: &'b [GrainProps],
+    ss: &'b mut [bool],
+    rx: &'b [[f64; 2]],
+    bo: &'b mut [BasalOutcome],
+}
+
+impl WithLanes for BlockJob<'_, '_, '_> {
+    type Output = [f64; 4];
+    #[inline(always)]
+    fn run<L: Lanes>(self, _: L::Isa) -> [f64; 4] {
+        self.pass
+            .block(self.c, self.ks, self.ps, self.ss, self.rx, self.bo)
+    }
+}
