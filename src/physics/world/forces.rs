@@ -26,40 +26,31 @@ impl World {
         let law = self.laws.grain_grain;
         let dt = self.dt;
         debug_assert_eq!(self.lists.pair_out.len(), self.lists.pairs.len());
-        // The cross pairs, four at a time where they touch, as in `pair_range`.
-        let mut eval = [0usize; 4];
-        let mut seps = [[0.0f64; 3]; 4];
-        let mut ne = 0;
-        for &k in &self.scratch.cross {
-            let k = k as usize;
-            match separation(kin, &mut self.lists.pairs[k]) {
-                Some(sep) => {
-                    eval[ne] = k;
-                    seps[ne] = sep;
-                    ne += 1;
-                    if ne == 4 {
-                        let kernel = Kernel::<wide::f64x4> {
-                            isa: (),
-                            law: &law,
-                            kin,
-                            dt,
-                        };
-                        eval_x4(
-                            kernel,
-                            &mut self.lists.pairs,
-                            &mut self.lists.pair_out,
-                            &eval,
-                            &seps,
-                        );
-                        ne = 0;
-                    }
+        // The cross pairs, staged and four at a time where they touch, as in `pair_range`.
+        let kernel = Kernel::<wide::f64x4> {
+            isa: (),
+            law: &law,
+            kin,
+            dt,
+        };
+        let mut stage = Stage::new();
+        for chunk in self.scratch.cross.chunks(SPAN) {
+            stage.len = 0;
+            for &k in chunk {
+                let k = k as usize;
+                let p = &mut self.lists.pairs[k];
+                match separation(kin, p) {
+                    Some(sep) => stage.push(k, sep, p, kin),
+                    None => self.lists.pair_out[k] = PairOut::default(),
                 }
-                None => self.lists.pair_out[k] = PairOut::default(),
             }
-        }
-        for q in 0..ne {
-            let k = eval[q];
-            self.lists.pair_out[k] = eval_one(&law, kin, &mut self.lists.pairs[k], seps[q], dt);
+            eval_stage(
+                kernel,
+                &stage,
+                &mut self.lists.pairs,
+                &mut self.lists.pair_out,
+                |_, _, _| {},
+            );
         }
         for (out, &k) in self.scratch.cross_out.iter_mut().zip(&self.scratch.cross) {
             *out = self.lists.pair_out[k as usize];
@@ -180,6 +171,10 @@ impl World {
 pub(super) fn wall_gaps(x: [f64; 2], h: [f64; 2]) -> [f64; 4] {
     [x[0] + h[0], h[0] - x[0], x[1] + h[1], h[1] - x[1]]
 }
+
+/// Listed pairs per span of a work item (and cross pairs per chunk): the distance sweep of a
+/// span, then its touching pairs through the kernel.
+const SPAN: usize = 64;
 
 /// What every work item of the pair pass reads.
 struct Shared<'a> {
@@ -335,7 +330,6 @@ fn pair_range_in<L: Lanes>(
     outs: &mut [PairOut],
     sums: &mut [ContactSum],
 ) {
-    const SPAN: usize = 256;
     let &Shared {
         law,
         kin,
@@ -361,16 +355,16 @@ fn pair_range_in<L: Lanes>(
             incoming.next();
         }
     }
-    // Positions (in the range's slices) of the span's pairs to evaluate with their
-    // separations, and of its touching cross pairs (evaluated before the ranges, their
-    // outputs in `outs`).
-    let mut eval = [0usize; SPAN];
-    let mut seps = [[0.0f64; 3]; SPAN];
+    // The span's touching pairs to evaluate (positions in the range's slices), staged, and
+    // the positions of its touching cross pairs (evaluated before the ranges, their outputs in
+    // `outs`).
+    let mut stage = Stage::new();
     let mut cross = [0usize; SPAN];
     let mut base = 0;
     while base < pairs.len() {
         let end = (base + SPAN).min(pairs.len());
-        let (mut ne, mut nc) = (0, 0);
+        stage.len = 0;
+        let mut nc = 0;
         for k in base..end {
             let p = &mut pairs[k];
             if p.j as usize >= range.grain_hi {
@@ -382,11 +376,7 @@ fn pair_range_in<L: Lanes>(
             }
             let was_touching = p.touching;
             match separation(kin, p) {
-                Some(sep) => {
-                    eval[ne] = k;
-                    seps[ne] = sep;
-                    ne += 1;
-                }
+                Some(sep) => stage.push(k, sep, p, kin),
                 // Only a contact that just opened has outputs to clear (the others' are
                 // zero since the list was built).
                 None if was_touching => outs[k] = PairOut::default(),
@@ -397,25 +387,11 @@ fn pair_range_in<L: Lanes>(
         // evaluated here in list order, then the cross pairs' first grains, whose cross pairs
         // are the last of their pairs (the partners of highest id) and whose pairs as second
         // grain all come earlier in the list.
-        let mut add = |pairs: &[Pair], outs: &[PairOut], k: usize| {
+        eval_stage(kernel, &stage, pairs, outs, |pairs, outs, k| {
             let (i, j) = (pairs[k].i as usize - g0, pairs[k].j as usize - g0);
             add_first(&mut sums[i], &outs[k]);
             add_second(&mut sums[j], &outs[k]);
-        };
-        let full = ne - ne % 4;
-        for q in (0..full).step_by(4) {
-            let batch = [eval[q], eval[q + 1], eval[q + 2], eval[q + 3]];
-            let sep = [seps[q], seps[q + 1], seps[q + 2], seps[q + 3]];
-            eval_x4(kernel, pairs, outs, &batch, &sep);
-            for k in batch {
-                add(pairs, outs, k);
-            }
-        }
-        for q in full..ne {
-            let k = eval[q];
-            outs[k] = eval_one(law, kin, &mut pairs[k], seps[q], dt);
-            add(pairs, outs, k);
-        }
+        });
         // A cross pair's second grain took it when its own range started.
         for &k in &cross[..nc] {
             add_first(&mut sums[pairs[k].i as usize - g0], &outs[k]);
@@ -464,26 +440,38 @@ struct Kernel<'a, L: Lanes> {
     dt: f64,
 }
 
-/// Four touching pairs (indices `batch` into `pairs`) through the four-lane kernel, with the
-/// operations of [`eval_one`] lane by lane.
-#[inline(always)]
-fn eval_x4<L: Lanes>(
-    k: Kernel<'_, L>,
-    pairs: &mut [Pair],
-    outs: &mut [PairOut],
-    batch: &[usize; 4],
-    seps: &[[f64; 3]; 4],
-) {
-    let Kernel { isa, law, kin, dt } = k;
-    let mut g = [[0.0f64; 4]; 14];
-    for l in 0..4 {
-        let p = &pairs[batch[l]];
+/// The pairs of a work item's span (at most [`SPAN`]) that touch, with the kernel's inputs
+/// laid out row by row as the distance sweep finds them: `rows[r][n]` is input r of the n-th
+/// touching pair (r: dx, dy, r², r_i + r_j, r_i, r_j, √R*, √m*, the spring's x and y, the
+/// relative velocity's x and y, ω_i, ω_j). The kernel then loads an input of four pairs as
+/// one vector of memory written a whole sweep before; gathered from four scalars just
+/// stored, each load waited for the stores (a store cannot forward to a wider load).
+struct Stage {
+    /// Positions of the staged pairs in the work item's slices.
+    pair: [usize; SPAN],
+    rows: [[f64; SPAN]; 14],
+    len: usize,
+}
+
+impl Stage {
+    fn new() -> Self {
+        Stage {
+            pair: [0; SPAN],
+            rows: [[0.0; SPAN]; 14],
+            len: 0,
+        }
+    }
+
+    /// Stages touching pair `k` (`p`), separated by `sep` = [dx, dy, r²].
+    #[inline(always)]
+    fn push(&mut self, k: usize, sep: [f64; 3], p: &Pair, kin: &[Kin]) {
         let a = &kin[p.i as usize];
         let b = &kin[p.j as usize];
-        let col = [
-            seps[l][0],
-            seps[l][1],
-            seps[l][2],
+        let n = self.len;
+        let inputs = [
+            sep[0],
+            sep[1],
+            sep[2],
             p.r_sum,
             p.r_i,
             p.r_j,
@@ -496,11 +484,56 @@ fn eval_x4<L: Lanes>(
             a.omega,
             b.omega,
         ];
-        for (row, v) in g.iter_mut().zip(col) {
-            row[l] = v;
+        for (row, x) in self.rows.iter_mut().zip(inputs) {
+            row[n] = x;
+        }
+        self.pair[n] = k;
+        self.len = n + 1;
+    }
+}
+
+/// The staged pairs through the kernel, four at a time in lanes `L` and the last one to three
+/// through the scalar kernel, each pair's outputs in `outs`, then `done(pairs, outs, k)`, in
+/// staging order.
+#[inline(always)]
+fn eval_stage<L: Lanes>(
+    k: Kernel<'_, L>,
+    stage: &Stage,
+    pairs: &mut [Pair],
+    outs: &mut [PairOut],
+    mut done: impl FnMut(&[Pair], &[PairOut], usize),
+) {
+    let full = stage.len - stage.len % 4;
+    for q in (0..full).step_by(4) {
+        eval_x4(k, stage, q, pairs, outs);
+        for &p in &stage.pair[q..q + 4] {
+            done(pairs, outs, p);
         }
     }
-    let v = |k: usize| L::from_array(isa, g[k]);
+    for q in full..stage.len {
+        let p = stage.pair[q];
+        let sep = [stage.rows[0][q], stage.rows[1][q], stage.rows[2][q]];
+        outs[p] = eval_one(k.law, k.kin, &mut pairs[p], sep, k.dt);
+        done(pairs, outs, p);
+    }
+}
+
+/// Staged pairs `q..q + 4` through the four-lane kernel, with the operations of [`eval_one`]
+/// lane by lane.
+#[inline(always)]
+fn eval_x4<L: Lanes>(
+    k: Kernel<'_, L>,
+    stage: &Stage,
+    q: usize,
+    pairs: &mut [Pair],
+    outs: &mut [PairOut],
+) {
+    let Kernel { isa, law, dt, .. } = k;
+    let batch = &stage.pair[q..q + 4];
+    let v = |r: usize| {
+        let four: [f64; 4] = stage.rows[r][q..q + 4].try_into().expect("four lanes");
+        L::from_array(isa, four)
+    };
     let r = v(2).sqrt();
     let delta = v(3) - r;
     let inv = L::splat(isa, 1.0) / r;
