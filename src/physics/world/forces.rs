@@ -274,7 +274,7 @@ fn add_second(s: &mut ContactSum, out: &PairOut) {
 
 /// One work item of the pair pass: the range's sums started at the grains' applied forces
 /// and the cross pairs from earlier ranges; then its pairs in spans of up to `SPAN`, two
-/// sweeps each: which pairs touch (their separations kept; the range's own cross pairs were
+/// sweeps each: which pairs touch (their kernel inputs staged; the range's own cross pairs were
 /// evaluated before), then those through the kernel, four at a time (every lane gives the
 /// scalar kernel's bits, so batching changes nothing), each into the sums as it comes.
 /// Splitting the sweeps keeps the distance tests' scattered loads from queueing behind the
