@@ -27,31 +27,14 @@ impl World {
         let dt = self.dt;
         debug_assert_eq!(self.lists.pair_out.len(), self.lists.pairs.len());
         // The cross pairs, staged and four at a time where they touch, as in `pair_range`.
-        let kernel = Kernel::<wide::f64x4> {
-            isa: (),
+        with_best_lanes(CrossPairs {
             law: &law,
             kin,
             dt,
-        };
-        let mut stage = Stage::new();
-        for chunk in self.scratch.cross.chunks(SPAN) {
-            stage.len = 0;
-            for &k in chunk {
-                let k = k as usize;
-                let p = &mut self.lists.pairs[k];
-                match separation(kin, p) {
-                    Some(sep) => stage.push(k, sep, p, kin),
-                    None => self.lists.pair_out[k] = PairOut::default(),
-                }
-            }
-            eval_stage(
-                kernel,
-                &stage,
-                &mut self.lists.pairs,
-                &mut self.lists.pair_out,
-                |_, _, _| {},
-            );
-        }
+            cross: &self.scratch.cross,
+            pairs: &mut self.lists.pairs,
+            outs: &mut self.lists.pair_out,
+        });
         for (out, &k) in self.scratch.cross_out.iter_mut().zip(&self.scratch.cross) {
             *out = self.lists.pair_out[k as usize];
         }
@@ -170,6 +153,46 @@ impl World {
 #[inline]
 pub(super) fn wall_gaps(x: [f64; 2], h: [f64; 2]) -> [f64; 4] {
     [x[0] + h[0], h[0] - x[0], x[1] + h[1], h[1] - x[1]]
+}
+
+/// The cross pairs (positions `cross` in the pair list) through the kernel, in chunks of
+/// [`SPAN`], their outputs in `outs`.
+struct CrossPairs<'a> {
+    law: &'a PairLaw,
+    kin: &'a [Kin],
+    dt: f64,
+    cross: &'a [u32],
+    pairs: &'a mut [Pair],
+    outs: &'a mut [PairOut],
+}
+
+impl WithLanes for CrossPairs<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<L: Lanes>(self, isa: L::Isa) {
+        let CrossPairs {
+            law,
+            kin,
+            dt,
+            cross,
+            pairs,
+            outs,
+        } = self;
+        let kernel = Kernel::<L> { isa, law, kin, dt };
+        let mut stage = Stage::new();
+        for chunk in cross.chunks(SPAN) {
+            stage.len = 0;
+            for &k in chunk {
+                let k = k as usize;
+                let p = &mut pairs[k];
+                match separation(kin, p) {
+                    Some(sep) => stage.push(k, sep, p, kin),
+                    None => outs[k] = PairOut::default(),
+                }
+            }
+            eval_stage(kernel, &stage, pairs, outs, |_, _, _| {});
+        }
+    }
 }
 
 /// Listed pairs per span of a work item (and cross pairs per chunk): the distance sweep of a
