@@ -1,5 +1,5 @@
-//! The cell list finds exactly the pairs a brute-force search finds, and a world's restored
-//! state continues bit for bit.
+//! The cell list finds exactly the pairs a brute-force search finds, serially and in
+//! parallel, and a world's restored state continues bit for bit.
 
 use dragnet::physics::neighbor::{CellList, pairs_brute_force};
 use proptest::prelude::*;
@@ -21,4 +21,40 @@ proptest! {
         cells.pairs_within(&x, &r, skin, &mut got);
         prop_assert_eq!(got, pairs_brute_force(&x, &r, skin));
     }
+}
+
+/// The parallel search (blocks of grains shared out over a pool of two threads, joined in
+/// order) finds the serial search's list, which is the brute-force list, on a cell large
+/// enough for several blocks.
+#[test]
+fn parallel_cell_list_equals_serial_and_brute_force() {
+    let mut rng = dragnet::rng::Rng::new(7);
+    let n = 5000;
+    let x: Vec<[f64; 2]> = (0..n)
+        .map(|_| [rng.range(0.0, 0.3), rng.range(0.0, 0.3)])
+        .collect();
+    let r: Vec<f64> = (0..n)
+        .map(|_| if rng.uniform() < 0.5 { 0.0025 } else { 0.002 })
+        .collect();
+    let skin = 1e-4;
+    let mut serial = Vec::new();
+    CellList::default().pairs_within(&x, &r, skin, &mut serial);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let mut parallel = Vec::new();
+    let mut cells = CellList::default();
+    pool.install(|| {
+        // Twice, so that the blocks' buffers are reused as a rebuild reuses them.
+        cells.pairs_within_parallel(&x, &r, skin, &mut parallel);
+        cells.pairs_within_parallel(&x, &r, skin, &mut parallel);
+    });
+    assert!(
+        serial.len() > 1000,
+        "{} pairs: the test needs contacts",
+        serial.len()
+    );
+    assert_eq!(parallel, serial);
+    assert_eq!(serial, pairs_brute_force(&x, &r, skin));
 }

@@ -5,6 +5,8 @@
 //! forces are summed in the same order however and whenever the list was built: the list
 //! decides what is *checked*, never what is *computed*.
 
+use rayon::prelude::*;
+
 /// Reusable buffers of the cell list, so that a rebuild does not allocate once warmed up.
 #[derive(Debug, Default, Clone)]
 pub struct CellList {
@@ -12,6 +14,22 @@ pub struct CellList {
     cell_items: Vec<u32>,
     cell_of: Vec<u32>,
     scratch: Vec<u32>,
+    /// Per block of [`SEARCH_BLOCK`] grains on the parallel path, joined in block order.
+    blocks: Vec<SearchBlock>,
+}
+
+/// A block's candidates' scratch and its pairs.
+type SearchBlock = (Vec<u32>, Vec<(u32, u32)>);
+
+/// Grains per work item of the parallel search.
+const SEARCH_BLOCK: usize = 1024;
+
+/// The grid a search reads: cells per side, and the grains by cell and the cell of each grain.
+struct Grid<'a> {
+    d: [usize; 2],
+    cell_start: &'a [u32],
+    cell_items: &'a [u32],
+    cell_of: &'a [u32],
 }
 
 /// The most cells a grid may have per grain: a scene with far-flung grains gets bigger cells
@@ -27,6 +45,29 @@ impl CellList {
         radius: &[f64],
         skin: f64,
         out: &mut Vec<(u32, u32)>,
+    ) {
+        self.pairs_within_on(x, radius, skin, out, false);
+    }
+
+    /// [`Self::pairs_within`], the search for each grain's partners shared out over the
+    /// current rayon pool in blocks of grains, joined in block order: the same list.
+    pub fn pairs_within_parallel(
+        &mut self,
+        x: &[[f64; 2]],
+        radius: &[f64],
+        skin: f64,
+        out: &mut Vec<(u32, u32)>,
+    ) {
+        self.pairs_within_on(x, radius, skin, out, true);
+    }
+
+    fn pairs_within_on(
+        &mut self,
+        x: &[[f64; 2]],
+        radius: &[f64],
+        skin: f64,
+        out: &mut Vec<(u32, u32)>,
+        parallel: bool,
     ) {
         out.clear();
         let n = x.len();
@@ -101,8 +142,53 @@ impl CellList {
             self.cell_items[*slot as usize] = i as u32;
             *slot += 1;
         }
-        let mut candidates: Vec<u32> = std::mem::take(&mut self.scratch);
-        for i in 0..n {
+        let CellList {
+            cell_start,
+            cell_items,
+            cell_of,
+            scratch,
+            blocks,
+        } = self;
+        let grid = Grid {
+            d,
+            cell_start,
+            cell_items,
+            cell_of,
+        };
+        if parallel && n > SEARCH_BLOCK {
+            blocks.resize_with(n.div_ceil(SEARCH_BLOCK), Default::default);
+            blocks
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(b, (candidates, pairs))| {
+                    pairs.clear();
+                    let lo = b * SEARCH_BLOCK;
+                    let hi = (lo + SEARCH_BLOCK).min(n);
+                    grid.search(lo..hi, x, radius, skin, candidates, pairs);
+                });
+            for (_, pairs) in blocks.iter() {
+                out.extend_from_slice(pairs);
+            }
+        } else {
+            grid.search(0..n, x, radius, skin, scratch, out);
+        }
+    }
+}
+
+impl Grid<'_> {
+    /// Appends the pairs (i, j), i in `grains`, j > i, within reach, in (i, j) order;
+    /// `candidates` is scratch.
+    fn search(
+        &self,
+        grains: std::ops::Range<usize>,
+        x: &[[f64; 2]],
+        radius: &[f64],
+        skin: f64,
+        candidates: &mut Vec<u32>,
+        out: &mut Vec<(u32, u32)>,
+    ) {
+        let d = self.d;
+        for i in grains {
             let c = self.cell_of[i] as usize;
             let (cx, cy) = ((c % d[0]) as isize, (c / d[0]) as isize);
             candidates.clear();
@@ -138,7 +224,6 @@ impl CellList {
             candidates.sort_unstable();
             out.extend(candidates.iter().map(|&j| (i as u32, j)));
         }
-        self.scratch = candidates;
     }
 }
 

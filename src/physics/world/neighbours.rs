@@ -41,7 +41,14 @@ impl World {
         self.verlet
             .radii
             .extend(self.props.iter().map(|p| p.radius));
-        self.verlet.cells.pairs_within(
+        // The search shared out over the pool on the parallel path (the same list).
+        let search = if self.parallel() {
+            CellList::pairs_within_parallel
+        } else {
+            CellList::pairs_within
+        };
+        search(
+            &mut self.verlet.cells,
             &self.verlet.positions,
             &self.verlet.radii,
             self.skin,
