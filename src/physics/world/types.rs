@@ -41,9 +41,10 @@ pub struct Kin {
     pub torque: f64,
 }
 
-/// One listed grain pair with its tangential history and the outputs of the last evaluation.
+/// One listed grain pair with its tangential history. 72 bytes, not padded to a cache line:
+/// the pair pass streams the whole list every step (DECISIONS.md D8).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-#[repr(C, align(64))]
+#[repr(C)]
 pub(crate) struct Pair {
     pub(crate) i: u32,
     pub(crate) j: u32,
