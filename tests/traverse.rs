@@ -98,9 +98,12 @@ fn traverse_killed_three_times_matches_uninterrupted() {
 }
 
 /// The CI scene's Coulomb-stick, and the default `literal-mean` rule, whose every loaded grain
-/// creeps (DECISIONS.md D28): the same run on 1 and 2 threads.
+/// creeps (DECISIONS.md D28): the same run on 1 and 2 threads, and in the portable lanes
+/// (`DRAGNET_LANES=portable`) as in the CPU's best (one AVX register where it has x86-64-v3),
+/// so the artefact ids do not depend on the CPU (DECISIONS.md D27). On a CPU without AVX2
+/// both lane runs are portable and that comparison checks only the switch.
 #[test]
-fn traverse_is_thread_count_invariant() {
+fn traverse_is_thread_count_and_lane_invariant() {
     for sets in [&[][..], &["basal.variant=literal-mean"][..]] {
         let dir = util::temp_dir("tr-threads");
         let a = run_json_with(&dir.join("a"), &[("RAYON_NUM_THREADS", "1")], sets);
@@ -113,30 +116,18 @@ fn traverse_is_thread_count_invariant() {
             a["traverse"]["artifact"], b["traverse"]["artifact"],
             "{sets:?}"
         );
-        let again = run_json_with(&dir.join("a"), &[], sets);
-        assert_eq!(again["traverse"]["cached"], true);
-        assert_eq!(again["pack"]["cached"], true);
-    }
-}
-
-/// The contact kernel in one AVX register (chosen at run time where the CPU has x86-64-v3)
-/// and in the portable lanes (`DRAGNET_LANES=portable`) computes the same run: the artefact
-/// ids do not depend on the CPU (DECISIONS.md D27). On a CPU without AVX2 both runs are
-/// portable and the test checks only the switch.
-#[test]
-fn traverse_is_the_same_in_avx_and_portable_lanes() {
-    for sets in [&[][..], &["basal.variant=literal-mean"][..]] {
-        let dir = util::temp_dir("tr-lanes");
-        let a = run_json_with(&dir.join("a"), &[("RAYON_NUM_THREADS", "1")], sets);
-        let b = run_json_with(
-            &dir.join("b"),
+        let portable = run_json_with(
+            &dir.join("c"),
             &[("RAYON_NUM_THREADS", "1"), ("DRAGNET_LANES", "portable")],
             sets,
         );
         assert_eq!(
-            a["traverse"]["artifact"], b["traverse"]["artifact"],
-            "{sets:?}"
+            a["traverse"]["artifact"], portable["traverse"]["artifact"],
+            "{sets:?}: portable lanes"
         );
+        let again = run_json_with(&dir.join("a"), &[], sets);
+        assert_eq!(again["traverse"]["cached"], true);
+        assert_eq!(again["pack"]["cached"], true);
     }
 }
 
