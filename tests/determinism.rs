@@ -152,6 +152,47 @@ fn restored_state_continues_bit_for_bit_with(packing: &Packing, sets: &[String])
     );
 }
 
+/// The fused step keeps no grain-pair forces (D29), so what an observer reads must not depend
+/// on it: the contacts seen at step 300 after 299 fused steps are, bit for bit, those seen
+/// after 299 observed ones (each of which kept every pair's forces); and asking for them
+/// right after a fused step is refused rather than answered with stale forces.
+#[test]
+fn contacts_after_fused_steps_are_those_of_observed_steps() {
+    let dir = util::temp_dir("det-fused-contacts");
+    let packing = tiny_packing(&dir.join("s"));
+    let scene = dragnet::scene::load(std::path::Path::new(&tiny()), &[]).unwrap();
+    let seen = |fused: bool| {
+        let mut w = build::traverse_world(&scene, &packing);
+        for _ in 0..299 {
+            if fused {
+                w.step();
+            } else {
+                w.step_observed(&mut |_| {});
+            }
+        }
+        let mut records = Vec::new();
+        w.step_observed(&mut |w| records = w.contacts());
+        (records, w)
+    };
+    let (observed, _) = seen(false);
+    let (fused, mut w) = seen(true);
+    assert!(
+        observed.iter().filter(|c| c.force != [0.0; 2]).count() > 100,
+        "too few loaded contacts to compare"
+    );
+    assert_eq!(observed.len(), fused.len());
+    for (a, b) in observed.iter().zip(&fused) {
+        assert_eq!(
+            format!("{a:?}"),
+            format!("{b:?}"),
+            "a contact's record differs"
+        );
+    }
+    w.step();
+    let stale = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| w.contacts()));
+    assert!(stale.is_err(), "contacts after a fused step were answered");
+}
+
 /// Mean x displacement (m) of the tiny packing's grains after 10 ms, each pushed along +x by
 /// `push` × its own μ_s m g, the intruder held still, under `variant` at step `dt`.
 fn pushed_packing(packing: &Packing, variant: &str, dt: f64, push: f64) -> f64 {

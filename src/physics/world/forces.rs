@@ -20,7 +20,11 @@ impl World {
     /// has a lower id than any partner from the grain's own range), and its first grain's
     /// range adds it where the pair stands in the list. A pair that does not touch adds
     /// nothing, as its exact zeros would leave a sum that starts at +0.0 unchanged.
-    pub(super) fn pair_forces(&mut self) {
+    ///
+    /// A pair's outputs are stored in the list's `pair_out` only if `keep_outputs` (a step
+    /// whose caller may read them) or if it is a cross pair (the ranges read those); the sums
+    /// take them as they come from the kernel either way.
+    pub(super) fn pair_forces(&mut self, keep_outputs: bool) {
         let parallel = self.parallel();
         let kin = &self.kin[..];
         let law = self.laws.grain_grain;
@@ -48,6 +52,7 @@ impl World {
             cross_out: &self.scratch.cross_out,
             cross_in: &self.scratch.cross_in,
             dt,
+            keep_outputs,
         };
         let work = Work {
             ranges: &self.scratch.ranges,
@@ -190,7 +195,7 @@ impl WithLanes for CrossPairs<'_> {
                     None => outs[k] = PairOut::default(),
                 }
             }
-            eval_stage(kernel, &stage, pairs, outs, |_, _, _| {});
+            eval_stage(kernel, &stage, pairs, outs, true, |_, _| {});
         }
     }
 }
@@ -207,6 +212,8 @@ struct Shared<'a> {
     cross_out: &'a [PairOut],
     cross_in: &'a [(u32, u32)],
     dt: f64,
+    /// Whether the outputs of the pairs within a range are stored (see `pair_forces`).
+    keep_outputs: bool,
 }
 
 /// Consecutive work items of the pair pass with the parts of the pair list, of the outputs
@@ -290,9 +297,10 @@ fn add_first(s: &mut ContactSum, out: &PairOut) {
 /// adds (−1)·F.
 #[inline(always)]
 fn add_second(s: &mut ContactSum, out: &PairOut) {
-    s.force[0] -= out.force[0];
-    s.force[1] -= out.force[1];
+    s.force[0] += -out.force[0];
+    s.force[1] += -out.force[1];
     s.torque += out.torque[1];
+    s.dissipation += 0.0;
 }
 
 /// One work item of the pair pass: the range's sums started at the grains' applied forces
@@ -360,6 +368,7 @@ fn pair_range_in<L: Lanes>(
         cross_out,
         cross_in,
         dt,
+        keep_outputs,
     } = shared;
     let kernel = Kernel::<L> { isa, law, kin, dt };
     let g0 = range.grain_lo;
@@ -401,8 +410,8 @@ fn pair_range_in<L: Lanes>(
             match separation(kin, p) {
                 Some(sep) => stage.push(k, sep, p, kin),
                 // Only a contact that just opened has outputs to clear (the others' are
-                // zero since the list was built).
-                None if was_touching => outs[k] = PairOut::default(),
+                // zero since the list was built, or, on fused steps, not read).
+                None if was_touching && keep_outputs => outs[k] = PairOut::default(),
                 None => {}
             }
         }
@@ -410,10 +419,10 @@ fn pair_range_in<L: Lanes>(
         // evaluated here in list order, then the cross pairs' first grains, whose cross pairs
         // are the last of their pairs (the partners of highest id) and whose pairs as second
         // grain all come earlier in the list.
-        eval_stage(kernel, &stage, pairs, outs, |pairs, outs, k| {
-            let (i, j) = (pairs[k].i as usize - g0, pairs[k].j as usize - g0);
-            add_first(&mut sums[i], &outs[k]);
-            add_second(&mut sums[j], &outs[k]);
+        eval_stage(kernel, &stage, pairs, outs, keep_outputs, |pair, out| {
+            let (i, j) = (pair.i as usize - g0, pair.j as usize - g0);
+            add_first(&mut sums[i], out);
+            add_second(&mut sums[j], out);
         });
         // A cross pair's second grain took it when its own range started.
         for &k in &cross[..nc] {
@@ -516,28 +525,29 @@ impl Stage {
 }
 
 /// The staged pairs through the kernel, four at a time in lanes `L` and the last one to three
-/// through the scalar kernel, each pair's outputs in `outs`, then `done(pairs, outs, k)`, in
-/// staging order.
+/// through the scalar kernel, then `done(pair, outputs)` with each pair's outputs as they come
+/// (not read back from `outs`), in staging order; the outputs are stored in `outs` if `keep`.
 #[inline(always)]
 fn eval_stage<L: Lanes>(
     k: Kernel<'_, L>,
     stage: &Stage,
     pairs: &mut [Pair],
     outs: &mut [PairOut],
-    mut done: impl FnMut(&[Pair], &[PairOut], usize),
+    keep: bool,
+    mut done: impl FnMut(&Pair, &PairOut),
 ) {
     let full = stage.len - stage.len % 4;
     for q in (0..full).step_by(4) {
-        eval_x4(k, stage, q, pairs, outs);
-        for &p in &stage.pair[q..q + 4] {
-            done(pairs, outs, p);
-        }
+        eval_x4(k, stage, q, pairs, outs, keep, &mut done);
     }
     for q in full..stage.len {
         let p = stage.pair[q];
         let sep = [stage.rows[0][q], stage.rows[1][q], stage.rows[2][q]];
-        outs[p] = eval_one(k.law, k.kin, &mut pairs[p], sep, k.dt);
-        done(pairs, outs, p);
+        let out = eval_one(k.law, k.kin, &mut pairs[p], sep, k.dt);
+        if keep {
+            outs[p] = out;
+        }
+        done(&pairs[p], &out);
     }
 }
 
@@ -550,6 +560,8 @@ fn eval_x4<L: Lanes>(
     q: usize,
     pairs: &mut [Pair],
     outs: &mut [PairOut],
+    keep: bool,
+    done: &mut impl FnMut(&Pair, &PairOut),
 ) {
     let Kernel { isa, law, dt, .. } = k;
     let batch = &stage.pair[q..q + 4];
@@ -586,11 +598,15 @@ fn eval_x4<L: Lanes>(
         let p = &mut pairs[batch[l]];
         p.xi = [x0[l], x1[l]];
         p.touching = true;
-        outs[batch[l]] = PairOut {
+        let out = PairOut {
             force: [fx[l], fy[l]],
             torque: [ti[l], tj[l]],
             dissipation: d[l],
             history_work: h[l],
         };
+        if keep {
+            outs[batch[l]] = out;
+        }
+        done(p, &out);
     }
 }

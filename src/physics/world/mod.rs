@@ -106,6 +106,9 @@ pub struct World {
     split: Split,
     /// Whether the first force evaluation (LIGGGHTS `setup()`) has happened.
     started: bool,
+    /// Whether `lists.pair_out` holds the last evaluation's outputs of every touching pair
+    /// (false after a fused step, which keeps only the cross pairs').
+    outputs_kept: bool,
     /// Neighbour-list rebuilds so far (a performance counter, not state).
     pub rebuilds: u64,
 }
@@ -117,7 +120,11 @@ pub struct World {
 struct ContactLists {
     /// Grain pairs within the cutoff, sorted by (i, j).
     pairs: Vec<Pair>,
-    /// The outputs of each pair's last evaluation, by position in `pairs`.
+    /// The outputs of each pair's last evaluation, by position in `pairs`: those of the pairs
+    /// that touch as of the last observed step ([`World::step_observed`],
+    /// [`World::evaluate_forces`]), which is all [`World::contacts`] reads, and those of the
+    /// cross pairs as of every step. A fused step ([`World::step_light`]), whose caller sees
+    /// no pair, does not store the others (D29).
     pair_out: Vec<PairOut>,
     /// The previous pair list, kept across a rebuild to carry its histories over.
     spare_pairs: Vec<Pair>,
@@ -198,6 +205,7 @@ impl World {
             scratch: StepScratch::default(),
             split: split(),
             started: false,
+            outputs_kept: true,
             rebuilds: 0,
         }
     }
@@ -266,7 +274,7 @@ impl World {
     /// step n. An observer that needs the grains' full-step state uses
     /// [`World::step_observed`].
     pub fn step_light(&mut self, observe: &mut dyn FnMut(&StepView)) {
-        self.forces(self.started, true);
+        self.forces(self.started, true, false);
         self.started = true;
         observe(&self.view());
         self.step += 1;
@@ -294,7 +302,7 @@ impl World {
     /// run computed.
     pub fn step_observed(&mut self, observe: &mut dyn FnMut(&World)) {
         // The first evaluation of a new world is LIGGGHTS's `setup()`: forces, no half-kick.
-        self.forces(self.started, false);
+        self.forces(self.started, false, true);
         self.started = true;
         observe(self);
         self.kick_drift();
@@ -305,16 +313,19 @@ impl World {
     /// tangential histories as the step does) and the post-force rules (basal friction, which
     /// may zero a velocity, and viscous drag). Forces land in `kin[..].f` and `intruder_force`.
     pub fn evaluate_forces(&mut self) {
-        self.forces(false, false);
+        self.forces(false, false, true);
     }
 
     /// Forces of the current pre-force state, then (`kick`) the second half-kick of this step
-    /// and (`drift`) the first half-kick and drift of the next.
-    fn forces(&mut self, kick: bool, drift: bool) {
+    /// and (`drift`) the first half-kick and drift of the next; `observed` if the step's
+    /// caller may read the grain pairs' forces ([`World::contacts`]), which the pair pass
+    /// then keeps.
+    fn forces(&mut self, kick: bool, drift: bool, observed: bool) {
         if !self.verlet.list_valid || self.needs_rebuild() {
             self.rebuild();
         }
-        self.pair_forces();
+        self.pair_forces(observed);
+        self.outputs_kept = observed;
         self.body_forces();
         self.per_grain_pass(kick, drift);
     }

@@ -93,7 +93,18 @@ impl World {
 
     /// Every touching contact with its force as evaluated in the last step, grain pairs first
     /// (sorted), then the intruder's, then the walls'. Forces on i.
+    ///
+    /// # Panics
+    ///
+    /// After a fused step ([`World::step`], [`World::step_light`]), which does not keep the
+    /// grain pairs' forces: observe through [`World::step_observed`] or re-evaluate with
+    /// [`World::evaluate_forces`].
     pub fn contacts(&self) -> Vec<ContactRecord> {
+        assert!(
+            self.outputs_kept,
+            "World::contacts after a fused step, which keeps no pair forces: observe with \
+             step_observed or call evaluate_forces first"
+        );
         let mut out = Vec::new();
         for (p, o) in self
             .lists
