@@ -792,3 +792,78 @@ fn fused_step_is_the_separate_passes_bit_for_bit() {
         );
     }
 }
+
+/// The four-lane `literal-mean` rule on four grains, in whatever lanes it is run with.
+struct BasalInLanes {
+    rows: dragnet::physics::basal::BasalRows,
+    reference_dt: f64,
+    v_threshold: f64,
+}
+
+impl dragnet::physics::lanes::WithLanes for BasalInLanes {
+    type Output = [dragnet::physics::basal::BasalOutcome; 4];
+    #[inline(always)]
+    fn run<L: dragnet::physics::lanes::Lanes>(self, isa: L::Isa) -> Self::Output {
+        dragnet::physics::basal::literal_mean_x4::<L>(
+            isa,
+            self.reference_dt,
+            self.v_threshold,
+            &self.rows,
+        )
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(500))]
+
+    /// The four-lane `literal-mean` basal rule gives every lane the scalar rule's outcome bit
+    /// for bit (force, the velocity it sets or none, the stuck flag), in the portable lanes and
+    /// in the CPU's best, on grains mixed across every branch: fast, at rest with and without
+    /// load, held, creeping near the threshold, breaking away, with exact zeros among them.
+    #[test]
+    fn four_lane_basal_rule_is_the_scalar_rule_bit_for_bit(
+        grains in proptest::collection::vec(
+            (0u8..4, -1.0f64..1.0, -1.0f64..1.0, 0u8..4, 0.0f64..std::f64::consts::TAU, 0.0f64..6.0),
+            4,
+        ),
+        v_threshold in 1e-5f64..1e-3,
+    ) {
+        use dragnet::physics::basal::{BasalGrain, BasalRows, BasalVariant, basal_friction};
+        use dragnet::physics::lanes::{WithLanes, with_best_lanes};
+        let reference_dt = 1.0e-6;
+        let (mass, g, mu_s, mu_d) = (2.6e-5, 9.81, 0.4, 0.3);
+        let grain = BasalGrain { static_force: mu_s * mass * g, dynamic_force: mu_d * mass * g };
+        let mut rows = BasalRows::default();
+        for (l, &(speed_kind, ux, uy, force_kind, angle, load)) in grains.iter().enumerate() {
+            // Speeds: zero, below v', about v', well above it.
+            let scale = [0.0, 0.3 * v_threshold, v_threshold, 30.0 * v_threshold][speed_kind as usize];
+            rows.u[0][l] = ux * scale;
+            rows.u[1][l] = uy * scale;
+            // Loads in units of μ_s m g: zero, up to the creep's threshold, far beyond.
+            let f = grain.static_force * [0.0, load, 1.0 + load * 1e-3, 1e3 * load][force_kind as usize];
+            rows.f_contact[0][l] = f * angle.cos();
+            rows.f_contact[1][l] = f * angle.sin();
+            rows.static_force[l] = grain.static_force;
+            rows.dynamic_force[l] = grain.dynamic_force;
+            rows.inv_mass[l] = 1.0 / mass;
+        }
+        let job = || BasalInLanes { rows, reference_dt, v_threshold };
+        let portable = job().run::<wide::f64x4>(());
+        let best = with_best_lanes(job());
+        for l in 0..4 {
+            let scalar = basal_friction(
+                BasalVariant::LiteralMean { reference_dt },
+                grain,
+                v_threshold,
+                rows.inv_mass[l],
+                [rows.u[0][l], rows.u[1][l]],
+                [rows.f_contact[0][l], rows.f_contact[1][l]],
+            );
+            let bits = |o: &dragnet::physics::basal::BasalOutcome| {
+                (o.force.map(f64::to_bits), o.set_velocity.map(|w| w.map(f64::to_bits)), o.stuck)
+            };
+            prop_assert_eq!(bits(&scalar), bits(&portable[l]), "portable lane {}: {:?} vs {:?}", l, scalar, portable[l]);
+            prop_assert_eq!(bits(&scalar), bits(&best[l]), "best lane {}: {:?} vs {:?}", l, scalar, best[l]);
+        }
+    }
+}

@@ -4,6 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::physics::lanes::Lanes;
+
 /// Which reading of the paper's rule is used (docs/PHYSICS.md §4, DECISIONS.md D17, D21).
 ///
 /// New variants go at the end: the scene's canonical encoding (and so every artefact id)
@@ -146,6 +148,75 @@ pub fn basal_friction(
             }
         }
     }
+}
+
+/// The inputs of [`literal_mean_x4`] for four grains, lane k from grain k: what
+/// [`basal_friction`] reads.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BasalRows {
+    /// Half-step velocities u, x and y (m/s).
+    pub u: [[f64; 4]; 2],
+    /// The other forces' resultant F_c, x and y (N).
+    pub f_contact: [[f64; 4]; 2],
+    /// μ_s m g (N).
+    pub static_force: [f64; 4],
+    /// μ_d m g (N).
+    pub dynamic_force: [f64; 4],
+    /// 1/m (1/kg).
+    pub inv_mass: [f64; 4],
+}
+
+/// [`basal_friction`] under [`BasalVariant::LiteralMean`] for four grains at once, in lanes
+/// `L`: every branch computed for every lane and the outcome selected, with the scalar
+/// rule's operations in its order, so each lane's outcome is the scalar one bit for bit for
+/// any inputs that are not NaN (`tests/physics.rs`). A grain that creeps or sticks and one
+/// that slides cost the same, two square roots and two divisions per four grains, and no
+/// branch on a grain's state is mispredicted.
+#[inline(always)]
+pub fn literal_mean_x4<L: Lanes>(
+    isa: L::Isa,
+    reference_dt: f64,
+    v_threshold: f64,
+    rows: &BasalRows,
+) -> [BasalOutcome; 4] {
+    let splat = |x: f64| L::splat(isa, x);
+    let load = |a: [f64; 4]| L::from_array(isa, a);
+    let zero = splat(0.0);
+    let (ux, uy) = (load(rows.u[0]), load(rows.u[1]));
+    let (fx, fy) = (load(rows.f_contact[0]), load(rows.f_contact[1]));
+    let vt = splat(v_threshold);
+    let speed2 = ux * ux + uy * uy;
+    let fast = speed2.gt(vt * vt);
+    let f2 = fx * fx + fy * fy;
+    // The slow branch: hold at zero (F_c = 0) or creep at w while w ≤ v'.
+    let f = f2.sqrt();
+    let half_f = splat(0.5) * f;
+    let excess = f - load(rows.static_force);
+    // f64::max: the larger, or the other one where one is NaN.
+    let larger = excess.gt(half_f).or(half_f.is_nan()).select(excess, half_f);
+    let creep = splat(reference_dt) * larger * load(rows.inv_mass);
+    let s = creep / f;
+    let at_rest = f2.eq(zero);
+    let held = fast.select(zero, at_rest.or(creep.le(vt)));
+    let wx = at_rest.select(zero, fx * s);
+    let wy = at_rest.select(zero, fy * s);
+    // Dynamic friction, fast or breaking away: against u, or against F_c for a grain at rest.
+    let moving = speed2.gt(zero);
+    let (dx, dy) = (moving.select(ux, fx), moving.select(uy, fy));
+    let norm2 = moving.select(speed2, f2);
+    let inv = load(rows.dynamic_force) / norm2.sqrt();
+    let force_x = held.select(-fx, -dx * inv).to_array();
+    let force_y = held.select(-fy, -dy * inv).to_array();
+    let (wx, wy) = (wx.to_array(), wy.to_array());
+    let held = held.to_array();
+    std::array::from_fn(|l| {
+        let held = held[l].to_bits() != 0;
+        BasalOutcome {
+            force: [force_x[l], force_y[l]],
+            set_velocity: held.then_some([wx[l], wy[l]]),
+            stuck: held,
+        }
+    })
 }
 
 /// Branch 2(a): the grain sticks; the basal force balances the others exactly.

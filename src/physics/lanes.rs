@@ -1,5 +1,6 @@
-//! Four `f64` lanes for the contact kernel ([`crate::physics::contact::hertz_mindlin_x4`]),
-//! in whichever instruction set the CPU running the step has.
+//! Four `f64` lanes for the contact kernel ([`crate::physics::contact::hertz_mindlin_x4`])
+//! and the basal rule ([`crate::physics::basal::literal_mean_x4`]), in whichever instruction
+//! set the CPU running the step has.
 //!
 //! The kernel is written once over [`Lanes`]. [`wide::f64x4`] is the portable form: two
 //! SSE2 halves in a default x86-64 build, whatever the CPU (the `wide` crate picks its width
@@ -41,6 +42,14 @@ pub trait Lanes:
     fn lt(self, other: Self) -> Self;
     /// Mask of `self > other` (false where either is NaN).
     fn gt(self, other: Self) -> Self;
+    /// Mask of `self <= other` (false where either is NaN).
+    fn le(self, other: Self) -> Self;
+    /// Mask of `self == other` (false where either is NaN).
+    fn eq(self, other: Self) -> Self;
+    /// Mask of the lanes that are NaN.
+    fn is_nan(self) -> Self;
+    /// Per lane, either mask set.
+    fn or(self, other: Self) -> Self;
     /// Per lane, `if_true` where this mask is set, else `if_false`.
     fn select(self, if_true: Self, if_false: Self) -> Self;
     /// Whether any lane of this mask is set.
@@ -78,6 +87,22 @@ impl Lanes for wide::f64x4 {
     #[inline(always)]
     fn gt(self, other: Self) -> Self {
         wide::f64x4::simd_gt(self, other)
+    }
+    #[inline(always)]
+    fn le(self, other: Self) -> Self {
+        wide::f64x4::simd_le(self, other)
+    }
+    #[inline(always)]
+    fn eq(self, other: Self) -> Self {
+        wide::f64x4::simd_eq(self, other)
+    }
+    #[inline(always)]
+    fn is_nan(self) -> Self {
+        wide::f64x4::is_nan(self)
+    }
+    #[inline(always)]
+    fn or(self, other: Self) -> Self {
+        self | other
     }
     #[inline(always)]
     fn select(self, if_true: Self, if_false: Self) -> Self {
@@ -178,7 +203,9 @@ pub trait WithLanes {
 mod avx {
     use super::{Lanes, WithLanes};
     use pulp::x86::V3;
-    use std::arch::x86_64::{__m256d, _CMP_GT_OQ, _CMP_LT_OQ};
+    use std::arch::x86_64::{
+        __m256d, _CMP_EQ_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ, _CMP_UNORD_Q,
+    };
     use std::ops::{Add, Div, Mul, Neg, Sub, SubAssign};
 
     /// Four lanes in one AVX register, with the token that proves the CPU has x86-64-v3.
@@ -274,6 +301,22 @@ mod avx {
         #[inline(always)]
         fn gt(self, other: Self) -> Self {
             self.with(self.v3.avx._mm256_cmp_pd::<_CMP_GT_OQ>(self.v, other.v))
+        }
+        #[inline(always)]
+        fn le(self, other: Self) -> Self {
+            self.with(self.v3.avx._mm256_cmp_pd::<_CMP_LE_OQ>(self.v, other.v))
+        }
+        #[inline(always)]
+        fn eq(self, other: Self) -> Self {
+            self.with(self.v3.avx._mm256_cmp_pd::<_CMP_EQ_OQ>(self.v, other.v))
+        }
+        #[inline(always)]
+        fn is_nan(self) -> Self {
+            self.with(self.v3.avx._mm256_cmp_pd::<_CMP_UNORD_Q>(self.v, self.v))
+        }
+        #[inline(always)]
+        fn or(self, other: Self) -> Self {
+            self.with(self.v3.avx._mm256_or_pd(self.v, other.v))
         }
         #[inline(always)]
         fn select(self, if_true: Self, if_false: Self) -> Self {

@@ -4,7 +4,9 @@
 use rayon::prelude::*;
 
 use super::*;
-use crate::physics::basal::{BasalGrain, BasalOutcome, basal_friction};
+use crate::physics::basal::{
+    BasalGrain, BasalOutcome, BasalRows, BasalVariant, basal_friction, literal_mean_x4,
+};
 use crate::physics::lanes::{Lanes, WithLanes, with_best_lanes};
 
 impl World {
@@ -156,6 +158,54 @@ impl PerGrain<'_> {
         basal_friction(b.variant, grain, b.v_threshold, p.inv_mass, k.v, f)
     }
 
+    /// Sweep 2 under the default `literal-mean` rule: four grains at a time in lanes `L`
+    /// ([`literal_mean_x4`], each lane the scalar rule's bits), the last one to three through
+    /// [`Self::rule`].
+    #[inline(always)]
+    fn rule_in_lanes<L: Lanes>(
+        &self,
+        isa: L::Isa,
+        reference_dt: f64,
+        ks: &[Kin],
+        ps: &[GrainProps],
+        bo: &mut [BasalOutcome],
+        b: &BasalLaw,
+    ) {
+        let full = ks.len() - ks.len() % 4;
+        for ((k4, p4), o4) in ks[..full]
+            .chunks_exact(4)
+            .zip(ps[..full].chunks_exact(4))
+            .zip(bo[..full].chunks_exact_mut(4))
+        {
+            let mut rows = BasalRows::default();
+            for l in 0..4 {
+                let (k, p) = (&k4[l], &p4[l]);
+                let mut f = k.f;
+                if self.viscous > 0.0 {
+                    let loss = self.viscous_loss(k, p);
+                    f[0] += loss[0];
+                    f[1] += loss[1];
+                }
+                rows.u[0][l] = k.v[0];
+                rows.u[1][l] = k.v[1];
+                rows.f_contact[0][l] = f[0];
+                rows.f_contact[1][l] = f[1];
+                rows.static_force[l] = p.basal.static_force * b.scale;
+                rows.dynamic_force[l] = p.basal.dynamic_force * b.scale;
+                rows.inv_mass[l] = p.inv_mass;
+            }
+            o4.copy_from_slice(&literal_mean_x4::<L>(
+                isa,
+                reference_dt,
+                b.v_threshold,
+                &rows,
+            ));
+        }
+        for ((k, p), out) in ks[full..].iter().zip(&ps[full..]).zip(&mut bo[full..]) {
+            *out = self.rule(k, p, b);
+        }
+    }
+
     /// Sweep 3: the post-force modifiers on the contact resultant in `k.f` (the basal
     /// rule's outcome from sweep 2), the second half-kick; returns the grain's basal and
     /// viscous loss for the ledger.
@@ -220,8 +270,9 @@ impl PerGrain<'_> {
     /// rather than one loop so that the later ones, free of the contact lists'
     /// variable-length loops, overlap consecutive grains' square roots and divisions.
     #[inline(always)]
-    fn block(
+    fn block<L: Lanes>(
         &self,
+        isa: L::Isa,
         c: usize,
         ks: &mut [Kin],
         ps: &[GrainProps],
@@ -235,10 +286,19 @@ impl PerGrain<'_> {
             sum[0] += d_contact;
             sum[2] += h_work;
         }
-        if let Some(b) = &self.basal {
-            for ((k, p), out) in ks.iter().zip(ps).zip(bo.iter_mut()) {
-                *out = self.rule(k, p, b);
+        match &self.basal {
+            Some(
+                b @ BasalLaw {
+                    variant: BasalVariant::LiteralMean { reference_dt },
+                    ..
+                },
+            ) => self.rule_in_lanes::<L>(isa, *reference_dt, ks, ps, bo, b),
+            Some(b) => {
+                for ((k, p), out) in ks.iter().zip(ps).zip(bo.iter_mut()) {
+                    *out = self.rule(k, p, b);
+                }
             }
+            None => {}
         }
         for (o, (((k, p), s), out)) in ks
             .iter_mut()
@@ -271,8 +331,8 @@ struct BlockJob<'p, 'a, 'b> {
 impl WithLanes for BlockJob<'_, '_, '_> {
     type Output = [f64; 4];
     #[inline(always)]
-    fn run<L: Lanes>(self, _: L::Isa) -> [f64; 4] {
+    fn run<L: Lanes>(self, isa: L::Isa) -> [f64; 4] {
         self.pass
-            .block(self.c, self.ks, self.ps, self.ss, self.rx, self.bo)
+            .block::<L>(isa, self.c, self.ks, self.ps, self.ss, self.rx, self.bo)
     }
 }
