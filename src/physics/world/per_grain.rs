@@ -264,60 +264,10 @@ impl PerGrain<'_> {
         }
         basal_loss
     }
-
-    /// One block (number `c`): its grains in order, their ledger terms summed from zero in
-    /// that order (each sum on its own, so the sweeps add in the order one did). Sweeps
-    /// rather than one loop so that the later ones, free of the contact lists'
-    /// variable-length loops, overlap consecutive grains' square roots and divisions.
-    #[inline(always)]
-    fn block<L: Lanes>(
-        &self,
-        isa: L::Isa,
-        c: usize,
-        ks: &mut [Kin],
-        ps: &[GrainProps],
-        ss: &mut [bool],
-        rx: &[[f64; 2]],
-        bo: &mut [BasalOutcome],
-    ) -> [f64; 4] {
-        let mut sum = [0.0; 4];
-        for (o, k) in ks.iter_mut().enumerate() {
-            let [d_contact, h_work] = self.contacts(c * REDUCE_CHUNK + o, k);
-            sum[0] += d_contact;
-            sum[2] += h_work;
-        }
-        match &self.basal {
-            Some(
-                b @ BasalLaw {
-                    variant: BasalVariant::LiteralMean { reference_dt },
-                    ..
-                },
-            ) => self.rule_in_lanes::<L>(isa, *reference_dt, ks, ps, bo, b),
-            Some(b) => {
-                for ((k, p), out) in ks.iter().zip(ps).zip(bo.iter_mut()) {
-                    *out = self.rule(k, p, b);
-                }
-            }
-            None => {}
-        }
-        for (o, (((k, p), s), out)) in ks
-            .iter_mut()
-            .zip(ps)
-            .zip(ss.iter_mut())
-            .zip(bo.iter())
-            .enumerate()
-        {
-            sum[1] += self.finish(k, p, s, out);
-            if self.drift {
-                sum[3] = sum[3].max(super::kick_drift_grain(k, p, rx[o], self.half, self.dt));
-            }
-        }
-        sum
-    }
 }
 
-/// One block of the per-grain pass, for the dispatch to the CPU's best instruction set
-/// (the block has no lanes of its own; the region's encoding is what it gains).
+/// One block of the per-grain pass, for the dispatch to the CPU's best instruction set (the
+/// `literal-mean` rule runs in its lanes; the rest gains the region's encoding).
 struct BlockJob<'p, 'a, 'b> {
     pass: &'p PerGrain<'a>,
     c: usize,
@@ -330,9 +280,53 @@ struct BlockJob<'p, 'a, 'b> {
 
 impl WithLanes for BlockJob<'_, '_, '_> {
     type Output = [f64; 4];
+    /// One block (number `c`): its grains in order, their ledger terms summed from zero in
+    /// that order (each sum on its own, so the sweeps add in the order one did). Sweeps
+    /// rather than one loop so that the later ones, free of the contact lists'
+    /// variable-length loops, overlap consecutive grains' square roots and divisions.
     #[inline(always)]
     fn run<L: Lanes>(self, isa: L::Isa) -> [f64; 4] {
-        self.pass
-            .block::<L>(isa, self.c, self.ks, self.ps, self.ss, self.rx, self.bo)
+        let BlockJob {
+            pass,
+            c,
+            ks,
+            ps,
+            ss,
+            rx,
+            bo,
+        } = self;
+        let mut sum = [0.0; 4];
+        for (o, k) in ks.iter_mut().enumerate() {
+            let [d_contact, h_work] = pass.contacts(c * REDUCE_CHUNK + o, k);
+            sum[0] += d_contact;
+            sum[2] += h_work;
+        }
+        match &pass.basal {
+            Some(
+                b @ BasalLaw {
+                    variant: BasalVariant::LiteralMean { reference_dt },
+                    ..
+                },
+            ) => pass.rule_in_lanes::<L>(isa, *reference_dt, ks, ps, bo, b),
+            Some(b) => {
+                for ((k, p), out) in ks.iter().zip(ps).zip(bo.iter_mut()) {
+                    *out = pass.rule(k, p, b);
+                }
+            }
+            None => {}
+        }
+        for (o, (((k, p), s), out)) in ks
+            .iter_mut()
+            .zip(ps)
+            .zip(ss.iter_mut())
+            .zip(bo.iter())
+            .enumerate()
+        {
+            sum[1] += pass.finish(k, p, s, out);
+            if pass.drift {
+                sum[3] = sum[3].max(super::kick_drift_grain(k, p, rx[o], pass.half, pass.dt));
+            }
+        }
+        sum
     }
 }
