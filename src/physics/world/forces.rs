@@ -30,15 +30,41 @@ impl World {
         let law = self.laws.grain_grain;
         let dt = self.dt;
         debug_assert_eq!(self.lists.pair_out.len(), self.lists.pairs.len());
-        // The cross pairs, staged and four at a time where they touch, as in `pair_range`.
-        with_best_lanes(CrossPairs {
+        // The cross pairs, staged and four at a time where they touch, as in `pair_range`; beside
+        // them on the parallel path, the intruder's and the walls' contacts (both short).
+        let bodies = BodyPass {
+            intruder: self.intruder.zip(self.intruder_state()),
+            walls: self.wall_state(),
+            laws: &self.laws,
+            props: &self.props,
+            kin,
+            dt,
+        };
+        let cross = CrossPairs {
             law: &law,
             kin,
             dt,
             cross: &self.scratch.cross,
             pairs: &mut self.lists.pairs,
             outs: &mut self.lists.pair_out,
-        });
+        };
+        let (intruder_contacts, wall_contacts) = (
+            &mut self.lists.intruder_contacts,
+            &mut self.lists.wall_contacts,
+        );
+        let ((), (intruder_force, boundary_work)) = if parallel {
+            rayon::join(
+                || with_best_lanes(cross),
+                || bodies.run(intruder_contacts, wall_contacts),
+            )
+        } else {
+            (
+                with_best_lanes(cross),
+                bodies.run(intruder_contacts, wall_contacts),
+            )
+        };
+        self.intruder_force = intruder_force;
+        self.step_energy.boundary_work = boundary_work;
         for (out, &k) in self.scratch.cross_out.iter_mut().zip(&self.scratch.cross) {
             *out = self.lists.pair_out[k as usize];
         }
@@ -62,17 +88,34 @@ impl World {
         };
         work.run(&shared, parallel);
     }
+}
 
-    /// Grain–intruder and grain–wall contact forces (few, sequential), each stored on its
-    /// contact for the per-grain pass; the intruder's total is summed here in grain order.
-    pub(super) fn body_forces(&mut self) {
+/// The grain–intruder and grain–wall contacts of a step (few, sequential), each contact's
+/// outputs stored on it for the per-grain pass: what they read.
+struct BodyPass<'a> {
+    intruder: Option<(IntruderBody, ([f64; 2], [f64; 2]))>,
+    walls: Option<([f64; 2], [f64; 2])>,
+    laws: &'a Laws,
+    props: &'a [GrainProps],
+    kin: &'a [Kin],
+    dt: f64,
+}
+
+impl BodyPass<'_> {
+    /// The contacts' forces, each stored on its contact; returns the force on the intruder
+    /// (−Σ F over its contacts, in grain order) and the bodies' work on the grains this step.
+    fn run(
+        &self,
+        intruder_contacts: &mut [BodyContact],
+        wall_contacts: &mut [BodyContact],
+    ) -> ([f64; 2], f64) {
         let dt = self.dt;
-        self.intruder_force = [0.0; 2];
+        let mut intruder_force = [0.0; 2];
         let mut work = 0.0;
-        if let (Some(body), Some((pos, vel))) = (self.intruder, self.intruder_state()) {
+        if let Some((body, (pos, vel))) = self.intruder {
             let law = self.laws.grain_intruder;
             let mut total = [0.0; 2];
-            for c in self.lists.intruder_contacts.iter_mut() {
+            for c in intruder_contacts.iter_mut() {
                 let g = c.grain as usize;
                 let p = &self.props[g];
                 let k = &self.kin[g];
@@ -112,11 +155,11 @@ impl World {
                 total[1] -= out.force[1];
                 work += (out.force[0] * vel[0] + out.force[1] * vel[1]) * dt;
             }
-            self.intruder_force = total;
+            intruder_force = total;
         }
-        if let Some((h, s)) = self.wall_state() {
+        if let Some((h, s)) = self.walls {
             let law = self.laws.grain_wall;
-            for c in self.lists.wall_contacts.iter_mut() {
+            for c in wall_contacts.iter_mut() {
                 let g = c.grain as usize;
                 let w = c.wall as usize;
                 let p = &self.props[g];
@@ -150,7 +193,7 @@ impl World {
                 work += (out.force[0] * vw[0] + out.force[1] * vw[1]) * dt;
             }
         }
-        self.step_energy.boundary_work = work;
+        (intruder_force, work)
     }
 }
 

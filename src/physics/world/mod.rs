@@ -326,7 +326,6 @@ impl World {
         }
         self.pair_forces(observed);
         self.outputs_kept = observed;
-        self.body_forces();
         self.per_grain_pass(kick, drift);
     }
 
