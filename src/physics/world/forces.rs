@@ -90,11 +90,16 @@ impl World {
     }
 }
 
+/// Two plane vectors (a body's position and velocity, the walls' half-widths and speeds).
+type TwoVectors = ([f64; 2], [f64; 2]);
+
 /// The grain–intruder and grain–wall contacts of a step (few, sequential), each contact's
 /// outputs stored on it for the per-grain pass: what they read.
 struct BodyPass<'a> {
-    intruder: Option<(IntruderBody, ([f64; 2], [f64; 2]))>,
-    walls: Option<([f64; 2], [f64; 2])>,
+    /// The intruder with its position and velocity ([`World::intruder_state`]).
+    intruder: Option<(IntruderBody, TwoVectors)>,
+    /// The walls' half-widths and inward speeds ([`World::wall_state`]).
+    walls: Option<TwoVectors>,
     laws: &'a Laws,
     props: &'a [GrainProps],
     kin: &'a [Kin],
