@@ -867,3 +867,43 @@ proptest! {
         }
     }
 }
+
+/// A 4 × 4 transpose in whatever lanes it is run with, as plain arrays.
+struct TransposeInLanes([[f64; 4]; 4]);
+
+impl dragnet::physics::lanes::WithLanes for TransposeInLanes {
+    type Output = [[f64; 4]; 4];
+    #[inline(always)]
+    fn run<L: dragnet::physics::lanes::Lanes>(self, isa: L::Isa) -> [[f64; 4]; 4] {
+        L::transpose(self.0.map(|r| L::from_array(isa, r))).map(L::to_array)
+    }
+}
+
+/// The lanes' transpose, which the pair pass uses to add four pairs' outputs to their grains'
+/// sums as vectors, moves lane l of row k to lane k of row l, bits and all (a NaN's payload, a
+/// negative zero), in the portable lanes and in the CPU's best.
+#[test]
+fn lane_transpose_moves_every_value_bit_for_bit() {
+    use dragnet::physics::lanes::{WithLanes, with_best_lanes};
+    let rows: [[f64; 4]; 4] = std::array::from_fn(|k| {
+        std::array::from_fn(|l| match (k, l) {
+            (1, 2) => -0.0,
+            (3, 0) => f64::from_bits(0x7ff8_0000_dead_beef),
+            _ => (10 * k + l) as f64 + 0.25,
+        })
+    });
+    for out in [
+        TransposeInLanes(rows).run::<wide::f64x4>(()),
+        with_best_lanes(TransposeInLanes(rows)),
+    ] {
+        for k in 0..4 {
+            for l in 0..4 {
+                assert_eq!(
+                    out[l][k].to_bits(),
+                    rows[k][l].to_bits(),
+                    "row {k} lane {l}"
+                );
+            }
+        }
+    }
+}

@@ -8,7 +8,7 @@
 //! 256-bit register, chosen at run time through [`pulp`]'s x86-64-v3 token, whose `unsafe`
 //! stays inside that crate (this one forbids it). Every operation used is an IEEE one
 //! rounded once (add, subtract, multiply, divide, square root) or exact (abs, compare,
-//! select), and no multiply and add are fused, so both forms give the scalar kernel's bits
+//! select, transpose), and no multiply and add are fused, so both forms give the scalar kernel's bits
 //! lane by lane: the artefact ids do not depend on the CPU (DECISIONS.md D27).
 
 use std::ops::{Add, Div, Mul, Neg, Sub, SubAssign};
@@ -54,6 +54,9 @@ pub trait Lanes:
     fn select(self, if_true: Self, if_false: Self) -> Self;
     /// Whether any lane of this mask is set.
     fn any(self) -> bool;
+    /// The 4 × 4 transpose: lane k of output l is lane l of `rows[k]` (values moved, not
+    /// computed).
+    fn transpose(rows: [Self; 4]) -> [Self; 4];
 }
 
 impl Lanes for wide::f64x4 {
@@ -111,6 +114,11 @@ impl Lanes for wide::f64x4 {
     #[inline(always)]
     fn any(self) -> bool {
         wide::f64x4::any(self)
+    }
+    #[inline(always)]
+    fn transpose(rows: [Self; 4]) -> [Self; 4] {
+        let r = rows.map(wide::f64x4::to_array);
+        std::array::from_fn(|l| wide::f64x4::from([r[0][l], r[1][l], r[2][l], r[3][l]]))
     }
 }
 
@@ -325,6 +333,21 @@ mod avx {
         #[inline(always)]
         fn any(self) -> bool {
             self.v3.avx._mm256_movemask_pd(self.v) != 0
+        }
+        #[inline(always)]
+        fn transpose(rows: [Self; 4]) -> [Self; 4] {
+            let avx = rows[0].v3.avx;
+            let [r0, r1, r2, r3] = rows.map(|r| r.v);
+            let t0 = avx._mm256_unpacklo_pd(r0, r1);
+            let t1 = avx._mm256_unpackhi_pd(r0, r1);
+            let t2 = avx._mm256_unpacklo_pd(r2, r3);
+            let t3 = avx._mm256_unpackhi_pd(r2, r3);
+            [
+                rows[0].with(avx._mm256_permute2f128_pd::<0x20>(t0, t2)),
+                rows[0].with(avx._mm256_permute2f128_pd::<0x20>(t1, t3)),
+                rows[0].with(avx._mm256_permute2f128_pd::<0x31>(t0, t2)),
+                rows[0].with(avx._mm256_permute2f128_pd::<0x31>(t1, t3)),
+            ]
         }
     }
 

@@ -243,7 +243,7 @@ impl WithLanes for CrossPairs<'_> {
                     None => outs[k] = PairOut::default(),
                 }
             }
-            eval_stage(kernel, &stage, pairs, outs, true, |_, _| {});
+            eval_stage(kernel, &stage, pairs, outs, true, &mut NoSums);
         }
     }
 }
@@ -467,11 +467,9 @@ fn pair_range_in<L: Lanes>(
         // evaluated here in list order, then the cross pairs' first grains, whose cross pairs
         // are the last of their pairs (the partners of highest id) and whose pairs as second
         // grain all come earlier in the list.
-        eval_stage(kernel, &stage, pairs, outs, keep_outputs, |pair, out| {
-            let (i, j) = (pair.i as usize - g0, pair.j as usize - g0);
-            add_first(&mut sums[i], out);
-            add_second(&mut sums[j], out);
-        });
+        let mut into = RangeSums { sums, g0 };
+        eval_stage(kernel, &stage, pairs, outs, keep_outputs, &mut into);
+        let sums = into.sums;
         // A cross pair's second grain took it when its own range started.
         for &k in &cross[..nc] {
             add_first(&mut sums[pairs[k].i as usize - g0], &outs[k]);
@@ -572,9 +570,82 @@ impl Stage {
     }
 }
 
+/// Where the pair pass's evaluated pairs go: one at a time from the scalar kernel, four at a
+/// time from the lanes.
+trait Sink {
+    /// One pair's outputs.
+    fn one(&mut self, pair: &Pair, out: &PairOut);
+    /// Four pairs' outputs as lanes: `first[l]` is what pair l adds to its first grain's
+    /// force x, force y, torque and dissipation sums, `second[l]` what it adds to its second
+    /// grain's (−F, its torque, +0.0), and `history_work[l]` its history work.
+    fn four<L: Lanes>(
+        &mut self,
+        isa: L::Isa,
+        pairs: [&Pair; 4],
+        first: [L; 4],
+        second: [L; 4],
+        history_work: [f64; 4],
+    );
+}
+
+/// The cross pairs' sink: their outputs are only stored.
+struct NoSums;
+
+impl Sink for NoSums {
+    #[inline(always)]
+    fn one(&mut self, _: &Pair, _: &PairOut) {}
+    #[inline(always)]
+    fn four<L: Lanes>(&mut self, _: L::Isa, _: [&Pair; 4], _: [L; 4], _: [L; 4], _: [f64; 4]) {}
+}
+
+/// A work item's sums (grain `g0` first), which its pairs are added to as they come, each pair
+/// to its first grain and then to its second, in staging order.
+struct RangeSums<'a> {
+    sums: &'a mut [ContactSum],
+    g0: usize,
+}
+
+impl Sink for RangeSums<'_> {
+    #[inline(always)]
+    fn one(&mut self, pair: &Pair, out: &PairOut) {
+        let (i, j) = (pair.i as usize - self.g0, pair.j as usize - self.g0);
+        add_first(&mut self.sums[i], out);
+        add_second(&mut self.sums[j], out);
+    }
+
+    /// [`add_first`] and [`add_second`] with a grain's first four sums moved as one vector
+    /// (the same additions, so the same bits).
+    #[inline(always)]
+    fn four<L: Lanes>(
+        &mut self,
+        isa: L::Isa,
+        pairs: [&Pair; 4],
+        first: [L; 4],
+        second: [L; 4],
+        history_work: [f64; 4],
+    ) {
+        for l in 0..4 {
+            let (i, j) = (pairs[l].i as usize - self.g0, pairs[l].j as usize - self.g0);
+            add_row(isa, &mut self.sums[i], first[l]);
+            self.sums[i].history_work += history_work[l];
+            add_row(isa, &mut self.sums[j], second[l]);
+        }
+    }
+}
+
+/// Adds `row` to a grain's force x, force y, torque and dissipation sums.
+#[inline(always)]
+fn add_row<L: Lanes>(isa: L::Isa, s: &mut ContactSum, row: L) {
+    let sum = L::from_array(isa, [s.force[0], s.force[1], s.torque, s.dissipation]) + row;
+    let r = sum.to_array();
+    s.force = [r[0], r[1]];
+    s.torque = r[2];
+    s.dissipation = r[3];
+}
+
 /// The staged pairs through the kernel, four at a time in lanes `L` and the last one to three
-/// through the scalar kernel, then `done(pair, outputs)` with each pair's outputs as they come
-/// (not read back from `outs`), in staging order; the outputs are stored in `outs` if `keep`.
+/// through the scalar kernel, each into `sink` as it comes (not read back from `outs`), in
+/// staging order; the outputs are stored in `outs` if `keep`.
 #[inline(always)]
 fn eval_stage<L: Lanes>(
     k: Kernel<'_, L>,
@@ -582,11 +653,11 @@ fn eval_stage<L: Lanes>(
     pairs: &mut [Pair],
     outs: &mut [PairOut],
     keep: bool,
-    mut done: impl FnMut(&Pair, &PairOut),
+    sink: &mut impl Sink,
 ) {
     let full = stage.len - stage.len % 4;
     for q in (0..full).step_by(4) {
-        eval_x4(k, stage, q, pairs, outs, keep, &mut done);
+        eval_x4(k, stage, q, pairs, outs, keep, sink);
     }
     for q in full..stage.len {
         let p = stage.pair[q];
@@ -595,7 +666,7 @@ fn eval_stage<L: Lanes>(
         if keep {
             outs[p] = out;
         }
-        done(&pairs[p], &out);
+        sink.one(&pairs[p], &out);
     }
 }
 
@@ -609,7 +680,7 @@ fn eval_x4<L: Lanes>(
     pairs: &mut [Pair],
     outs: &mut [PairOut],
     keep: bool,
-    done: &mut impl FnMut(&Pair, &PairOut),
+    sink: &mut impl Sink,
 ) {
     let Kernel { isa, law, dt, .. } = k;
     let batch = &stage.pair[q..q + 4];
@@ -634,11 +705,7 @@ fn eval_x4<L: Lanes>(
     };
     let mut xi = [v(8), v(9)];
     let (force, n_cross_ft, dissipation, history_work) = hertz_mindlin_x4(law, &lanes, &mut xi, dt);
-    let fx = force[0].to_array();
-    let fy = force[1].to_array();
-    let ti = (-c_i * n_cross_ft).to_array();
-    let tj = (-c_j * n_cross_ft).to_array();
-    let d = dissipation.to_array();
+    let (torque_i, torque_j) = (-c_i * n_cross_ft, -c_j * n_cross_ft);
     let h = history_work.to_array();
     let x0 = xi[0].to_array();
     let x1 = xi[1].to_array();
@@ -646,15 +713,23 @@ fn eval_x4<L: Lanes>(
         let p = &mut pairs[batch[l]];
         p.xi = [x0[l], x1[l]];
         p.touching = true;
-        let out = PairOut {
-            force: [fx[l], fy[l]],
-            torque: [ti[l], tj[l]],
-            dissipation: d[l],
-            history_work: h[l],
-        };
-        if keep {
-            outs[batch[l]] = out;
-        }
-        done(p, &out);
     }
+    if keep {
+        let fx = force[0].to_array();
+        let fy = force[1].to_array();
+        let (ti, tj) = (torque_i.to_array(), torque_j.to_array());
+        let d = dissipation.to_array();
+        for l in 0..4 {
+            outs[batch[l]] = PairOut {
+                force: [fx[l], fy[l]],
+                torque: [ti[l], tj[l]],
+                dissipation: d[l],
+                history_work: h[l],
+            };
+        }
+    }
+    let first = L::transpose([force[0], force[1], torque_i, dissipation]);
+    let second = L::transpose([-force[0], -force[1], torque_j, L::splat(isa, 0.0)]);
+    let batch_pairs = [0, 1, 2, 3].map(|l| &pairs[batch[l]]);
+    sink.four(isa, batch_pairs, first, second, h);
 }

@@ -75,6 +75,7 @@ pub(crate) struct PairOut {
 /// `World::pair_forces`): the force starts at the grain's applied force, and a grain's pairs
 /// arrive in partner-id order.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
 pub(crate) struct ContactSum {
     pub(crate) force: [f64; 2],
     pub(crate) torque: f64,
