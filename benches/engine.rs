@@ -1,5 +1,5 @@
-//! Criterion benchmarks of the engine's three costs, so that a regression shows:
-//! the Hertz–Mindlin kernel, the neighbour-list build, and a whole step of a dense scene.
+//! Criterion benchmarks of the engine's costs, so that a regression shows: the Hertz–Mindlin
+//! kernel, the basal rule, the neighbour-list build, and a whole step of a dense scene.
 //! `cargo bench` (the end-to-end figure against LIGGGHTS is `pipeline/bench-vs-liggghts.sh`).
 
 use std::hint::black_box;
@@ -184,5 +184,92 @@ fn step(c: &mut Criterion) {
     c.bench_function("step, 8000 grains, basal friction", |b| b.iter(|| w.step()));
 }
 
-criterion_group!(benches, kernel, rebuild, step);
+/// The default basal rule (`literal-mean`) on 8 192 grains spread over its branches (fast,
+/// held, creeping, breaking away), one grain at a time and four at a time in the portable
+/// lanes and in the CPU's best (the step's second per-grain sweep, D29).
+fn basal(c: &mut Criterion) {
+    use dragnet::physics::basal::{
+        BasalGrain, BasalOutcome, BasalRows, BasalVariant, basal_friction, literal_mean_x4,
+    };
+    let (mass, reference_dt, v_threshold) = (2.6e-5, 3.2e-6, 1e-4);
+    let grain = BasalGrain {
+        static_force: 0.4 * mass * 9.81,
+        dynamic_force: 0.3 * mass * 9.81,
+    };
+    let mut rng = Rng::new(3);
+    let grains: Vec<([f64; 2], [f64; 2])> = (0..8192)
+        .map(|_| {
+            let speed = v_threshold * [0.0, 0.3, 3.0][(rng.uniform() * 3.0) as usize];
+            let load = grain.static_force * rng.range(0.0, 4.0);
+            let (a, b) = (
+                rng.range(0.0, std::f64::consts::TAU),
+                rng.range(0.0, std::f64::consts::TAU),
+            );
+            (
+                [speed * a.cos(), speed * a.sin()],
+                [load * b.cos(), load * b.sin()],
+            )
+        })
+        .collect();
+    let variant = BasalVariant::LiteralMean { reference_dt };
+    c.bench_function("basal literal-mean × 8192, one at a time", |b| {
+        b.iter(|| {
+            let mut held = 0;
+            for &(u, f) in black_box(&grains) {
+                held +=
+                    basal_friction(variant, grain, v_threshold, 1.0 / mass, u, f).stuck as usize;
+            }
+            held
+        })
+    });
+    /// Four grains at a time in lanes `L`; returns how many the rule held.
+    struct Sweep<'a> {
+        grains: &'a [([f64; 2], [f64; 2])],
+        grain: BasalGrain,
+        reference_dt: f64,
+        v_threshold: f64,
+        inv_mass: f64,
+    }
+    impl WithLanes for Sweep<'_> {
+        type Output = usize;
+        #[inline(always)]
+        fn run<L: lanes::Lanes>(self, isa: L::Isa) -> usize {
+            let mut held = 0;
+            for q in self.grains.chunks_exact(4) {
+                let mut rows = BasalRows::default();
+                for (l, &(u, f)) in q.iter().enumerate() {
+                    rows.u[0][l] = u[0];
+                    rows.u[1][l] = u[1];
+                    rows.f_contact[0][l] = f[0];
+                    rows.f_contact[1][l] = f[1];
+                    rows.static_force[l] = self.grain.static_force;
+                    rows.dynamic_force[l] = self.grain.dynamic_force;
+                    rows.inv_mass[l] = self.inv_mass;
+                }
+                let out: [BasalOutcome; 4] =
+                    literal_mean_x4::<L>(isa, self.reference_dt, self.v_threshold, &rows);
+                held += out.iter().filter(|o| o.stuck).count();
+            }
+            held
+        }
+    }
+    let sweep = || Sweep {
+        grains: black_box(&grains),
+        grain,
+        reference_dt,
+        v_threshold,
+        inv_mass: 1.0 / mass,
+    };
+    c.bench_function(
+        "basal literal-mean × 8192, four at a time, portable",
+        |b| b.iter(|| sweep().run::<f64x4>(())),
+    );
+    let best = format!(
+        "basal literal-mean × 8192, four at a time, {}",
+        lanes::lanes_in_use()
+    );
+    c.bench_function(&best, |b| b.iter(|| lanes::with_best_lanes(sweep())));
+}
+
+criterion_group!(benches, kernel, basal, rebuild, step);
 criterion_main!(benches);
