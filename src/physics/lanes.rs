@@ -8,8 +8,8 @@
 //! 256-bit register, chosen at run time through [`pulp`]'s x86-64-v3 token, whose `unsafe`
 //! stays inside that crate (this one forbids it). Every operation used is an IEEE one
 //! rounded once (add, subtract, multiply, divide, square root) or exact (abs, compare,
-//! select, transpose), and no multiply and add are fused, so both forms give the scalar kernel's bits
-//! lane by lane: the artefact ids do not depend on the CPU (DECISIONS.md D27).
+//! select, transpose), and no multiply and add are fused, so both forms give the scalar
+//! kernel's bits lane by lane: the artefact ids do not depend on the CPU (DECISIONS.md D27).
 
 use std::ops::{Add, Div, Mul, Neg, Sub, SubAssign};
 

@@ -1,5 +1,6 @@
-//! The force passes of a step: grain–grain pairs in parallel, then grain–intruder and
-//! grain–wall contacts (the per-grain pass that sums them is in `per_grain.rs`).
+//! The force passes of a step: grain–grain pairs in parallel, the grain–intruder and
+//! grain–wall contacts beside the cross pairs (the per-grain pass that sums them is in
+//! `per_grain.rs`).
 
 use super::*;
 use crate::physics::contact::{
@@ -342,7 +343,9 @@ fn add_first(s: &mut ContactSum, out: &PairOut) {
 }
 
 /// Adds a pair's outputs to its second grain's sums: −F, as a walk over the grain's pairs
-/// adds (−1)·F.
+/// adds (−1)·F, written as + (−F) (the same bits: a − b is a + (−b)), and +0.0 to the
+/// dissipation (the same bits: a sum that starts at +0.0 is never −0.0), so that the four
+/// additions have the layout of [`add_first`]'s first four and of [`add_row`]'s vector.
 #[inline(always)]
 fn add_second(s: &mut ContactSum, out: &PairOut) {
     s.force[0] += -out.force[0];
@@ -671,7 +674,8 @@ fn eval_stage<L: Lanes>(
 }
 
 /// Staged pairs `q..q + 4` through the four-lane kernel, with the operations of [`eval_one`]
-/// lane by lane.
+/// lane by lane: the springs updated, the outputs stored if `keep`, and handed to `sink` as
+/// one row per pair (the lanes transposed).
 #[inline(always)]
 fn eval_x4<L: Lanes>(
     k: Kernel<'_, L>,

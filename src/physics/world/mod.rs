@@ -124,7 +124,7 @@ struct ContactLists {
     /// that touch as of the last observed step ([`World::step_observed`],
     /// [`World::evaluate_forces`]), which is all [`World::contacts`] reads, and those of the
     /// cross pairs as of every step. A fused step ([`World::step_light`]), whose caller sees
-    /// no pair, does not store the others (D29).
+    /// no pair, does not store the others (DECISIONS.md D30).
     pair_out: Vec<PairOut>,
     /// The previous pair list, kept across a rebuild to carry its histories over.
     spare_pairs: Vec<Pair>,
