@@ -152,7 +152,7 @@ fn restored_state_continues_bit_for_bit_with(packing: &Packing, sets: &[String])
     );
 }
 
-/// The fused step keeps no grain-pair forces (D29), so what an observer reads must not depend
+/// The fused step keeps no grain-pair forces (DECISIONS.md D30), so what an observer reads must not depend
 /// on it: the contacts seen at step 300 after 299 fused steps are, bit for bit, those seen
 /// after 299 observed ones (each of which kept every pair's forces); and asking for them
 /// right after a fused step is refused rather than answered with stale forces.
