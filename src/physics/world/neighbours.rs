@@ -88,8 +88,10 @@ impl World {
         self.scratch.cross.clear();
         // At least an eighth of the grains a run, so that a large cell has few runs and few
         // cross pairs (the boundary between two runs crosses about the same number of pairs
-        // whatever their length).
-        let step = self.split.range_grains.max(n / 8).max(1);
+        // whatever their length); the runs of equal length, so that two threads halving them
+        // get the same work (the last run is not the short remainder).
+        let longest = self.split.range_grains.max(n / 8).max(1);
+        let step = n.div_ceil(n.div_ceil(longest).max(1)).max(1);
         let mut pair_lo = 0;
         for grain_lo in (0..n).step_by(step) {
             let grain_hi = (grain_lo + step).min(n);
