@@ -86,10 +86,10 @@ impl World {
         // the cross pairs between them (see `World::pair_forces`).
         self.scratch.ranges.clear();
         self.scratch.cross.clear();
-        // At least an eighth of the grains a run, so that a large cell has few runs and few
-        // cross pairs (the boundary between two runs crosses about the same number of pairs
-        // whatever their length); the runs of equal length, so that two threads halving them
-        // get the same work (the last run is not the short remainder).
+        // Runs of at most max(range_grains, n/8) grains, as few as that allows, so that a large
+        // cell has few runs and few cross pairs (the boundary between two runs crosses about
+        // the same number of pairs whatever their length); and of equal length, so that two
+        // threads halving them get the same work (the last run is not a short remainder).
         let longest = self.split.range_grains.max(n / 8).max(1);
         let step = n.div_ceil(n.div_ceil(longest).max(1)).max(1);
         let mut pair_lo = 0;

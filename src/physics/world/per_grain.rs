@@ -145,6 +145,14 @@ impl PerGrain<'_> {
     /// grain's square root and division with the next grain's.
     #[inline(always)]
     fn rule(&self, k: &Kin, p: &GrainProps, b: &BasalLaw) -> BasalOutcome {
+        let (f, grain) = self.rule_inputs(k, p, b);
+        basal_friction(b.variant, grain, b.v_threshold, p.inv_mass, k.v, f)
+    }
+
+    /// What the basal rule reads of a grain besides its velocity and 1/m: the resultant of
+    /// the other forces (contacts and viscous drag) and its thresholds at the law's scale.
+    #[inline(always)]
+    fn rule_inputs(&self, k: &Kin, p: &GrainProps, b: &BasalLaw) -> ([f64; 2], BasalGrain) {
         let mut f = k.f;
         if self.viscous > 0.0 {
             let l = self.viscous_loss(k, p);
@@ -155,7 +163,7 @@ impl PerGrain<'_> {
             static_force: p.basal.static_force * b.scale,
             dynamic_force: p.basal.dynamic_force * b.scale,
         };
-        basal_friction(b.variant, grain, b.v_threshold, p.inv_mass, k.v, f)
+        (f, grain)
     }
 
     /// Sweep 2 under the default `literal-mean` rule: four grains at a time in lanes `L`
@@ -180,18 +188,13 @@ impl PerGrain<'_> {
             let mut rows = BasalRows::default();
             for l in 0..4 {
                 let (k, p) = (&k4[l], &p4[l]);
-                let mut f = k.f;
-                if self.viscous > 0.0 {
-                    let loss = self.viscous_loss(k, p);
-                    f[0] += loss[0];
-                    f[1] += loss[1];
-                }
+                let (f, grain) = self.rule_inputs(k, p, b);
                 rows.u[0][l] = k.v[0];
                 rows.u[1][l] = k.v[1];
                 rows.f_contact[0][l] = f[0];
                 rows.f_contact[1][l] = f[1];
-                rows.static_force[l] = p.basal.static_force * b.scale;
-                rows.dynamic_force[l] = p.basal.dynamic_force * b.scale;
+                rows.static_force[l] = grain.static_force;
+                rows.dynamic_force[l] = grain.dynamic_force;
                 rows.inv_mass[l] = p.inv_mass;
             }
             o4.copy_from_slice(&literal_mean_x4::<L>(
