@@ -12,6 +12,10 @@ use rayon::prelude::*;
 pub struct CellList {
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
+    /// The positions and radii of `cell_items`, in its order: a row of three cells is one
+    /// contiguous run of the search's candidates.
+    cell_x: Vec<[f64; 2]>,
+    cell_r: Vec<f64>,
     cell_of: Vec<u32>,
     scratch: Vec<u32>,
     /// Per block of [`SEARCH_BLOCK`] grains on the parallel path, joined in block order.
@@ -29,7 +33,11 @@ struct Grid<'a> {
     d: [usize; 2],
     cell_start: &'a [u32],
     cell_items: &'a [u32],
+    cell_x: &'a [[f64; 2]],
+    cell_r: &'a [f64],
     cell_of: &'a [u32],
+    /// The most grains in any three-by-three block of cells: the candidates of one grain.
+    most_candidates: usize,
 }
 
 /// The most cells a grid may have per grain: a scene with far-flung grains gets bigger cells
@@ -142,9 +150,21 @@ impl CellList {
             self.cell_items[*slot as usize] = i as u32;
             *slot += 1;
         }
+        self.cell_x.clear();
+        self.cell_x
+            .extend(self.cell_items.iter().map(|&i| x[i as usize]));
+        self.cell_r.clear();
+        self.cell_r
+            .extend(self.cell_items.iter().map(|&i| radius[i as usize]));
+        let most_in_cell = (0..ncell)
+            .map(|c| self.cell_start[c + 1] - self.cell_start[c])
+            .max()
+            .unwrap_or(0) as usize;
         let CellList {
             cell_start,
             cell_items,
+            cell_x,
+            cell_r,
             cell_of,
             scratch,
             blocks,
@@ -153,7 +173,10 @@ impl CellList {
             d,
             cell_start,
             cell_items,
+            cell_x,
+            cell_r,
             cell_of,
+            most_candidates: (9 * most_in_cell).min(n),
         };
         if parallel && n > SEARCH_BLOCK {
             blocks.resize_with(n.div_ceil(SEARCH_BLOCK), Default::default);
@@ -178,6 +201,13 @@ impl CellList {
 impl Grid<'_> {
     /// Appends the pairs (i, j), i in `grains`, j > i, within reach, in (i, j) order;
     /// `candidates` is scratch.
+    ///
+    /// A grain's three-by-three block of cells is three runs of `cell_items` (a row's three
+    /// cells are consecutive), read with the positions and radii beside them. Every entry of
+    /// a run is tested and written to `candidates`, which advances only past one that is kept:
+    /// no branch on the test, whose outcome a predictor cannot guess (half the entries have
+    /// j < i, and about a third of the rest are within reach). The test is the brute-force
+    /// one's expression, so the list is the same.
     fn search(
         &self,
         grains: std::ops::Range<usize>,
@@ -188,41 +218,34 @@ impl Grid<'_> {
         out: &mut Vec<(u32, u32)>,
     ) {
         let d = self.d;
+        candidates.clear();
+        candidates.resize(self.most_candidates, 0);
         for i in grains {
             let c = self.cell_of[i] as usize;
-            let (cx, cy) = ((c % d[0]) as isize, (c / d[0]) as isize);
-            candidates.clear();
-            for dy in -1..=1isize {
-                let yy = cy + dy;
-                if yy < 0 || yy >= d[1] as isize {
-                    continue;
-                }
-                for dx in -1..=1isize {
-                    let xx = cx + dx;
-                    if xx < 0 || xx >= d[0] as isize {
-                        continue;
-                    }
-                    let cc = yy as usize * d[0] + xx as usize;
-                    let (s, e) = (
-                        self.cell_start[cc] as usize,
-                        self.cell_start[cc + 1] as usize,
-                    );
-                    for &j in &self.cell_items[s..e] {
-                        if j as usize <= i {
-                            continue;
-                        }
-                        let ju = j as usize;
-                        let cut = radius[i] + radius[ju] + skin;
-                        let ddx = x[i][0] - x[ju][0];
-                        let ddy = x[i][1] - x[ju][1];
-                        if ddx * ddx + ddy * ddy < cut * cut {
-                            candidates.push(j);
-                        }
-                    }
+            let (cx, cy) = (c % d[0], c / d[0]);
+            let (x_lo, x_hi) = (cx.saturating_sub(1), (cx + 1).min(d[0] - 1));
+            let (y_lo, y_hi) = (cy.saturating_sub(1), (cy + 1).min(d[1] - 1));
+            let (xi, ri) = (x[i], radius[i]);
+            let mut kept = 0;
+            for yy in y_lo..=y_hi {
+                let s = self.cell_start[yy * d[0] + x_lo] as usize;
+                let e = self.cell_start[yy * d[0] + x_hi + 1] as usize;
+                for ((&j, xj), &rj) in self.cell_items[s..e]
+                    .iter()
+                    .zip(&self.cell_x[s..e])
+                    .zip(&self.cell_r[s..e])
+                {
+                    let cut = ri + rj + skin;
+                    let ddx = xi[0] - xj[0];
+                    let ddy = xi[1] - xj[1];
+                    let within = ddx * ddx + ddy * ddy < cut * cut;
+                    candidates[kept] = j;
+                    kept += usize::from(within & (j as usize > i));
                 }
             }
-            candidates.sort_unstable();
-            out.extend(candidates.iter().map(|&j| (i as u32, j)));
+            let found = &mut candidates[..kept];
+            found.sort_unstable();
+            out.extend(found.iter().map(|&j| (i as u32, j)));
         }
     }
 }
