@@ -337,7 +337,7 @@ mod avx {
         #[inline(always)]
         fn transpose(rows: [Self; 4]) -> [Self; 4] {
             let avx = rows[0].v3.avx;
-            let [r0, r1, r2, r3] = rows.map(|r| r.v);
+            let [r0, r1, r2, r3] = [rows[0].v, rows[1].v, rows[2].v, rows[3].v];
             let t0 = avx._mm256_unpacklo_pd(r0, r1);
             let t1 = avx._mm256_unpackhi_pd(r0, r1);
             let t2 = avx._mm256_unpacklo_pd(r2, r3);

@@ -240,7 +240,7 @@ impl WithLanes for CrossPairs<'_> {
                 let k = k as usize;
                 let p = &mut pairs[k];
                 match separation(kin, p) {
-                    Some(sep) => stage.push(k, sep, p, kin),
+                    Some(sep) => stage.push(k, sep),
                     None => outs[k] = PairOut::default(),
                 }
             }
@@ -459,7 +459,7 @@ fn pair_range_in<L: Lanes>(
             }
             let was_touching = p.touching;
             match separation(kin, p) {
-                Some(sep) => stage.push(k, sep, p, kin),
+                Some(sep) => stage.push(k, sep),
                 // Only a contact that just opened has outputs to clear (the others' are
                 // zero since the list was built, or, on fused steps, not read).
                 None if was_touching && keep_outputs => outs[k] = PairOut::default(),
@@ -521,16 +521,14 @@ struct Kernel<'a, L: Lanes> {
     dt: f64,
 }
 
-/// The pairs of a work item's span (at most [`SPAN`]) that touch, with the kernel's inputs
-/// laid out row by row as the distance sweep finds them: `rows[r][n]` is input r of the n-th
-/// touching pair (r: dx, dy, r², r_i + r_j, r_i, r_j, √R*, √m*, the spring's x and y, the
-/// relative velocity's x and y, ω_i, ω_j). The kernel then loads an input of four pairs as
-/// one vector of memory written a whole sweep before; gathered from four scalars just
-/// stored, each load waited for the stores (a store cannot forward to a wider load).
+/// The pairs of a work item's span (at most [`SPAN`]) that touch, with what the distance
+/// sweep found of each: `rows[r][n]` is the n-th touching pair's dx, dy, r² for r = 0, 1, 2.
+/// The kernel loads four pairs' separations as one vector each, and gathers the rest of its
+/// inputs from the pair and grain records ([`eval_x4`]).
 struct Stage {
     /// Positions of the staged pairs in the work item's slices.
     pair: [usize; SPAN],
-    rows: [[f64; SPAN]; 14],
+    rows: [[f64; SPAN]; 3],
     len: usize,
 }
 
@@ -538,36 +536,18 @@ impl Stage {
     fn new() -> Self {
         Stage {
             pair: [0; SPAN],
-            rows: [[0.0; SPAN]; 14],
+            rows: [[0.0; SPAN]; 3],
             len: 0,
         }
     }
 
-    /// Stages touching pair `k` (`p`), separated by `sep` = [dx, dy, r²].
+    /// Stages touching pair `k`, separated by `sep` = [dx, dy, r²].
     #[inline(always)]
-    fn push(&mut self, k: usize, sep: [f64; 3], p: &Pair, kin: &[Kin]) {
-        let a = &kin[p.i as usize];
-        let b = &kin[p.j as usize];
+    fn push(&mut self, k: usize, sep: [f64; 3]) {
         let n = self.len;
-        let inputs = [
-            sep[0],
-            sep[1],
-            sep[2],
-            p.r_sum,
-            p.r_i,
-            p.r_j,
-            p.sqrt_r_eff,
-            p.sqrt_m_eff,
-            p.xi[0],
-            p.xi[1],
-            a.v[0] - b.v[0],
-            a.v[1] - b.v[1],
-            a.omega,
-            b.omega,
-        ];
-        for (row, x) in self.rows.iter_mut().zip(inputs) {
-            row[n] = x;
-        }
+        self.rows[0][n] = sep[0];
+        self.rows[1][n] = sep[1];
+        self.rows[2][n] = sep[2];
         self.pair[n] = k;
         self.len = n + 1;
     }
@@ -686,28 +666,60 @@ fn eval_x4<L: Lanes>(
     keep: bool,
     sink: &mut impl Sink,
 ) {
-    let Kernel { isa, law, dt, .. } = k;
+    let Kernel { isa, law, kin, dt } = k;
     let batch = &stage.pair[q..q + 4];
     let v = |r: usize| {
         let four: [f64; 4] = stage.rows[r][q..q + 4].try_into().expect("four lanes");
         L::from_array(isa, four)
     };
+    let (p0, p1, p2, p3) = (
+        &pairs[batch[0]],
+        &pairs[batch[1]],
+        &pairs[batch[2]],
+        &pairs[batch[3]],
+    );
+    // The pairs' constants and springs, and both grains' velocities and spins, four
+    // consecutive fields of each record loaded as one vector and transposed into rows.
+    let [r_sum, r_i, r_j, sqrt_r_eff] = L::transpose([
+        pair_sizes(isa, p0),
+        pair_sizes(isa, p1),
+        pair_sizes(isa, p2),
+        pair_sizes(isa, p3),
+    ]);
+    let [sqrt_m_eff, xi_x, xi_y, _] = L::transpose([
+        pair_spring(isa, p0),
+        pair_spring(isa, p1),
+        pair_spring(isa, p2),
+        pair_spring(isa, p3),
+    ]);
+    let [vx_i, vy_i, omega_i, _] = L::transpose([
+        grain_motion(isa, &kin[p0.i as usize]),
+        grain_motion(isa, &kin[p1.i as usize]),
+        grain_motion(isa, &kin[p2.i as usize]),
+        grain_motion(isa, &kin[p3.i as usize]),
+    ]);
+    let [vx_j, vy_j, omega_j, _] = L::transpose([
+        grain_motion(isa, &kin[p0.j as usize]),
+        grain_motion(isa, &kin[p1.j as usize]),
+        grain_motion(isa, &kin[p2.j as usize]),
+        grain_motion(isa, &kin[p3.j as usize]),
+    ]);
     let r = v(2).sqrt();
-    let delta = v(3) - r;
+    let delta = r_sum - r;
     let inv = L::splat(isa, 1.0) / r;
     let n = [v(0) * inv, v(1) * inv];
     let half = L::splat(isa, 0.5);
-    let c_i = v(4) - half * delta;
-    let c_j = v(5) - half * delta;
+    let c_i = r_i - half * delta;
+    let c_j = r_j - half * delta;
     let lanes = ContactLanes {
         n,
         delta,
-        sqrt_r_eff: v(6),
-        sqrt_m_eff: v(7),
-        v_rel: [v(10), v(11)],
-        spin: c_i * v(12) + c_j * v(13),
+        sqrt_r_eff,
+        sqrt_m_eff,
+        v_rel: [vx_i - vx_j, vy_i - vy_j],
+        spin: c_i * omega_i + c_j * omega_j,
     };
-    let mut xi = [v(8), v(9)];
+    let mut xi = [xi_x, xi_y];
     let (force, n_cross_ft, dissipation, history_work) = hertz_mindlin_x4(law, &lanes, &mut xi, dt);
     let (torque_i, torque_j) = (-c_i * n_cross_ft, -c_j * n_cross_ft);
     let h = history_work.to_array();
@@ -734,6 +746,29 @@ fn eval_x4<L: Lanes>(
     }
     let first = L::transpose([force[0], force[1], torque_i, dissipation]);
     let second = L::transpose([-force[0], -force[1], torque_j, L::splat(isa, 0.0)]);
-    let batch_pairs = [0, 1, 2, 3].map(|l| &pairs[batch[l]]);
+    let batch_pairs = [
+        &pairs[batch[0]],
+        &pairs[batch[1]],
+        &pairs[batch[2]],
+        &pairs[batch[3]],
+    ];
     sink.four(isa, batch_pairs, first, second, h);
+}
+
+/// A pair's r_i + r_j, r_i, r_j and √R*, as one vector (consecutive fields of the record).
+#[inline(always)]
+fn pair_sizes<L: Lanes>(isa: L::Isa, p: &Pair) -> L {
+    L::from_array(isa, [p.r_sum, p.r_i, p.r_j, p.sqrt_r_eff])
+}
+
+/// A pair's √m* and spring ξ, and a zero.
+#[inline(always)]
+fn pair_spring<L: Lanes>(isa: L::Isa, p: &Pair) -> L {
+    L::from_array(isa, [p.sqrt_m_eff, p.xi[0], p.xi[1], 0.0])
+}
+
+/// A grain's velocity and spin, and a zero.
+#[inline(always)]
+fn grain_motion<L: Lanes>(isa: L::Isa, k: &Kin) -> L {
+    L::from_array(isa, [k.v[0], k.v[1], k.omega, 0.0])
 }
