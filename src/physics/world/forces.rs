@@ -251,7 +251,7 @@ impl WithLanes for CrossPairs<'_> {
 
 /// Listed pairs per span of a work item (and cross pairs per chunk): the distance sweep of a
 /// span, then its touching pairs through the kernel.
-const SPAN: usize = 64;
+const SPAN: usize = 128;
 
 /// What every work item of the pair pass reads.
 struct Shared<'a> {
