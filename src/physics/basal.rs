@@ -54,8 +54,10 @@ impl BasalVariant {
     }
 }
 
-/// Per-grain basal thresholds, precomputed from the mass: μ m g for each regime (N).
+/// Per-grain basal thresholds, precomputed from the mass: μ m g for each regime (N). In this
+/// order (`repr(C)`), as [`crate::physics::world::GrainProps`] holds them.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
 pub struct BasalGrain {
     /// Static capacity μ_s m g (N).
     pub static_force: f64,
@@ -179,11 +181,44 @@ pub fn literal_mean_x4<L: Lanes>(
     v_threshold: f64,
     rows: &BasalRows,
 ) -> [BasalOutcome; 4] {
-    let splat = |x: f64| L::splat(isa, x);
     let load = |a: [f64; 4]| L::from_array(isa, a);
+    let lanes = BasalLanes {
+        u: [load(rows.u[0]), load(rows.u[1])],
+        f_contact: [load(rows.f_contact[0]), load(rows.f_contact[1])],
+        static_force: load(rows.static_force),
+        dynamic_force: load(rows.dynamic_force),
+        inv_mass: load(rows.inv_mass),
+    };
+    literal_mean_in_lanes(isa, reference_dt, v_threshold, &lanes)
+}
+
+/// [`BasalRows`] in lanes.
+#[derive(Debug, Clone, Copy)]
+pub struct BasalLanes<L> {
+    /// Half-step velocities u, x and y (m/s).
+    pub u: [L; 2],
+    /// The other forces' resultant F_c, x and y (N).
+    pub f_contact: [L; 2],
+    /// μ_s m g (N).
+    pub static_force: L,
+    /// μ_d m g (N).
+    pub dynamic_force: L,
+    /// 1/m (1/kg).
+    pub inv_mass: L,
+}
+
+/// [`literal_mean_x4`] on inputs already in lanes.
+#[inline(always)]
+pub fn literal_mean_in_lanes<L: Lanes>(
+    isa: L::Isa,
+    reference_dt: f64,
+    v_threshold: f64,
+    rows: &BasalLanes<L>,
+) -> [BasalOutcome; 4] {
+    let splat = |x: f64| L::splat(isa, x);
     let zero = splat(0.0);
-    let (ux, uy) = (load(rows.u[0]), load(rows.u[1]));
-    let (fx, fy) = (load(rows.f_contact[0]), load(rows.f_contact[1]));
+    let (ux, uy) = (rows.u[0], rows.u[1]);
+    let (fx, fy) = (rows.f_contact[0], rows.f_contact[1]);
     let vt = splat(v_threshold);
     let speed2 = ux * ux + uy * uy;
     let fast = speed2.gt(vt * vt);
@@ -191,10 +226,10 @@ pub fn literal_mean_x4<L: Lanes>(
     // The slow branch: hold at zero (F_c = 0) or creep at w while w ≤ v'.
     let f = f2.sqrt();
     let half_f = splat(0.5) * f;
-    let excess = f - load(rows.static_force);
+    let excess = f - rows.static_force;
     // f64::max: the larger, or the other one where one is NaN.
     let larger = excess.gt(half_f).or(half_f.is_nan()).select(excess, half_f);
-    let creep = splat(reference_dt) * larger * load(rows.inv_mass);
+    let creep = splat(reference_dt) * larger * rows.inv_mass;
     let s = creep / f;
     let at_rest = f2.eq(zero);
     let held = fast.select(zero, at_rest.or(creep.le(vt)));
@@ -204,7 +239,7 @@ pub fn literal_mean_x4<L: Lanes>(
     let moving = speed2.gt(zero);
     let (dx, dy) = (moving.select(ux, fx), moving.select(uy, fy));
     let norm2 = moving.select(speed2, f2);
-    let inv = load(rows.dynamic_force) / norm2.sqrt();
+    let inv = rows.dynamic_force / norm2.sqrt();
     let force_x = held.select(-fx, -dx * inv).to_array();
     let force_y = held.select(-fy, -dy * inv).to_array();
     let (wx, wy) = (wx.to_array(), wy.to_array());

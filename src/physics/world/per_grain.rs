@@ -5,7 +5,8 @@ use rayon::prelude::*;
 
 use super::*;
 use crate::physics::basal::{
-    BasalGrain, BasalOutcome, BasalRows, BasalVariant, basal_friction, literal_mean_x4,
+    BasalGrain, BasalLanes, BasalOutcome, BasalRows, BasalVariant, basal_friction,
+    literal_mean_in_lanes, literal_mean_x4,
 };
 use crate::physics::lanes::{Lanes, WithLanes, with_best_lanes};
 
@@ -185,6 +186,39 @@ impl PerGrain<'_> {
             .zip(ps[..full].chunks_exact(4))
             .zip(bo[..full].chunks_exact_mut(4))
         {
+            if self.viscous == 0.0 {
+                // The inputs gathered as vectors: four consecutive fields of each grain's
+                // records, transposed into rows (values moved; the thresholds scaled in
+                // lanes, the same products).
+                let [ux, uy, _, fx] = L::transpose([
+                    motion_and_force(isa, &k4[0]),
+                    motion_and_force(isa, &k4[1]),
+                    motion_and_force(isa, &k4[2]),
+                    motion_and_force(isa, &k4[3]),
+                ]);
+                let fy = L::from_array(isa, [k4[0].f[1], k4[1].f[1], k4[2].f[1], k4[3].f[1]]);
+                let [inv_mass, _, static_force, dynamic_force] = L::transpose([
+                    inverses_and_thresholds(isa, &p4[0]),
+                    inverses_and_thresholds(isa, &p4[1]),
+                    inverses_and_thresholds(isa, &p4[2]),
+                    inverses_and_thresholds(isa, &p4[3]),
+                ]);
+                let scale = L::splat(isa, b.scale);
+                let lanes = BasalLanes {
+                    u: [ux, uy],
+                    f_contact: [fx, fy],
+                    static_force: static_force * scale,
+                    dynamic_force: dynamic_force * scale,
+                    inv_mass,
+                };
+                o4.copy_from_slice(&literal_mean_in_lanes::<L>(
+                    isa,
+                    reference_dt,
+                    b.v_threshold,
+                    &lanes,
+                ));
+                continue;
+            }
             let mut rows = BasalRows::default();
             for l in 0..4 {
                 let (k, p) = (&k4[l], &p4[l]);
@@ -267,6 +301,27 @@ impl PerGrain<'_> {
         }
         basal_loss
     }
+}
+
+/// A grain's v_x, v_y, ω and F_x, as one vector (consecutive fields of [`Kin`]).
+#[inline(always)]
+fn motion_and_force<L: Lanes>(isa: L::Isa, k: &Kin) -> L {
+    L::from_array(isa, [k.v[0], k.v[1], k.omega, k.f[0]])
+}
+
+/// A grain's 1/m, 1/I, μ_s m g and μ_d m g, as one vector (consecutive fields of
+/// [`GrainProps`]).
+#[inline(always)]
+fn inverses_and_thresholds<L: Lanes>(isa: L::Isa, p: &GrainProps) -> L {
+    L::from_array(
+        isa,
+        [
+            p.inv_mass,
+            p.inv_inertia,
+            p.basal.static_force,
+            p.basal.dynamic_force,
+        ],
+    )
 }
 
 /// One block of the per-grain pass, for the dispatch to the CPU's best instruction set (the

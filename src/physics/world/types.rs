@@ -7,8 +7,10 @@ use serde::{Deserialize, Serialize};
 use crate::physics::basal::{BasalGrain, BasalVariant};
 use crate::physics::contact::PairLaw;
 
-/// Static properties of one grain.
+/// Static properties of one grain. The fields stay in this order (`repr(C)`): the basal
+/// rule's lanes load 1/m, 1/I and the two thresholds as one vector (`per_grain.rs`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
 pub struct GrainProps {
     /// Radius (m).
     pub radius: f64,
