@@ -134,10 +134,6 @@ struct ContactLists {
     wall_contacts: Vec<BodyContact>,
     /// The previous body list, kept across a rebuild like `spare_pairs`.
     spare_bodies: Vec<BodyContact>,
-    /// Per grain (CSR), its entries in the intruder list (plain index) and the wall list
-    /// (index | [`SECOND`]), intruder first, walls by index.
-    body_start: Vec<u32>,
-    body_refs: Vec<u32>,
 }
 
 /// The Verlet list's bookkeeping: the positions at the last build and the largest
@@ -179,15 +175,12 @@ struct StepScratch {
     cross_in: Vec<(u32, u32)>,
 }
 
-/// Bit marking a grain's body reference as a wall contact (unmarked: the intruder).
-pub(crate) const SECOND: u32 = 1 << 31;
-
 impl World {
     /// A world of grains with the given constants and kinematics.
     pub fn new(props: Vec<GrainProps>, kin: Vec<Kin>, laws: Laws, dt: f64, skin: f64) -> Self {
         let n = props.len();
         assert_eq!(n, kin.len());
-        assert!(n < (SECOND as usize), "too many grains");
+        assert!(n < u32::MAX as usize, "too many grains");
         World {
             props,
             kin,

@@ -168,36 +168,6 @@ impl World {
             self.verlet.ref_walls = h;
         }
 
-        // Per-grain references to its intruder and wall entries (both lists sorted by grain).
-        self.lists.body_start.clear();
-        self.lists.body_refs.clear();
-        let (mut a, mut b) = (0, 0);
-        for g in 0..n as u32 {
-            self.lists
-                .body_start
-                .push(self.lists.body_refs.len() as u32);
-            if self
-                .lists
-                .intruder_contacts
-                .get(a)
-                .is_some_and(|c| c.grain == g)
-            {
-                self.lists.body_refs.push(a as u32);
-                a += 1;
-            }
-            while self
-                .lists
-                .wall_contacts
-                .get(b)
-                .is_some_and(|c| c.grain == g)
-            {
-                self.lists.body_refs.push(b as u32 | SECOND);
-                b += 1;
-            }
-        }
-        self.lists
-            .body_start
-            .push(self.lists.body_refs.len() as u32);
         self.verlet.ref_x.clear();
         self.verlet.ref_x.extend(self.kin.iter().map(|k| k.x));
         self.verlet.max_disp2 = 0.0;

@@ -28,8 +28,6 @@ impl World {
             basal: self.laws.basal,
             viscous: self.laws.viscous,
             sums: &self.scratch.contact_sums,
-            body_start: &self.lists.body_start,
-            body_refs: &self.lists.body_refs,
             intruder_contacts: &self.lists.intruder_contacts,
             wall_contacts: &self.lists.wall_contacts,
         };
@@ -93,8 +91,6 @@ struct PerGrain<'a> {
     basal: Option<BasalLaw>,
     viscous: f64,
     sums: &'a [ContactSum],
-    body_start: &'a [u32],
-    body_refs: &'a [u32],
     intruder_contacts: &'a [BodyContact],
     wall_contacts: &'a [BodyContact],
 }
@@ -104,30 +100,28 @@ impl PerGrain<'_> {
     /// and `k.torque` for sweeps 2 and 3) and its contact energy-ledger terms (contact
     /// dissipation, each pair booked on its first grain, and the history model's work):
     /// the pair pass's sums of its grain pairs (`pair_forces`), then the intruder and the
-    /// walls.
+    /// walls. `body` is where grain `g`'s entries start in the intruder's and the walls'
+    /// lists (both sorted by grain), moved past them.
     #[inline(always)]
-    fn contacts(&self, g: usize, k: &mut Kin) -> [f64; 2] {
+    fn contacts(&self, g: usize, k: &mut Kin, body: &mut [usize; 2]) -> [f64; 2] {
         let s = &self.sums[g];
-        let (mut f, mut t) = (s.force, s.torque);
-        let (mut d_contact, mut h_work) = (s.dissipation, s.history_work);
-        let refs = &self.body_refs[self.body_start[g] as usize..self.body_start[g + 1] as usize];
-        for &b in refs {
-            let c = if b & SECOND == 0 {
-                &self.intruder_contacts[b as usize]
-            } else {
-                &self.wall_contacts[(b & !SECOND) as usize]
-            };
-            if c.touching {
-                f[0] += c.force[0];
-                f[1] += c.force[1];
-                t += c.torque;
-                d_contact += c.dissipation;
-                h_work += c.history_work;
+        let mut sum = *s;
+        for (list, at) in [(self.intruder_contacts, 0), (self.wall_contacts, 1)] {
+            while body[at] < list.len() && list[body[at]].grain as usize == g {
+                let c = &list[body[at]];
+                if c.touching {
+                    sum.force[0] += c.force[0];
+                    sum.force[1] += c.force[1];
+                    sum.torque += c.torque;
+                    sum.dissipation += c.dissipation;
+                    sum.history_work += c.history_work;
+                }
+                body[at] += 1;
             }
         }
-        k.f = f;
-        k.torque = t;
-        [d_contact, h_work]
+        k.f = sum.force;
+        k.torque = sum.torque;
+        [sum.dissipation, sum.history_work]
     }
 
     /// The viscous drag on a grain, for a scene with `viscous > 0` (sweeps 2 and 3 both
@@ -354,8 +348,13 @@ impl WithLanes for BlockJob<'_, '_, '_> {
             bo,
         } = self;
         let mut sum = [0.0; 4];
+        let g0 = (c * REDUCE_CHUNK) as u32;
+        let mut body = [
+            pass.intruder_contacts.partition_point(|b| b.grain < g0),
+            pass.wall_contacts.partition_point(|b| b.grain < g0),
+        ];
         for (o, k) in ks.iter_mut().enumerate() {
-            let [d_contact, h_work] = pass.contacts(c * REDUCE_CHUNK + o, k);
+            let [d_contact, h_work] = pass.contacts(c * REDUCE_CHUNK + o, k, &mut body);
             sum[0] += d_contact;
             sum[2] += h_work;
         }
