@@ -162,7 +162,9 @@ impl PerGrain<'_> {
     }
 
     /// Sweep 2 under the default `literal-mean` rule: four grains at a time in lanes `L`
-    /// ([`literal_mean_x4`], each lane the scalar rule's bits), the last one to three through
+    /// ([`literal_mean_in_lanes`], each lane the scalar rule's bits), their inputs gathered
+    /// from the records as vectors where there is no viscous drag (else laid into rows by
+    /// [`Self::rule_inputs`], [`literal_mean_x4`]); the last one to three through
     /// [`Self::rule`].
     #[inline(always)]
     fn rule_in_lanes<L: Lanes>(
@@ -385,5 +387,121 @@ impl WithLanes for BlockJob<'_, '_, '_> {
             }
         }
         sum
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// Sweep 2 under the default rule for a block, in lanes `L`.
+    struct Sweep2<'a> {
+        pass: &'a PerGrain<'a>,
+        ks: &'a [Kin],
+        ps: &'a [GrainProps],
+        law: BasalLaw,
+        reference_dt: f64,
+    }
+
+    impl WithLanes for Sweep2<'_> {
+        type Output = Vec<BasalOutcome>;
+        #[inline(always)]
+        fn run<L: Lanes>(self, isa: L::Isa) -> Vec<BasalOutcome> {
+            let mut out = vec![BasalOutcome::default(); self.ks.len()];
+            self.pass.rule_in_lanes::<L>(
+                isa,
+                self.reference_dt,
+                self.ks,
+                self.ps,
+                &mut out,
+                &self.law,
+            );
+            out
+        }
+    }
+
+    /// The default rule's inputs gathered from the grain records (four fields at a time,
+    /// transposed) give every grain the scalar rule's outcome bit for bit, in the portable
+    /// lanes and in the CPU's best: grains still, slow and fast, unloaded, held and breaking
+    /// away, with thresholds that differ from grain to grain (so that a field taken for its
+    /// neighbour shows). The last three grains of the block go through the scalar rule.
+    #[test]
+    fn gathered_basal_inputs_give_the_scalar_rule() {
+        let (reference_dt, v_threshold) = (1.0e-6, 1.0e-4);
+        let law = BasalLaw {
+            variant: BasalVariant::LiteralMean { reference_dt },
+            v_threshold,
+            scale: 0.7,
+            intruder_force: 0.0,
+        };
+        let mut rng = Rng::new(11);
+        let n = 4 * 40 + 3;
+        let mut ks = Vec::new();
+        let mut ps = Vec::new();
+        for g in 0..n {
+            let mass = rng.range(1.0e-5, 4.0e-5);
+            let weight = mass * 9.81;
+            let basal = BasalGrain {
+                static_force: rng.range(0.3, 0.5) * weight,
+                dynamic_force: rng.range(0.1, 0.3) * weight,
+            };
+            let speed = [0.0, 0.3, 1.0, 30.0][g % 4] * v_threshold;
+            let load = [0.0, 0.5, 1.0 + 1e-3, 1e3][(g / 4) % 4] * basal.static_force;
+            let (a, b) = (rng.range(0.0, std::f64::consts::TAU), rng.range(0.0, 6.3));
+            ks.push(Kin {
+                x: [rng.uniform(), rng.uniform()],
+                v: [speed * a.cos(), speed * a.sin()],
+                omega: rng.range(-1.0, 1.0),
+                f: [load * b.cos(), load * b.sin()],
+                torque: rng.range(-1e-6, 1e-6),
+            });
+            ps.push(GrainProps {
+                radius: 2e-3,
+                mass,
+                inv_mass: 1.0 / mass,
+                inv_inertia: 2.0 / (mass * 4e-6),
+                basal,
+                applied: [0.0; 2],
+            });
+        }
+        let pass = PerGrain {
+            half: 0.5e-5,
+            dt: 1e-5,
+            kick: true,
+            drift: true,
+            basal: Some(law),
+            viscous: 0.0,
+            sums: &[],
+            intruder_contacts: &[],
+            wall_contacts: &[],
+        };
+        let job = || Sweep2 {
+            pass: &pass,
+            ks: &ks,
+            ps: &ps,
+            law,
+            reference_dt,
+        };
+        let bits = |o: &BasalOutcome| {
+            (
+                o.force.map(f64::to_bits),
+                o.set_velocity.map(|w| w.map(f64::to_bits)),
+                o.stuck,
+            )
+        };
+        let portable = job().run::<wide::f64x4>(());
+        let best = with_best_lanes(job());
+        let mut held = 0;
+        for g in 0..n {
+            let scalar = pass.rule(&ks[g], &ps[g], &law);
+            held += usize::from(scalar.stuck);
+            assert_eq!(bits(&portable[g]), bits(&scalar), "portable, grain {g}");
+            assert_eq!(bits(&best[g]), bits(&scalar), "best lanes, grain {g}");
+        }
+        assert!(
+            held > n / 8 && held < n - n / 8,
+            "{held} of {n} held: the branches are not mixed"
+        );
     }
 }
