@@ -1,5 +1,5 @@
-//! Golden regression: the artefact ids of the CI scene's stages, pinned in
-//! `data/expected-hashes.toml`. These numbers come from this code's own output: they do not
+//! Golden regression: the artefact ids of the CI scene's stages, and of its traverse under
+//! the paper's default basal rule, pinned in `data/expected-hashes.toml`. These numbers come from this code's own output: they do not
 //! show that the physics is right (the other tests do), only that nothing changed it.
 //! On a mismatch the test names the stage and the first field that differs. Regenerate with
 //! `DRAGNET_UPDATE_HASHES=1 cargo test --release expected` after a deliberate change (see
@@ -35,6 +35,19 @@ fn ci_scene_artefacts_match_expected_hashes() {
             },
         );
     }
+    // The paper's default rule (`literal-mean`, whose per-grain pass runs in lanes) on the
+    // same packing: the CI scene itself uses `coulomb-stick`.
+    let scene = util::root().join("data/scenes/tiny.toml");
+    let v = util::run_scene(&store, &scene, &["basal.variant=literal-mean"]);
+    let id = v["traverse"]["artifact"].as_str().unwrap().to_string();
+    let fields = fingerprint(&st, &id.parse().unwrap()).unwrap();
+    got.insert(
+        "tiny-literal-mean-traverse".into(),
+        Expected {
+            artifact: id,
+            fields,
+        },
+    );
     let path = util::root().join("data/expected-hashes.toml");
     if std::env::var_os("DRAGNET_UPDATE_HASHES").is_some_and(|v| v == "1") {
         let header = "# Golden regression file: artefact ids of the CI scene (data/scenes/tiny.toml),\n\
