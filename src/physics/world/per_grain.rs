@@ -5,8 +5,7 @@ use rayon::prelude::*;
 
 use super::*;
 use crate::physics::basal::{
-    BasalGrain, BasalLanes, BasalOutcome, BasalRows, BasalVariant, basal_friction,
-    literal_mean_in_lanes, literal_mean_x4,
+    BasalGrain, BasalLanes, BasalOutcome, BasalVariant, basal_friction, literal_mean_in_lanes,
 };
 use crate::physics::lanes::{Lanes, WithLanes, with_best_lanes};
 
@@ -162,12 +161,32 @@ impl PerGrain<'_> {
     }
 
     /// Sweep 2 under the default `literal-mean` rule: four grains at a time in lanes `L`
-    /// ([`literal_mean_in_lanes`], each lane the scalar rule's bits), their inputs gathered
-    /// from the records as vectors where there is no viscous drag (else laid into rows by
-    /// [`Self::rule_inputs`], [`literal_mean_x4`]); the last one to three through
-    /// [`Self::rule`].
+    /// ([`literal_mean_in_lanes`], each lane the scalar rule's bits), the inputs of
+    /// [`Self::rule_inputs`] gathered from the records as vectors (four consecutive fields of
+    /// each record, transposed into rows: values moved) and computed in lanes with its
+    /// operations (the viscous drag, the thresholds at the law's scale); the last one to
+    /// three grains through [`Self::rule`].
     #[inline(always)]
     fn rule_in_lanes<L: Lanes>(
+        &self,
+        isa: L::Isa,
+        reference_dt: f64,
+        ks: &[Kin],
+        ps: &[GrainProps],
+        bo: &mut [BasalOutcome],
+        b: &BasalLaw,
+    ) {
+        // One loop per case, so that the traverse's (no drag) has no test in it.
+        if self.viscous > 0.0 {
+            self.rule_in_lanes_with::<L, true>(isa, reference_dt, ks, ps, bo, b)
+        } else {
+            self.rule_in_lanes_with::<L, false>(isa, reference_dt, ks, ps, bo, b)
+        }
+    }
+
+    /// [`Self::rule_in_lanes`] for a scene with (`VISCOUS`) or without viscous drag.
+    #[inline(always)]
+    fn rule_in_lanes_with<L: Lanes, const VISCOUS: bool>(
         &self,
         isa: L::Isa,
         reference_dt: f64,
@@ -182,56 +201,41 @@ impl PerGrain<'_> {
             .zip(ps[..full].chunks_exact(4))
             .zip(bo[..full].chunks_exact_mut(4))
         {
-            if self.viscous == 0.0 {
-                // The inputs gathered as vectors: four consecutive fields of each grain's
-                // records, transposed into rows (values moved; the thresholds scaled in
-                // lanes, the same products).
-                let [ux, uy, _, fx] = L::transpose([
-                    motion_and_force(isa, &k4[0]),
-                    motion_and_force(isa, &k4[1]),
-                    motion_and_force(isa, &k4[2]),
-                    motion_and_force(isa, &k4[3]),
-                ]);
-                let fy = L::from_array(isa, [k4[0].f[1], k4[1].f[1], k4[2].f[1], k4[3].f[1]]);
-                let [inv_mass, _, static_force, dynamic_force] = L::transpose([
-                    inverses_and_thresholds(isa, &p4[0]),
-                    inverses_and_thresholds(isa, &p4[1]),
-                    inverses_and_thresholds(isa, &p4[2]),
-                    inverses_and_thresholds(isa, &p4[3]),
-                ]);
-                let scale = L::splat(isa, b.scale);
-                let lanes = BasalLanes {
-                    u: [ux, uy],
-                    f_contact: [fx, fy],
-                    static_force: static_force * scale,
-                    dynamic_force: dynamic_force * scale,
-                    inv_mass,
-                };
-                o4.copy_from_slice(&literal_mean_in_lanes::<L>(
-                    isa,
-                    reference_dt,
-                    b.v_threshold,
-                    &lanes,
-                ));
-                continue;
+            let [ux, uy, _, fx] = L::transpose([
+                motion_and_force(isa, &k4[0]),
+                motion_and_force(isa, &k4[1]),
+                motion_and_force(isa, &k4[2]),
+                motion_and_force(isa, &k4[3]),
+            ]);
+            let fy = L::from_array(isa, [k4[0].f[1], k4[1].f[1], k4[2].f[1], k4[3].f[1]]);
+            let [inv_mass, _, static_force, dynamic_force] = L::transpose([
+                inverses_and_thresholds(isa, &p4[0]),
+                inverses_and_thresholds(isa, &p4[1]),
+                inverses_and_thresholds(isa, &p4[2]),
+                inverses_and_thresholds(isa, &p4[3]),
+            ]);
+            let (mut fx, mut fy) = (fx, fy);
+            if VISCOUS {
+                // `viscous_loss`, 0 − (c m) u, added to the contact resultant.
+                let mass = L::from_array(isa, [p4[0].mass, p4[1].mass, p4[2].mass, p4[3].mass]);
+                let drag = L::splat(isa, self.viscous) * mass;
+                let zero = L::splat(isa, 0.0);
+                fx = fx + (zero - drag * ux);
+                fy = fy + (zero - drag * uy);
             }
-            let mut rows = BasalRows::default();
-            for l in 0..4 {
-                let (k, p) = (&k4[l], &p4[l]);
-                let (f, grain) = self.rule_inputs(k, p, b);
-                rows.u[0][l] = k.v[0];
-                rows.u[1][l] = k.v[1];
-                rows.f_contact[0][l] = f[0];
-                rows.f_contact[1][l] = f[1];
-                rows.static_force[l] = grain.static_force;
-                rows.dynamic_force[l] = grain.dynamic_force;
-                rows.inv_mass[l] = p.inv_mass;
-            }
-            o4.copy_from_slice(&literal_mean_x4::<L>(
+            let scale = L::splat(isa, b.scale);
+            let lanes = BasalLanes {
+                u: [ux, uy],
+                f_contact: [fx, fy],
+                static_force: static_force * scale,
+                dynamic_force: dynamic_force * scale,
+                inv_mass,
+            };
+            o4.copy_from_slice(&literal_mean_in_lanes::<L>(
                 isa,
                 reference_dt,
                 b.v_threshold,
-                &rows,
+                &lanes,
             ));
         }
         for ((k, p), out) in ks[full..].iter().zip(&ps[full..]).zip(&mut bo[full..]) {
@@ -425,7 +429,8 @@ mod tests {
     /// transposed) give every grain the scalar rule's outcome bit for bit, in the portable
     /// lanes and in the CPU's best: grains still, slow and fast, unloaded, held and breaking
     /// away, with thresholds that differ from grain to grain (so that a field taken for its
-    /// neighbour shows). The last three grains of the block go through the scalar rule.
+    /// neighbour shows), without and with viscous drag. The last three grains of the block
+    /// go through the scalar rule.
     #[test]
     fn gathered_basal_inputs_give_the_scalar_rule() {
         let (reference_dt, v_threshold) = (1.0e-6, 1.0e-4);
@@ -465,43 +470,54 @@ mod tests {
                 applied: [0.0; 2],
             });
         }
-        let pass = PerGrain {
-            half: 0.5e-5,
-            dt: 1e-5,
-            kick: true,
-            drift: true,
-            basal: Some(law),
-            viscous: 0.0,
-            sums: &[],
-            intruder_contacts: &[],
-            wall_contacts: &[],
-        };
-        let job = || Sweep2 {
-            pass: &pass,
-            ks: &ks,
-            ps: &ps,
-            law,
-            reference_dt,
-        };
-        let bits = |o: &BasalOutcome| {
-            (
-                o.force.map(f64::to_bits),
-                o.set_velocity.map(|w| w.map(f64::to_bits)),
-                o.stuck,
-            )
-        };
-        let portable = job().run::<wide::f64x4>(());
-        let best = with_best_lanes(job());
-        let mut held = 0;
-        for g in 0..n {
-            let scalar = pass.rule(&ks[g], &ps[g], &law);
-            held += usize::from(scalar.stuck);
-            assert_eq!(bits(&portable[g]), bits(&scalar), "portable, grain {g}");
-            assert_eq!(bits(&best[g]), bits(&scalar), "best lanes, grain {g}");
+        // Without viscous drag (every traverse) and with it (compression).
+        for viscous in [0.0, 5.0] {
+            let pass = PerGrain {
+                half: 0.5e-5,
+                dt: 1e-5,
+                kick: true,
+                drift: true,
+                basal: Some(law),
+                viscous,
+                sums: &[],
+                intruder_contacts: &[],
+                wall_contacts: &[],
+            };
+            let job = || Sweep2 {
+                pass: &pass,
+                ks: &ks,
+                ps: &ps,
+                law,
+                reference_dt,
+            };
+            let bits = |o: &BasalOutcome| {
+                (
+                    o.force.map(f64::to_bits),
+                    o.set_velocity.map(|w| w.map(f64::to_bits)),
+                    o.stuck,
+                )
+            };
+            let portable = job().run::<wide::f64x4>(());
+            let best = with_best_lanes(job());
+            let mut held = 0;
+            for g in 0..n {
+                let scalar = pass.rule(&ks[g], &ps[g], &law);
+                held += usize::from(scalar.stuck);
+                assert_eq!(
+                    bits(&portable[g]),
+                    bits(&scalar),
+                    "portable, c = {viscous}, grain {g}"
+                );
+                assert_eq!(
+                    bits(&best[g]),
+                    bits(&scalar),
+                    "best lanes, c = {viscous}, grain {g}"
+                );
+            }
+            assert!(
+                held > n / 8 && held < n - n / 8,
+                "{held} of {n} held: the branches are not mixed"
+            );
         }
-        assert!(
-            held > n / 8 && held < n - n / 8,
-            "{held} of {n} held: the branches are not mixed"
-        );
     }
 }
