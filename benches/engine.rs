@@ -111,6 +111,20 @@ fn kernel(c: &mut Criterion) {
             })
         })
     });
+    // The same contacts under a frictionless law (the `walls` compression, a μ = 0 scene):
+    // every contact slides, and the lanes take the sliding branch without its root and
+    // divisions.
+    let frictionless = PairLaw::new(g, g, 0.3, 0.0, false);
+    let mut springs = vec![[[0.0f64; 2]; 4]; groups.len()];
+    c.bench_function(&format!("{best}, frictionless"), |b| {
+        b.iter(|| {
+            lanes::with_best_lanes(LanesSweep {
+                law: &frictionless,
+                groups: black_box(&groups),
+                springs: &mut springs,
+            })
+        })
+    });
 }
 
 /// Groups of four contacts laid into lanes and through the four-lane kernel, their springs

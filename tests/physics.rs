@@ -656,7 +656,8 @@ proptest! {
 
     /// The four-lane Hertz–Mindlin kernel gives every lane the scalar kernel's bits: forces,
     /// torque lever, dissipation, history work and the updated spring, for sticking and
-    /// sliding contacts mixed in one batch, with and without the tensile cut-off; in the
+    /// sliding contacts mixed in one batch, with and without the tensile cut-off, and under a
+    /// frictionless law (where the lanes skip the sliding branch's root and divisions); in the
     /// portable lanes and in the CPU's best (one AVX register on x86-64-v3).
     #[test]
     fn four_lane_kernel_is_the_scalar_kernel_bit_for_bit(
@@ -665,7 +666,8 @@ proptest! {
              -1e-4f64..1e-4, -1e-4f64..1e-4, 0.0f64..1.0),
             4,
         ),
-        friction in 0.0f64..1.5,
+        // A frictionless law (its shortcut in the lanes) in about one case in four.
+        friction in prop_oneof![1 => Just(0.0f64), 3 => 0.0f64..1.5],
         limit in proptest::bool::ANY,
     ) {
         use dragnet::physics::lanes::{WithLanes, with_best_lanes};

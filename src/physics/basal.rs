@@ -235,13 +235,20 @@ pub fn literal_mean_in_lanes<L: Lanes>(
     let held = fast.select(zero, at_rest.or(creep.le(vt)));
     let wx = at_rest.select(zero, fx * s);
     let wy = at_rest.select(zero, fy * s);
-    // Dynamic friction, fast or breaking away: against u, or against F_c for a grain at rest.
-    let moving = speed2.gt(zero);
-    let (dx, dy) = (moving.select(ux, fx), moving.select(uy, fy));
-    let norm2 = moving.select(speed2, f2);
-    let inv = rows.dynamic_force / norm2.sqrt();
-    let force_x = held.select(-fx, -dx * inv).to_array();
-    let force_y = held.select(-fy, -dy * inv).to_array();
+    // Dynamic friction, fast or breaking away: against u, or against F_c for a grain at rest;
+    // computed only where a lane needs it. In a quasi-static drag 99.6 % of the groups of four
+    // are all held (data/validation/README.md, "session 19"), so that skips a square root and
+    // a division per group; a held lane takes −F_c either way, so the bits are the same.
+    let (force_x, force_y) = if held.all() {
+        (-fx, -fy)
+    } else {
+        let moving = speed2.gt(zero);
+        let (dx, dy) = (moving.select(ux, fx), moving.select(uy, fy));
+        let norm2 = moving.select(speed2, f2);
+        let inv = rows.dynamic_force / norm2.sqrt();
+        (held.select(-fx, -dx * inv), held.select(-fy, -dy * inv))
+    };
+    let (force_x, force_y) = (force_x.to_array(), force_y.to_array());
     let (wx, wy) = (wx.to_array(), wy.to_array());
     let held = held.to_array();
     std::array::from_fn(|l| {

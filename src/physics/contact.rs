@@ -277,7 +277,8 @@ impl<L: Lanes> ContactLanes<L> {
 /// [`hertz_mindlin`] on four contacts at once, each lane computed with the very operations of
 /// the scalar kernel in the same order (no fused multiply–add), so every lane equals the
 /// scalar result bit for bit, in any [`Lanes`]. The sliding branch is computed only if a lane
-/// slides, and blended in where one does.
+/// slides, and blended in where one does; under a frictionless law, where all four lanes
+/// slide, it costs no root or division.
 #[inline(always)]
 pub fn hertz_mindlin_x4<L: Lanes>(
     law: &PairLaw,
@@ -326,7 +327,19 @@ pub fn hertz_mindlin_x4<L: Lanes>(
     let st_ftx = ftx - gamma_t * vtr_x;
     let st_fty = fty - gamma_t * vtr_y;
     let st_diss = dissipation + gamma_t * (vtr_x * vtr_x + vtr_y * vtr_y) * dt4;
-    if sliding.any() {
+    if law.friction.to_bits() == 0 && sliding.all() {
+        // A frictionless law (μ = +0.0) caps F_t at +0, so every lane slides unless its trial force is
+        // exactly zero. Where all four slide, the general branch's operations reduce without
+        // its root and four divisions, to the same bits: the scale 0/|F_t| is +0, so F_t =
+        // F_t·(+0); the spring −F_t/k_t is −F_t (a signed zero over k_t > 0); the slip loss
+        // 0·(|F_t| − 0)/k_t is 0·|F_t|² (+0, or the same NaN where |F_t| is infinite). The
+        // spring thus stays a signed zero: no tangential history in a frictionless scene.
+        ftx = ftx * zero;
+        fty = fty * zero;
+        sx = -ftx;
+        sy = -fty;
+        dissipation = dissipation + cap * trial2;
+    } else if sliding.any() {
         let trial = trial2.sqrt();
         let positive = trial.gt(zero);
         let scale = cap / trial;

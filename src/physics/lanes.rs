@@ -54,6 +54,8 @@ pub trait Lanes:
     fn select(self, if_true: Self, if_false: Self) -> Self;
     /// Whether any lane of this mask is set.
     fn any(self) -> bool;
+    /// Whether every lane of this mask is set.
+    fn all(self) -> bool;
     /// The 4 × 4 transpose: lane k of output l is lane l of `rows[k]` (values moved, not
     /// computed).
     fn transpose(rows: [Self; 4]) -> [Self; 4];
@@ -114,6 +116,10 @@ impl Lanes for wide::f64x4 {
     #[inline(always)]
     fn any(self) -> bool {
         wide::f64x4::any(self)
+    }
+    #[inline(always)]
+    fn all(self) -> bool {
+        wide::f64x4::all(self)
     }
     #[inline(always)]
     fn transpose(rows: [Self; 4]) -> [Self; 4] {
@@ -333,6 +339,10 @@ mod avx {
         #[inline(always)]
         fn any(self) -> bool {
             self.v3.avx._mm256_movemask_pd(self.v) != 0
+        }
+        #[inline(always)]
+        fn all(self) -> bool {
+            self.v3.avx._mm256_movemask_pd(self.v) == 0b1111
         }
         #[inline(always)]
         fn transpose(rows: [Self; 4]) -> [Self; 4] {

@@ -429,7 +429,8 @@ mod tests {
     /// transposed) give every grain the scalar rule's outcome bit for bit, in the portable
     /// lanes and in the CPU's best: grains still, slow and fast, unloaded, held and breaking
     /// away, with thresholds that differ from grain to grain (so that a field taken for its
-    /// neighbour shows), without and with viscous drag. The last three grains of the block
+    /// neighbour shows), in groups of four that mix the branches and groups that are all held
+    /// (where the lanes skip the dynamic branch), without and with viscous drag. The last three grains of the block
     /// go through the scalar rule.
     #[test]
     fn gathered_basal_inputs_give_the_scalar_rule() {
@@ -451,7 +452,10 @@ mod tests {
                 static_force: rng.range(0.3, 0.5) * weight,
                 dynamic_force: rng.range(0.1, 0.3) * weight,
             };
-            let speed = [0.0, 0.3, 1.0, 30.0][g % 4] * v_threshold;
+            // Every fourth grain fast in half the groups of four; in the others all four
+            // are slow, so that some groups are all held (the rule's shortcut).
+            let fast = if (g / 16) % 2 == 0 { 30.0 } else { 0.5 };
+            let speed = [0.0, 0.3, 1.0, fast][g % 4] * v_threshold;
             let load = [0.0, 0.5, 1.0 + 1e-3, 1e3][(g / 4) % 4] * basal.static_force;
             let (a, b) = (rng.range(0.0, std::f64::consts::TAU), rng.range(0.0, 6.3));
             ks.push(Kin {
@@ -499,10 +503,13 @@ mod tests {
             };
             let portable = job().run::<wide::f64x4>(());
             let best = with_best_lanes(job());
-            let mut held = 0;
+            let (mut held, mut groups_held) = (0, 0);
             for g in 0..n {
                 let scalar = pass.rule(&ks[g], &ps[g], &law);
                 held += usize::from(scalar.stuck);
+                if g % 4 == 3 && g < n - n % 4 {
+                    groups_held += usize::from((g - 3..=g).all(|h| best[h].stuck));
+                }
                 assert_eq!(
                     bits(&portable[g]),
                     bits(&scalar),
@@ -517,6 +524,11 @@ mod tests {
             assert!(
                 held > n / 8 && held < n - n / 8,
                 "{held} of {n} held: the branches are not mixed"
+            );
+            assert!(
+                groups_held > n / 32 && groups_held < n / 4 - n / 32,
+                "{groups_held} of {} groups of four all held: the shortcut is not mixed in",
+                n / 4
             );
         }
     }
