@@ -1,7 +1,8 @@
-//! The force passes of a step: grain–grain pairs in parallel, the grain–intruder and
-//! grain–wall contacts beside the cross pairs (the per-grain pass that sums them is in
-//! `per_grain.rs`).
+//! The force pass of a step: grain–grain pairs in parallel, with the grain–intruder and
+//! grain–wall contacts (`bodies.rs`) beside the cross pairs; the per-grain pass that takes
+//! their sums is in `per_grain.rs`.
 
+use super::bodies::{BodyPass, add_body_contacts};
 use super::*;
 use crate::physics::contact::{
     ContactInput, ContactLanes, PairLaw, hertz_mindlin, hertz_mindlin_x4,
@@ -10,7 +11,8 @@ use crate::physics::lanes::{Lanes, WithLanes, with_best_lanes};
 
 impl World {
     /// The grain–grain pairs through the contact law, each touching pair's outputs added to
-    /// its two grains' [`ContactSum`]s, so that the per-grain pass finds them summed.
+    /// its two grains' [`ContactSum`]s, and then the intruder's and the walls' contacts
+    /// ([`add_body_contacts`]), so that the per-grain pass finds each grain's contacts summed.
     ///
     /// The sums are those of a walk over each grain's pairs in partner-id order, on any
     /// thread count. The work items are runs of consecutive grains with the pairs whose first
@@ -88,125 +90,12 @@ impl World {
             sums: &mut self.scratch.contact_sums,
         };
         work.run(&shared, parallel);
+        add_body_contacts(
+            &mut self.scratch.contact_sums,
+            &self.lists.intruder_contacts,
+            &self.lists.wall_contacts,
+        );
     }
-}
-
-/// Two plane vectors (a body's position and velocity, the walls' half-widths and speeds).
-type TwoVectors = ([f64; 2], [f64; 2]);
-
-/// The grain–intruder and grain–wall contacts of a step (few, sequential), each contact's
-/// outputs stored on it for the per-grain pass: what they read.
-struct BodyPass<'a> {
-    /// The intruder with its position and velocity ([`World::intruder_state`]).
-    intruder: Option<(IntruderBody, TwoVectors)>,
-    /// The walls' half-widths and inward speeds ([`World::wall_state`]).
-    walls: Option<TwoVectors>,
-    laws: &'a Laws,
-    props: &'a [GrainProps],
-    kin: &'a [Kin],
-    dt: f64,
-}
-
-impl BodyPass<'_> {
-    /// The contacts' forces, each stored on its contact; returns the force on the intruder
-    /// (−Σ F over its contacts, in grain order) and the bodies' work on the grains this step.
-    fn run(
-        &self,
-        intruder_contacts: &mut [BodyContact],
-        wall_contacts: &mut [BodyContact],
-    ) -> ([f64; 2], f64) {
-        let dt = self.dt;
-        let mut intruder_force = [0.0; 2];
-        let mut work = 0.0;
-        if let Some((body, (pos, vel))) = self.intruder {
-            let law = self.laws.grain_intruder;
-            let mut total = [0.0; 2];
-            for c in intruder_contacts.iter_mut() {
-                let g = c.grain as usize;
-                let p = &self.props[g];
-                let k = &self.kin[g];
-                let dx = k.x[0] - pos[0];
-                let dy = k.x[1] - pos[1];
-                let r2 = dx * dx + dy * dy;
-                let r_sum = p.radius + body.radius;
-                if r2 >= r_sum * r_sum || r2 == 0.0 {
-                    c.touching = false;
-                    c.xi = [0.0; 2];
-                    continue;
-                }
-                let r = r2.sqrt();
-                let delta = r_sum - r;
-                let n = [dx / r, dy / r];
-                let c_i = p.radius - 0.5 * delta;
-                let m_eff = if body.infinite_mass {
-                    p.mass
-                } else {
-                    p.mass * body.mass / (p.mass + body.mass)
-                };
-                let input = ContactInput {
-                    n,
-                    delta,
-                    sqrt_r_eff: (p.radius * body.radius / r_sum).sqrt(),
-                    sqrt_m_eff: m_eff.sqrt(),
-                    v_rel: [k.v[0] - vel[0], k.v[1] - vel[1]],
-                    spin: c_i * k.omega,
-                };
-                let out = hertz_mindlin(&law, &input, &mut c.xi, dt);
-                c.touching = true;
-                c.force = out.force;
-                c.torque = -c_i * out.n_cross_ft;
-                c.dissipation = out.dissipation;
-                c.history_work = out.history_work;
-                total[0] -= out.force[0];
-                total[1] -= out.force[1];
-                work += (out.force[0] * vel[0] + out.force[1] * vel[1]) * dt;
-            }
-            intruder_force = total;
-        }
-        if let Some((h, s)) = self.walls {
-            let law = self.laws.grain_wall;
-            for c in wall_contacts.iter_mut() {
-                let g = c.grain as usize;
-                let w = c.wall as usize;
-                let p = &self.props[g];
-                let k = &self.kin[g];
-                let gap = wall_gaps(k.x, h)[w];
-                let delta = p.radius - gap;
-                if delta <= 0.0 {
-                    c.touching = false;
-                    c.xi = [0.0; 2];
-                    continue;
-                }
-                let n = WALL_NORMALS[w];
-                // A wall moving inward moves along its normal at the inward speed.
-                let speed = s[w / 2];
-                let vw = [n[0] * speed, n[1] * speed];
-                let c_i = p.radius - 0.5 * delta;
-                let input = ContactInput {
-                    n,
-                    delta,
-                    sqrt_r_eff: p.radius.sqrt(),
-                    sqrt_m_eff: p.mass.sqrt(),
-                    v_rel: [k.v[0] - vw[0], k.v[1] - vw[1]],
-                    spin: c_i * k.omega,
-                };
-                let out = hertz_mindlin(&law, &input, &mut c.xi, dt);
-                c.touching = true;
-                c.force = out.force;
-                c.torque = -c_i * out.n_cross_ft;
-                c.dissipation = out.dissipation;
-                c.history_work = out.history_work;
-                work += (out.force[0] * vw[0] + out.force[1] * vw[1]) * dt;
-            }
-        }
-        (intruder_force, work)
-    }
-}
-
-/// Distances from a centre to the four walls (left, right, bottom, top) at half-widths h.
-#[inline]
-pub(super) fn wall_gaps(x: [f64; 2], h: [f64; 2]) -> [f64; 4] {
-    [x[0] + h[0], h[0] - x[0], x[1] + h[1], h[1] - x[1]]
 }
 
 /// The cross pairs (positions `cross` in the pair list) through the kernel, in chunks of

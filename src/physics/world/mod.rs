@@ -21,6 +21,7 @@
 
 use rayon::prelude::*;
 
+mod bodies;
 mod forces;
 mod history;
 mod neighbours;

@@ -2,7 +2,7 @@
 //! half the skin), and the rebuild, which carries every listed contact's tangential history
 //! over to the new lists ([`super::history::carry`]: histories survive rebuilds bit for bit).
 
-use super::forces::wall_gaps;
+use super::bodies::wall_gaps;
 use super::history::carry;
 use super::*;
 

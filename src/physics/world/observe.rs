@@ -1,7 +1,7 @@
 //! Reading a world: its checkpointable state and restoring it, its contacts, energies and
 //! counters. Nothing here changes the trajectory.
 
-use super::forces::wall_gaps;
+use super::bodies::wall_gaps;
 use super::history::plant;
 use super::*;
 

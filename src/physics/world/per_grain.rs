@@ -10,14 +10,14 @@ use crate::physics::basal::{
 use crate::physics::lanes::{Lanes, WithLanes, with_best_lanes};
 
 impl World {
-    /// The per-grain pass: the sum of the grain's contact forces in a fixed order (grain
-    /// partners by id, then the intruder, then the walls by index), the post-force modifiers
-    /// (viscous drag, basal friction, §4.2), if `kick` the second half-kick, and if `drift` the
-    /// next step's first half-kick and drift. It works in blocks of [`REDUCE_CHUNK`] grains,
-    /// each summing its grains' energy-ledger terms in grain order (and taking their largest
-    /// displacement), the blocks then combined in order: the same bits on any thread count,
-    /// and one pass over memory (three sweeps of each cache-resident block) and one parallel
-    /// region for what took three.
+    /// The per-grain pass, from each grain's contact sums (`pair_forces`: its contact forces
+    /// in a fixed order, grain partners by id, then the intruder, then the walls by index):
+    /// the post-force modifiers (viscous drag, basal friction, §4.2), if `kick` the second
+    /// half-kick, and if `drift` the next step's first half-kick and drift. It works in blocks
+    /// of [`REDUCE_CHUNK`] grains, each summing its grains' energy-ledger terms in grain order
+    /// (and taking their largest displacement), the blocks then combined in order: the same
+    /// bits on any thread count, and one pass over memory (two sweeps of each cache-resident
+    /// block) and one parallel region for what took three.
     pub(super) fn per_grain_pass(&mut self, kick: bool, drift: bool) {
         let pass = PerGrain {
             half: 0.5 * self.dt,
@@ -26,9 +26,6 @@ impl World {
             drift,
             basal: self.laws.basal,
             viscous: self.laws.viscous,
-            sums: &self.scratch.contact_sums,
-            intruder_contacts: &self.lists.intruder_contacts,
-            wall_contacts: &self.lists.wall_contacts,
         };
         assert_eq!(
             self.verlet.ref_x.len(),
@@ -48,18 +45,18 @@ impl World {
             .zip(self.stuck.par_chunks_mut(REDUCE_CHUNK))
             .zip(self.verlet.ref_x.par_chunks(REDUCE_CHUNK))
             .zip(self.scratch.basal_out.par_chunks_mut(REDUCE_CHUNK))
+            .zip(self.scratch.contact_sums.par_chunks(REDUCE_CHUNK))
             .zip(self.scratch.partials.par_iter_mut())
-            .enumerate()
             .with_min_len(min_items)
-            .for_each(|(c, (((((ks, ps), ss), rx), bo), out))| {
+            .for_each(|((((((ks, ps), ss), rx), bo), cs), out)| {
                 *out = with_best_lanes(BlockJob {
                     pass: &pass,
-                    c,
                     ks,
                     ps,
                     ss,
                     rx,
                     bo,
+                    cs,
                 })
             });
         let mut total = [0.0; 3];
@@ -82,48 +79,17 @@ impl World {
 /// What the per-grain pass reads besides its blocks of grains. The sweeps are methods, each
 /// `#[inline(always)]`, so that a block compiles into one function in the region that
 /// [`with_best_lanes`] picks (closures in another codegen unit would stay outside it).
-struct PerGrain<'a> {
+struct PerGrain {
     half: f64,
     dt: f64,
     kick: bool,
     drift: bool,
     basal: Option<BasalLaw>,
     viscous: f64,
-    sums: &'a [ContactSum],
-    intruder_contacts: &'a [BodyContact],
-    wall_contacts: &'a [BodyContact],
 }
 
-impl PerGrain<'_> {
-    /// Sweep 1 of a block: the sum of a grain's contact forces and torques (left in `k.f`
-    /// and `k.torque` for sweeps 2 and 3) and its contact energy-ledger terms (contact
-    /// dissipation, each pair booked on its first grain, and the history model's work):
-    /// the pair pass's sums of its grain pairs (`pair_forces`), then the intruder and the
-    /// walls. `body` is where grain `g`'s entries start in the intruder's and the walls'
-    /// lists (both sorted by grain), moved past them.
-    #[inline(always)]
-    fn contacts(&self, g: usize, k: &mut Kin, body: &mut [usize; 2]) -> [f64; 2] {
-        let s = &self.sums[g];
-        let mut sum = *s;
-        for (list, at) in [(self.intruder_contacts, 0), (self.wall_contacts, 1)] {
-            while body[at] < list.len() && list[body[at]].grain as usize == g {
-                let c = &list[body[at]];
-                if c.touching {
-                    sum.force[0] += c.force[0];
-                    sum.force[1] += c.force[1];
-                    sum.torque += c.torque;
-                    sum.dissipation += c.dissipation;
-                    sum.history_work += c.history_work;
-                }
-                body[at] += 1;
-            }
-        }
-        k.f = sum.force;
-        k.torque = sum.torque;
-        [sum.dissipation, sum.history_work]
-    }
-
-    /// The viscous drag on a grain, for a scene with `viscous > 0` (sweeps 2 and 3 both
+impl PerGrain {
+    /// The viscous drag on a grain, for a scene with `viscous > 0` (sweeps 1 and 2 both
     /// need it; the same operations give the same bits in each). Written as 0 − x, as the
     /// one-loop pass summed it, so that a zero drag is +0.0.
     #[inline(always)]
@@ -134,20 +100,26 @@ impl PerGrain<'_> {
         ]
     }
 
-    /// Sweep 2 (only with basal friction): the basal rule on the resultant of the other
-    /// forces, in a short loop of independent grains, so that the core can overlap one
-    /// grain's square root and division with the next grain's.
+    /// Sweep 1 (only with basal friction): the basal rule on the resultant of the other
+    /// forces (`cs`, the grain's contact sums), in a short loop of independent grains, so
+    /// that the core can overlap one grain's square root and division with the next grain's.
     #[inline(always)]
-    fn rule(&self, k: &Kin, p: &GrainProps, b: &BasalLaw) -> BasalOutcome {
-        let (f, grain) = self.rule_inputs(k, p, b);
+    fn rule(&self, k: &Kin, cs: &ContactSum, p: &GrainProps, b: &BasalLaw) -> BasalOutcome {
+        let (f, grain) = self.rule_inputs(k, cs, p, b);
         basal_friction(b.variant, grain, b.v_threshold, p.inv_mass, k.v, f)
     }
 
     /// What the basal rule reads of a grain besides its velocity and 1/m: the resultant of
     /// the other forces (contacts and viscous drag) and its thresholds at the law's scale.
     #[inline(always)]
-    fn rule_inputs(&self, k: &Kin, p: &GrainProps, b: &BasalLaw) -> ([f64; 2], BasalGrain) {
-        let mut f = k.f;
+    fn rule_inputs(
+        &self,
+        k: &Kin,
+        cs: &ContactSum,
+        p: &GrainProps,
+        b: &BasalLaw,
+    ) -> ([f64; 2], BasalGrain) {
+        let mut f = cs.force;
         if self.viscous > 0.0 {
             let l = self.viscous_loss(k, p);
             f[0] += l[0];
@@ -160,54 +132,64 @@ impl PerGrain<'_> {
         (f, grain)
     }
 
-    /// Sweep 2 under the default `literal-mean` rule: four grains at a time in lanes `L`
+    /// Sweep 1 under the default `literal-mean` rule: four grains at a time in lanes `L`
     /// ([`literal_mean_in_lanes`], each lane the scalar rule's bits), the inputs of
     /// [`Self::rule_inputs`] gathered from the records as vectors (four consecutive fields of
     /// each record, transposed into rows: values moved) and computed in lanes with its
     /// operations (the viscous drag, the thresholds at the law's scale); the last one to
     /// three grains through [`Self::rule`].
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn rule_in_lanes<L: Lanes>(
         &self,
         isa: L::Isa,
         reference_dt: f64,
         ks: &[Kin],
+        cs: &[ContactSum],
         ps: &[GrainProps],
         bo: &mut [BasalOutcome],
         b: &BasalLaw,
     ) {
         // One loop per case, so that the traverse's (no drag) has no test in it.
         if self.viscous > 0.0 {
-            self.rule_in_lanes_with::<L, true>(isa, reference_dt, ks, ps, bo, b)
+            self.rule_in_lanes_with::<L, true>(isa, reference_dt, ks, cs, ps, bo, b)
         } else {
-            self.rule_in_lanes_with::<L, false>(isa, reference_dt, ks, ps, bo, b)
+            self.rule_in_lanes_with::<L, false>(isa, reference_dt, ks, cs, ps, bo, b)
         }
     }
 
     /// [`Self::rule_in_lanes`] for a scene with (`VISCOUS`) or without viscous drag.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn rule_in_lanes_with<L: Lanes, const VISCOUS: bool>(
         &self,
         isa: L::Isa,
         reference_dt: f64,
         ks: &[Kin],
+        cs: &[ContactSum],
         ps: &[GrainProps],
         bo: &mut [BasalOutcome],
         b: &BasalLaw,
     ) {
         let full = ks.len() - ks.len() % 4;
-        for ((k4, p4), o4) in ks[..full]
+        for (((k4, c4), p4), o4) in ks[..full]
             .chunks_exact(4)
+            .zip(cs[..full].chunks_exact(4))
             .zip(ps[..full].chunks_exact(4))
             .zip(bo[..full].chunks_exact_mut(4))
         {
-            let [ux, uy, _, fx] = L::transpose([
-                motion_and_force(isa, &k4[0]),
-                motion_and_force(isa, &k4[1]),
-                motion_and_force(isa, &k4[2]),
-                motion_and_force(isa, &k4[3]),
+            let [ux, uy, _, _] = L::transpose([
+                motion(isa, &k4[0]),
+                motion(isa, &k4[1]),
+                motion(isa, &k4[2]),
+                motion(isa, &k4[3]),
             ]);
-            let fy = L::from_array(isa, [k4[0].f[1], k4[1].f[1], k4[2].f[1], k4[3].f[1]]);
+            let [fx, fy, _, _] = L::transpose([
+                contact_resultant(isa, &c4[0]),
+                contact_resultant(isa, &c4[1]),
+                contact_resultant(isa, &c4[2]),
+                contact_resultant(isa, &c4[3]),
+            ]);
             let [inv_mass, _, static_force, dynamic_force] = L::transpose([
                 inverses_and_thresholds(isa, &p4[0]),
                 inverses_and_thresholds(isa, &p4[1]),
@@ -238,18 +220,31 @@ impl PerGrain<'_> {
                 &lanes,
             ));
         }
-        for ((k, p), out) in ks[full..].iter().zip(&ps[full..]).zip(&mut bo[full..]) {
-            *out = self.rule(k, p, b);
+        for (((k, c), p), out) in ks[full..]
+            .iter()
+            .zip(&cs[full..])
+            .zip(&ps[full..])
+            .zip(&mut bo[full..])
+        {
+            *out = self.rule(k, c, p, b);
         }
     }
 
-    /// Sweep 3: the post-force modifiers on the contact resultant in `k.f` (the basal
-    /// rule's outcome from sweep 2), the second half-kick; returns the grain's basal and
-    /// viscous loss for the ledger.
+    /// Sweep 2: the post-force modifiers on the contact resultant `cs` (the basal rule's
+    /// outcome from sweep 1), the second half-kick; returns the grain's basal and viscous
+    /// loss for the ledger.
     #[inline(always)]
-    fn finish(&self, k: &mut Kin, p: &GrainProps, stuck: &mut bool, out: &BasalOutcome) -> f64 {
+    fn finish(
+        &self,
+        k: &mut Kin,
+        cs: &ContactSum,
+        p: &GrainProps,
+        stuck: &mut bool,
+        out: &BasalOutcome,
+    ) -> f64 {
         let (half, dt) = (self.half, self.dt);
-        let mut f = k.f;
+        let mut f = cs.force;
+        k.torque = cs.torque;
         // Non-contact forces, whose work over the step is booked below as F · v^n Δt
         // (v^n = u + ½Δt F/m is the mean of the velocities before and after the step).
         let mut f_loss = [0.0; 2];
@@ -303,10 +298,18 @@ impl PerGrain<'_> {
     }
 }
 
-/// A grain's v_x, v_y, ω and F_x, as one vector (consecutive fields of [`Kin`]).
+/// A grain's v_x, v_y and ω, as one vector with the field after them (consecutive fields of
+/// [`Kin`], one load; the fourth lane, the last step's F_x, is not used).
 #[inline(always)]
-fn motion_and_force<L: Lanes>(isa: L::Isa, k: &Kin) -> L {
+fn motion<L: Lanes>(isa: L::Isa, k: &Kin) -> L {
     L::from_array(isa, [k.v[0], k.v[1], k.omega, k.f[0]])
+}
+
+/// A grain's contact resultant F_x, F_y, its torque and dissipation, as one vector
+/// (consecutive fields of [`ContactSum`]).
+#[inline(always)]
+fn contact_resultant<L: Lanes>(isa: L::Isa, c: &ContactSum) -> L {
+    L::from_array(isa, [c.force[0], c.force[1], c.torque, c.dissipation])
 }
 
 /// A grain's 1/m, 1/I, μ_s m g and μ_d m g, as one vector (consecutive fields of
@@ -326,66 +329,62 @@ fn inverses_and_thresholds<L: Lanes>(isa: L::Isa, p: &GrainProps) -> L {
 
 /// One block of the per-grain pass, for the dispatch to the CPU's best instruction set (the
 /// `literal-mean` rule runs in its lanes; the rest gains the region's encoding).
-struct BlockJob<'p, 'a, 'b> {
-    pass: &'p PerGrain<'a>,
-    c: usize,
+struct BlockJob<'p, 'b> {
+    pass: &'p PerGrain,
     ks: &'b mut [Kin],
     ps: &'b [GrainProps],
     ss: &'b mut [bool],
     rx: &'b [[f64; 2]],
     bo: &'b mut [BasalOutcome],
+    /// The grains' contact sums (grain pairs, intruder, walls).
+    cs: &'b [ContactSum],
 }
 
-impl WithLanes for BlockJob<'_, '_, '_> {
+impl WithLanes for BlockJob<'_, '_> {
     type Output = [f64; 4];
-    /// One block (number `c`): its grains in order, their ledger terms summed from zero in
-    /// that order (each sum on its own, so the sweeps add in the order one did). Sweeps
-    /// rather than one loop so that the later ones, free of the contact lists'
-    /// variable-length loops, overlap consecutive grains' square roots and divisions.
+    /// One block: its grains in order, their ledger terms summed from zero in that order
+    /// (each sum on its own, so the sweeps add in the order one loop did). The basal rule in a
+    /// sweep of its own, so that consecutive grains' square roots and divisions overlap. The
+    /// contact sums are read where they are needed (the rule's input, the resultant, the
+    /// ledger terms) rather than first copied into the grain records by a sweep of their
+    /// own: 5 % of the step (D29).
     #[inline(always)]
     fn run<L: Lanes>(self, isa: L::Isa) -> [f64; 4] {
         let BlockJob {
             pass,
-            c,
             ks,
             ps,
             ss,
             rx,
             bo,
+            cs,
         } = self;
         let mut sum = [0.0; 4];
-        let g0 = (c * REDUCE_CHUNK) as u32;
-        let mut body = [
-            pass.intruder_contacts.partition_point(|b| b.grain < g0),
-            pass.wall_contacts.partition_point(|b| b.grain < g0),
-        ];
-        for (o, k) in ks.iter_mut().enumerate() {
-            let [d_contact, h_work] = pass.contacts(c * REDUCE_CHUNK + o, k, &mut body);
-            sum[0] += d_contact;
-            sum[2] += h_work;
-        }
         match &pass.basal {
             Some(
                 b @ BasalLaw {
                     variant: BasalVariant::LiteralMean { reference_dt },
                     ..
                 },
-            ) => pass.rule_in_lanes::<L>(isa, *reference_dt, ks, ps, bo, b),
+            ) => pass.rule_in_lanes::<L>(isa, *reference_dt, ks, cs, ps, bo, b),
             Some(b) => {
-                for ((k, p), out) in ks.iter().zip(ps).zip(bo.iter_mut()) {
-                    *out = pass.rule(k, p, b);
+                for (((k, c), p), out) in ks.iter().zip(cs).zip(ps).zip(bo.iter_mut()) {
+                    *out = pass.rule(k, c, p, b);
                 }
             }
             None => {}
         }
-        for (o, (((k, p), s), out)) in ks
+        for (o, ((((k, c), p), s), out)) in ks
             .iter_mut()
+            .zip(cs)
             .zip(ps)
             .zip(ss.iter_mut())
             .zip(bo.iter())
             .enumerate()
         {
-            sum[1] += pass.finish(k, p, s, out);
+            sum[0] += c.dissipation;
+            sum[2] += c.history_work;
+            sum[1] += pass.finish(k, c, p, s, out);
             if pass.drift {
                 sum[3] = sum[3].max(super::kick_drift_grain(k, p, rx[o], pass.half, pass.dt));
             }
@@ -399,16 +398,17 @@ mod tests {
     use super::*;
     use crate::rng::Rng;
 
-    /// Sweep 2 under the default rule for a block, in lanes `L`.
-    struct Sweep2<'a> {
-        pass: &'a PerGrain<'a>,
+    /// Sweep 1 under the default rule for a block, in lanes `L`.
+    struct Sweep1<'a> {
+        pass: &'a PerGrain,
         ks: &'a [Kin],
+        cs: &'a [ContactSum],
         ps: &'a [GrainProps],
         law: BasalLaw,
         reference_dt: f64,
     }
 
-    impl WithLanes for Sweep2<'_> {
+    impl WithLanes for Sweep1<'_> {
         type Output = Vec<BasalOutcome>;
         #[inline(always)]
         fn run<L: Lanes>(self, isa: L::Isa) -> Vec<BasalOutcome> {
@@ -417,6 +417,7 @@ mod tests {
                 isa,
                 self.reference_dt,
                 self.ks,
+                self.cs,
                 self.ps,
                 &mut out,
                 &self.law,
@@ -445,6 +446,7 @@ mod tests {
         let n = 4 * 40 + 3;
         let mut ks = Vec::new();
         let mut ps = Vec::new();
+        let mut cs = Vec::new();
         for g in 0..n {
             let mass = rng.range(1.0e-5, 4.0e-5);
             let weight = mass * 9.81;
@@ -462,8 +464,16 @@ mod tests {
                 x: [rng.uniform(), rng.uniform()],
                 v: [speed * a.cos(), speed * a.sin()],
                 omega: rng.range(-1.0, 1.0),
-                f: [load * b.cos(), load * b.sin()],
+                // The last step's force, which the rule must not read (its input is the
+                // contact sum).
+                f: [f64::NAN; 2],
+                torque: f64::NAN,
+            });
+            cs.push(ContactSum {
+                force: [load * b.cos(), load * b.sin()],
                 torque: rng.range(-1e-6, 1e-6),
+                dissipation: rng.range(0.0, 1e-9),
+                history_work: rng.range(-1e-9, 1e-9),
             });
             ps.push(GrainProps {
                 radius: 2e-3,
@@ -483,13 +493,11 @@ mod tests {
                 drift: true,
                 basal: Some(law),
                 viscous,
-                sums: &[],
-                intruder_contacts: &[],
-                wall_contacts: &[],
             };
-            let job = || Sweep2 {
+            let job = || Sweep1 {
                 pass: &pass,
                 ks: &ks,
+                cs: &cs,
                 ps: &ps,
                 law,
                 reference_dt,
@@ -505,7 +513,7 @@ mod tests {
             let best = with_best_lanes(job());
             let (mut held, mut groups_held) = (0, 0);
             for g in 0..n {
-                let scalar = pass.rule(&ks[g], &ps[g], &law);
+                let scalar = pass.rule(&ks[g], &cs[g], &ps[g], &law);
                 held += usize::from(scalar.stuck);
                 if g % 4 == 3 && g < n - n % 4 {
                     groups_held += usize::from((g - 3..=g).all(|h| best[h].stuck));
