@@ -328,12 +328,12 @@ pub fn hertz_mindlin_x4<L: Lanes>(
     let st_fty = fty - gamma_t * vtr_y;
     let st_diss = dissipation + gamma_t * (vtr_x * vtr_x + vtr_y * vtr_y) * dt4;
     if law.friction.to_bits() == 0 && sliding.all() {
-        // A frictionless law (μ = +0.0) caps F_t at +0, so every lane slides unless its trial force is
-        // exactly zero. Where all four slide, the general branch's operations reduce without
-        // its root and four divisions, to the same bits: the scale 0/|F_t| is +0, so F_t =
-        // F_t·(+0); the spring −F_t/k_t is −F_t (a signed zero over k_t > 0); the slip loss
-        // 0·(|F_t| − 0)/k_t is 0·|F_t|² (+0, or the same NaN where |F_t| is infinite). The
-        // spring thus stays a signed zero: no tangential history in a frictionless scene.
+        // A frictionless law (μ = +0.0) caps F_t at +0, so every lane slides unless its trial
+        // force is exactly zero. Where all four slide, the general branch's operations reduce
+        // without its root and four divisions, to the same bits: the scale 0/|F_t| is +0, so
+        // F_t = F_t·(+0); the spring −F_t/k_t is −F_t (a signed zero over k_t > 0); the slip
+        // loss 0·(|F_t| − 0)/k_t is 0·|F_t|² (+0, or the same NaN where |F_t| is infinite).
+        // The spring thus stays a signed zero: no tangential history in a frictionless scene.
         ftx = ftx * zero;
         fty = fty * zero;
         sx = -ftx;

@@ -2,7 +2,7 @@
 //! pair pass's cross pairs (`forces.rs`) and added to their grains' sums after the grain pairs.
 
 use super::*;
-use crate::physics::contact::{ContactInput, hertz_mindlin};
+use crate::physics::contact::{ContactInput, PairLaw, hertz_mindlin};
 
 /// Two plane vectors (a body's position and velocity, the walls' half-widths and speeds).
 type TwoVectors = ([f64; 2], [f64; 2]);
@@ -64,15 +64,10 @@ impl BodyPass<'_> {
                     v_rel: [k.v[0] - vel[0], k.v[1] - vel[1]],
                     spin: c_i * k.omega,
                 };
-                let out = hertz_mindlin(&law, &input, &mut c.xi, dt);
-                c.touching = true;
-                c.force = out.force;
-                c.torque = -c_i * out.n_cross_ft;
-                c.dissipation = out.dissipation;
-                c.history_work = out.history_work;
-                total[0] -= out.force[0];
-                total[1] -= out.force[1];
-                work += (out.force[0] * vel[0] + out.force[1] * vel[1]) * dt;
+                let force = evaluate(c, &law, &input, c_i, dt);
+                total[0] -= force[0];
+                total[1] -= force[1];
+                work += (force[0] * vel[0] + force[1] * vel[1]) * dt;
             }
             intruder_force = total;
         }
@@ -103,17 +98,31 @@ impl BodyPass<'_> {
                     v_rel: [k.v[0] - vw[0], k.v[1] - vw[1]],
                     spin: c_i * k.omega,
                 };
-                let out = hertz_mindlin(&law, &input, &mut c.xi, dt);
-                c.touching = true;
-                c.force = out.force;
-                c.torque = -c_i * out.n_cross_ft;
-                c.dissipation = out.dissipation;
-                c.history_work = out.history_work;
-                work += (out.force[0] * vw[0] + out.force[1] * vw[1]) * dt;
+                let force = evaluate(c, &law, &input, c_i, dt);
+                work += (force[0] * vw[0] + force[1] * vw[1]) * dt;
             }
         }
         (intruder_force, work)
     }
+}
+
+/// A touching body contact through the scalar kernel, its outputs stored on it (`c_i` the
+/// grain's lever arm); returns the force on the grain.
+#[inline(always)]
+fn evaluate(
+    c: &mut BodyContact,
+    law: &PairLaw,
+    input: &ContactInput,
+    c_i: f64,
+    dt: f64,
+) -> [f64; 2] {
+    let out = hertz_mindlin(law, input, &mut c.xi, dt);
+    c.touching = true;
+    c.force = out.force;
+    c.torque = -c_i * out.n_cross_ft;
+    c.dissipation = out.dissipation;
+    c.history_work = out.history_work;
+    out.force
 }
 
 /// Adds the intruder's and then the walls' touching contacts to their grains' sums (each
