@@ -74,9 +74,10 @@ pub(crate) struct PairOut {
 }
 
 /// One grain's running contact sums, which the pair pass adds each touching pair to (see
-/// `World::pair_forces`): the force starts at the grain's applied force, and a grain's pairs
-/// arrive in partner-id order. The fields stay in this order (`repr(C)`): the first four
-/// are added to as one vector (`add_row` in `forces.rs`).
+/// `World::pair_forces`), then the intruder's and the walls' contacts: the force starts at
+/// the grain's applied force, and a grain's pairs arrive in partner-id order. The per-grain
+/// pass reads them. The fields stay in this order (`repr(C)`): the first four are added to
+/// as one vector (`add_row` in `forces.rs`) and gathered as one (`per_grain.rs`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[repr(C)]
 pub(crate) struct ContactSum {
