@@ -233,8 +233,11 @@ impl PerGrain {
     /// Sweep 2: the post-force modifiers on the contact resultant `cs` (the basal rule's
     /// outcome from sweep 1), the second half-kick; returns the grain's basal and viscous
     /// loss for the ledger.
+    ///
+    /// `VISCOUS`, `BASAL` and `KICK` are the pass's `viscous > 0`, `basal.is_some()` and
+    /// `kick`, as constants, so that a sweep tests none of them per grain.
     #[inline(always)]
-    fn finish(
+    fn finish<const VISCOUS: bool, const BASAL: bool, const KICK: bool>(
         &self,
         k: &mut Kin,
         cs: &ContactSum,
@@ -251,12 +254,12 @@ impl PerGrain {
         let mut zeroed = 0.0;
         // Half the drift velocity of a grain whose velocity is zeroed (see below).
         let mut zeroed_drift = None;
-        if self.viscous > 0.0 {
+        if VISCOUS {
             f_loss = self.viscous_loss(k, p);
             f[0] += f_loss[0];
             f[1] += f_loss[1];
         }
-        if self.basal.is_some() {
+        if BASAL {
             if let Some(w) = out.set_velocity {
                 // Kinetic energy the reset removes, ½m(|u|² − |w|²), and half the
                 // change of drift velocity, ½(u − w) (both exact for w = 0).
@@ -289,12 +292,87 @@ impl PerGrain {
             let f_contact = [f[0] - f_loss[0], f[1] - f_loss[1]];
             basal_loss += (f_contact[0] * u[0] + f_contact[1] * u[1]) * dt;
         }
-        if self.kick {
+        if KICK {
             k.v[0] += half * k.f[0] * p.inv_mass;
             k.v[1] += half * k.f[1] * p.inv_mass;
             k.omega += half * k.torque * p.inv_inertia;
         }
         basal_loss
+    }
+
+    /// Sweep 2 with the drift over a block, once sweep 1 has left each grain's outcome in `bo`:
+    /// its ledger terms summed in grain order (each sum on its own, so the sweeps add in the
+    /// order one loop did), and the largest displacement.
+    #[inline(always)]
+    fn finish_all(
+        &self,
+        ks: &mut [Kin],
+        cs: &[ContactSum],
+        ps: &[GrainProps],
+        ss: &mut [bool],
+        rx: &[[f64; 2]],
+        bo: &[BasalOutcome],
+    ) -> [f64; 4] {
+        let (v, b, k) = (self.viscous > 0.0, self.basal.is_some(), self.kick);
+        match (v, b, k) {
+            (false, false, false) => {
+                self.finish_drift::<false, false, false>(ks, cs, ps, ss, rx, bo)
+            }
+            (false, false, true) => self.finish_drift::<false, false, true>(ks, cs, ps, ss, rx, bo),
+            (false, true, false) => self.finish_drift::<false, true, false>(ks, cs, ps, ss, rx, bo),
+            (false, true, true) => self.finish_drift::<false, true, true>(ks, cs, ps, ss, rx, bo),
+            (true, false, false) => self.finish_drift::<true, false, false>(ks, cs, ps, ss, rx, bo),
+            (true, false, true) => self.finish_drift::<true, false, true>(ks, cs, ps, ss, rx, bo),
+            (true, true, false) => self.finish_drift::<true, true, false>(ks, cs, ps, ss, rx, bo),
+            (true, true, true) => self.finish_drift::<true, true, true>(ks, cs, ps, ss, rx, bo),
+        }
+    }
+
+    /// [`Self::finish_all`] for constant flags, the drift's among them.
+    #[inline(always)]
+    fn finish_drift<const VISCOUS: bool, const BASAL: bool, const KICK: bool>(
+        &self,
+        ks: &mut [Kin],
+        cs: &[ContactSum],
+        ps: &[GrainProps],
+        ss: &mut [bool],
+        rx: &[[f64; 2]],
+        bo: &[BasalOutcome],
+    ) -> [f64; 4] {
+        if self.drift {
+            self.finish_loop::<VISCOUS, BASAL, KICK, true>(ks, cs, ps, ss, rx, bo)
+        } else {
+            self.finish_loop::<VISCOUS, BASAL, KICK, false>(ks, cs, ps, ss, rx, bo)
+        }
+    }
+
+    /// [`Self::finish_all`] for constant flags.
+    #[inline(always)]
+    fn finish_loop<const VISCOUS: bool, const BASAL: bool, const KICK: bool, const DRIFT: bool>(
+        &self,
+        ks: &mut [Kin],
+        cs: &[ContactSum],
+        ps: &[GrainProps],
+        ss: &mut [bool],
+        rx: &[[f64; 2]],
+        bo: &[BasalOutcome],
+    ) -> [f64; 4] {
+        let mut sum = [0.0; 4];
+        for ((((k, c), p), s), (out, r)) in ks
+            .iter_mut()
+            .zip(cs)
+            .zip(ps)
+            .zip(ss.iter_mut())
+            .zip(bo.iter().zip(rx))
+        {
+            sum[0] += c.dissipation;
+            sum[2] += c.history_work;
+            sum[1] += self.finish::<VISCOUS, BASAL, KICK>(k, c, p, s, out);
+            if DRIFT {
+                sum[3] = sum[3].max(super::kick_drift_grain(k, p, *r, self.half, self.dt));
+            }
+        }
+        sum
     }
 }
 
@@ -359,7 +437,6 @@ impl WithLanes for BlockJob<'_, '_> {
             bo,
             cs,
         } = self;
-        let mut sum = [0.0; 4];
         match &pass.basal {
             Some(
                 b @ BasalLaw {
@@ -374,22 +451,7 @@ impl WithLanes for BlockJob<'_, '_> {
             }
             None => {}
         }
-        for (o, ((((k, c), p), s), out)) in ks
-            .iter_mut()
-            .zip(cs)
-            .zip(ps)
-            .zip(ss.iter_mut())
-            .zip(bo.iter())
-            .enumerate()
-        {
-            sum[0] += c.dissipation;
-            sum[2] += c.history_work;
-            sum[1] += pass.finish(k, c, p, s, out);
-            if pass.drift {
-                sum[3] = sum[3].max(super::kick_drift_grain(k, p, rx[o], pass.half, pass.dt));
-            }
-        }
-        sum
+        pass.finish_all(ks, cs, ps, ss, rx, bo)
     }
 }
 
