@@ -299,81 +299,6 @@ impl PerGrain {
         }
         basal_loss
     }
-
-    /// Sweep 2 with the drift over a block, once sweep 1 has left each grain's outcome in `bo`:
-    /// its ledger terms summed in grain order (each sum on its own, so the sweeps add in the
-    /// order one loop did), and the largest displacement.
-    #[inline(always)]
-    fn finish_all(
-        &self,
-        ks: &mut [Kin],
-        cs: &[ContactSum],
-        ps: &[GrainProps],
-        ss: &mut [bool],
-        rx: &[[f64; 2]],
-        bo: &[BasalOutcome],
-    ) -> [f64; 4] {
-        let (v, b, k) = (self.viscous > 0.0, self.basal.is_some(), self.kick);
-        match (v, b, k) {
-            (false, false, false) => {
-                self.finish_drift::<false, false, false>(ks, cs, ps, ss, rx, bo)
-            }
-            (false, false, true) => self.finish_drift::<false, false, true>(ks, cs, ps, ss, rx, bo),
-            (false, true, false) => self.finish_drift::<false, true, false>(ks, cs, ps, ss, rx, bo),
-            (false, true, true) => self.finish_drift::<false, true, true>(ks, cs, ps, ss, rx, bo),
-            (true, false, false) => self.finish_drift::<true, false, false>(ks, cs, ps, ss, rx, bo),
-            (true, false, true) => self.finish_drift::<true, false, true>(ks, cs, ps, ss, rx, bo),
-            (true, true, false) => self.finish_drift::<true, true, false>(ks, cs, ps, ss, rx, bo),
-            (true, true, true) => self.finish_drift::<true, true, true>(ks, cs, ps, ss, rx, bo),
-        }
-    }
-
-    /// [`Self::finish_all`] for constant flags, the drift's among them.
-    #[inline(always)]
-    fn finish_drift<const VISCOUS: bool, const BASAL: bool, const KICK: bool>(
-        &self,
-        ks: &mut [Kin],
-        cs: &[ContactSum],
-        ps: &[GrainProps],
-        ss: &mut [bool],
-        rx: &[[f64; 2]],
-        bo: &[BasalOutcome],
-    ) -> [f64; 4] {
-        if self.drift {
-            self.finish_loop::<VISCOUS, BASAL, KICK, true>(ks, cs, ps, ss, rx, bo)
-        } else {
-            self.finish_loop::<VISCOUS, BASAL, KICK, false>(ks, cs, ps, ss, rx, bo)
-        }
-    }
-
-    /// [`Self::finish_all`] for constant flags.
-    #[inline(always)]
-    fn finish_loop<const VISCOUS: bool, const BASAL: bool, const KICK: bool, const DRIFT: bool>(
-        &self,
-        ks: &mut [Kin],
-        cs: &[ContactSum],
-        ps: &[GrainProps],
-        ss: &mut [bool],
-        rx: &[[f64; 2]],
-        bo: &[BasalOutcome],
-    ) -> [f64; 4] {
-        let mut sum = [0.0; 4];
-        for ((((k, c), p), s), (out, r)) in ks
-            .iter_mut()
-            .zip(cs)
-            .zip(ps)
-            .zip(ss.iter_mut())
-            .zip(bo.iter().zip(rx))
-        {
-            sum[0] += c.dissipation;
-            sum[2] += c.history_work;
-            sum[1] += self.finish::<VISCOUS, BASAL, KICK>(k, c, p, s, out);
-            if DRIFT {
-                sum[3] = sum[3].max(super::kick_drift_grain(k, p, *r, self.half, self.dt));
-            }
-        }
-        sum
-    }
 }
 
 /// A grain's v_x, v_y and ω, as one vector with the field after them (consecutive fields of
@@ -418,6 +343,68 @@ struct BlockJob<'p, 'b> {
     cs: &'b [ContactSum],
 }
 
+impl BlockJob<'_, '_> {
+    /// Sweep 2 with the drift over the block, once sweep 1 has left each grain's outcome in
+    /// `bo`: its ledger terms summed in grain order (each sum on its own, so the sweeps add in
+    /// the order one loop did), and the largest displacement; the pass's flags as constants.
+    #[inline(always)]
+    fn finish_all(self) -> [f64; 4] {
+        let pass = self.pass;
+        match (pass.viscous > 0.0, pass.basal.is_some(), pass.kick) {
+            (false, false, false) => self.finish_drift::<false, false, false>(),
+            (false, false, true) => self.finish_drift::<false, false, true>(),
+            (false, true, false) => self.finish_drift::<false, true, false>(),
+            (false, true, true) => self.finish_drift::<false, true, true>(),
+            (true, false, false) => self.finish_drift::<true, false, false>(),
+            (true, false, true) => self.finish_drift::<true, false, true>(),
+            (true, true, false) => self.finish_drift::<true, true, false>(),
+            (true, true, true) => self.finish_drift::<true, true, true>(),
+        }
+    }
+
+    /// [`Self::finish_all`] for constant flags, the drift's among them.
+    #[inline(always)]
+    fn finish_drift<const VISCOUS: bool, const BASAL: bool, const KICK: bool>(self) -> [f64; 4] {
+        if self.pass.drift {
+            self.finish_loop::<VISCOUS, BASAL, KICK, true>()
+        } else {
+            self.finish_loop::<VISCOUS, BASAL, KICK, false>()
+        }
+    }
+
+    /// [`Self::finish_all`] for constant flags.
+    #[inline(always)]
+    fn finish_loop<const VISCOUS: bool, const BASAL: bool, const KICK: bool, const DRIFT: bool>(
+        self,
+    ) -> [f64; 4] {
+        let BlockJob {
+            pass,
+            ks,
+            ps,
+            ss,
+            rx,
+            bo,
+            cs,
+        } = self;
+        let mut sum = [0.0; 4];
+        for ((((k, c), p), s), (out, r)) in ks
+            .iter_mut()
+            .zip(cs)
+            .zip(ps)
+            .zip(ss.iter_mut())
+            .zip(bo.iter().zip(rx))
+        {
+            sum[0] += c.dissipation;
+            sum[2] += c.history_work;
+            sum[1] += pass.finish::<VISCOUS, BASAL, KICK>(k, c, p, s, out);
+            if DRIFT {
+                sum[3] = sum[3].max(super::kick_drift_grain(k, p, *r, pass.half, pass.dt));
+            }
+        }
+        sum
+    }
+}
+
 impl WithLanes for BlockJob<'_, '_> {
     type Output = [f64; 4];
     /// One block: its grains in order, their ledger terms summed from zero in that order
@@ -428,15 +415,8 @@ impl WithLanes for BlockJob<'_, '_> {
     /// own: 5 % of the step (D29).
     #[inline(always)]
     fn run<L: Lanes>(self, isa: L::Isa) -> [f64; 4] {
-        let BlockJob {
-            pass,
-            ks,
-            ps,
-            ss,
-            rx,
-            bo,
-            cs,
-        } = self;
+        let (pass, ks, ps, cs) = (self.pass, &*self.ks, self.ps, self.cs);
+        let bo = &mut *self.bo;
         match &pass.basal {
             Some(
                 b @ BasalLaw {
@@ -451,7 +431,7 @@ impl WithLanes for BlockJob<'_, '_> {
             }
             None => {}
         }
-        pass.finish_all(ks, cs, ps, ss, rx, bo)
+        self.finish_all()
     }
 }
 
