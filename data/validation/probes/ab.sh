@@ -2,7 +2,7 @@
 # A/B of dragnet binaries, alternating round by round (this VM's speed moves within minutes),
 # from the repository root. Prints per run: round, binary, threads, fastest block, mean (ns per
 # particle-step), final state (which must agree), Z.
-#   FROM=RUN (a traverse of the paper scene at 8 dt_ref, e.g. ca2119c3d50e; empty: the packing)
+#   FROM=RUN (a traverse of the paper scene with these two --sets, e.g. ca2119c3d50e; empty: the packing)
 #   ROUNDS=3 THREADS=1 STEPS=1500 REPEAT=4 SCALE=1 data/validation/probes/ab.sh BIN_A BIN_B ...
 ROUNDS=${ROUNDS:-3}; THREADS=${THREADS:-1}; STEPS=${STEPS:-1500}; REPEAT=${REPEAT:-4}
 FROM=${FROM-}; SCALE=${SCALE:-1}
