@@ -286,11 +286,27 @@ pub fn hertz_mindlin_x4<L: Lanes>(
     xi: &mut [L; 2],
     dt: f64,
 ) -> ([L; 2], L, L, L) {
+    let root = c.sqrt_r_eff * c.delta.sqrt();
+    let quarter = root.sqrt();
+    hertz_mindlin_x4_rooted(law, c, [root, quarter], xi, dt)
+}
+
+/// [`hertz_mindlin_x4`] with its chain of roots already taken: `roots` = [√R*·√δ, (√R*·√δ)^½],
+/// computed as that function computes them. The pair pass takes a span's roots in a sweep of
+/// their own, so that the batches' chains of three square roots overlap instead of each
+/// batch waiting on its own (D33).
+#[inline(always)]
+pub fn hertz_mindlin_x4_rooted<L: Lanes>(
+    law: &PairLaw,
+    c: &ContactLanes<L>,
+    roots: [L; 2],
+    xi: &mut [L; 2],
+    dt: f64,
+) -> ([L; 2], L, L, L) {
     let isa = c.delta.isa();
     let splat = |x: f64| L::splat(isa, x);
     let [nx, ny] = c.n;
-    let root = c.sqrt_r_eff * c.delta.sqrt();
-    let quarter = root.sqrt();
+    let [root, quarter] = roots;
     let k_n = splat(4.0 / 3.0 * law.y_eff) * root;
     let k_t = splat(8.0 * law.g_eff) * root;
     let damp = quarter * c.sqrt_m_eff;

@@ -191,9 +191,19 @@ fn avx_token() -> Option<pulp::x86::V3> {
 pub fn with_best_lanes<R>(f: impl WithLanes<Output = R>) -> R {
     #[cfg(target_arch = "x86_64")]
     if let Some(v3) = avx_token() {
+        if let Some(v4) = avx512_token() {
+            return v4.vectorize(avx::Region { v3, f });
+        }
         return v3.vectorize(avx::Region { v3, f });
     }
     f.run::<wide::f64x4>(())
+}
+
+/// The x86-64-v4 token where the CPU has AVX-512 (detected once, then a load).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn avx512_token() -> Option<pulp::x86::V4> {
+    pulp::x86::V4::try_new()
 }
 
 /// The lanes the step runs on here, for the record of a benchmark.

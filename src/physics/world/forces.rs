@@ -5,7 +5,7 @@
 use super::bodies::{BodyPass, add_body_contacts};
 use super::*;
 use crate::physics::contact::{
-    ContactInput, ContactLanes, PairLaw, hertz_mindlin, hertz_mindlin_x4,
+    ContactInput, ContactLanes, PairLaw, hertz_mindlin, hertz_mindlin_x4_rooted,
 };
 use crate::physics::lanes::{Lanes, WithLanes, with_best_lanes};
 
@@ -129,11 +129,11 @@ impl WithLanes for CrossPairs<'_> {
                 let k = k as usize;
                 let p = &mut pairs[k];
                 match separation(kin, p) {
-                    Some(sep) => stage.push(k, sep),
+                    Some(sep) => stage.push(k, sep, p),
                     None => outs[k] = PairOut::default(),
                 }
             }
-            eval_stage(kernel, &stage, pairs, outs, true, &mut NoSums);
+            eval_stage(kernel, &mut stage, pairs, outs, true, &mut NoSums);
         }
     }
 }
@@ -348,7 +348,7 @@ fn pair_range_in<L: Lanes>(
             }
             let was_touching = p.touching;
             match separation(kin, p) {
-                Some(sep) => stage.push(k, sep),
+                Some(sep) => stage.push(k, sep, p),
                 // Only a contact that just opened has outputs to clear (the others' are
                 // zero since the list was built, or, on fused steps, not read).
                 None if was_touching && keep_outputs => outs[k] = PairOut::default(),
@@ -360,7 +360,7 @@ fn pair_range_in<L: Lanes>(
         // are the last of their pairs (the partners of highest id) and whose pairs as second
         // grain all come earlier in the list.
         let mut into = RangeSums { sums, g0 };
-        eval_stage(kernel, &stage, pairs, outs, keep_outputs, &mut into);
+        eval_stage(kernel, &mut stage, pairs, outs, keep_outputs, &mut into);
         let sums = into.sums;
         // A cross pair's second grain took it when its own range started.
         for &k in &cross[..nc] {
@@ -411,13 +411,14 @@ struct Kernel<'a, L: Lanes> {
 }
 
 /// The pairs of a work item's span (at most [`SPAN`]) that touch, with what the distance
-/// sweep found of each: `rows[r][n]` is the n-th touching pair's dx, dy, r² for r = 0, 1, 2.
-/// The kernel loads four pairs' separations as one vector each, and gathers the rest of its
-/// inputs from the pair and grain records ([`eval_x4`]).
+/// sweep found of each: `rows[r][n]` is the n-th touching pair's dx, dy, r², r_i + r_j and √R*
+/// for r = 0 … 4. [`take_roots`] then replaces them, for the pairs of full batches of four,
+/// by n_x, n_y, δ, √R*·√δ and its root. The kernel loads four pairs' rows as one vector each,
+/// and gathers the rest of its inputs from the pair and grain records ([`eval_x4`]).
 struct Stage {
     /// Positions of the staged pairs in the work item's slices.
     pair: [usize; SPAN],
-    rows: [[f64; SPAN]; 3],
+    rows: [[f64; SPAN]; 5],
     len: usize,
 }
 
@@ -425,20 +426,29 @@ impl Stage {
     fn new() -> Self {
         Stage {
             pair: [0; SPAN],
-            rows: [[0.0; SPAN]; 3],
+            rows: [[0.0; SPAN]; 5],
             len: 0,
         }
     }
 
-    /// Stages touching pair `k`, separated by `sep` = [dx, dy, r²].
+    /// Stages touching pair `k` (the record `p`), separated by `sep` = [dx, dy, r²].
     #[inline(always)]
-    fn push(&mut self, k: usize, sep: [f64; 3]) {
+    fn push(&mut self, k: usize, sep: [f64; 3], p: &Pair) {
         let n = self.len;
         self.rows[0][n] = sep[0];
         self.rows[1][n] = sep[1];
         self.rows[2][n] = sep[2];
+        self.rows[3][n] = p.r_sum;
+        self.rows[4][n] = p.sqrt_r_eff;
         self.pair[n] = k;
         self.len = n + 1;
+    }
+
+    /// Rows `r` of staged pairs `q..q + 4` as one vector.
+    #[inline(always)]
+    fn lanes<L: Lanes>(&self, isa: L::Isa, r: usize, q: usize) -> L {
+        let four: [f64; 4] = self.rows[r][q..q + 4].try_into().expect("four lanes");
+        L::from_array(isa, four)
     }
 }
 
@@ -521,13 +531,14 @@ fn add_row<L: Lanes>(isa: L::Isa, s: &mut ContactSum, row: L) {
 #[inline(always)]
 fn eval_stage<L: Lanes>(
     k: Kernel<'_, L>,
-    stage: &Stage,
+    stage: &mut Stage,
     pairs: &mut [Pair],
     outs: &mut [PairOut],
     keep: bool,
     sink: &mut impl Sink,
 ) {
     let full = stage.len - stage.len % 4;
+    take_roots(stage, full);
     for q in (0..full).step_by(4) {
         eval_x4(k, stage, q, pairs, outs, keep, sink);
     }
@@ -539,6 +550,34 @@ fn eval_stage<L: Lanes>(
             outs[p] = out;
         }
         sink.one(&pairs[p], &out);
+    }
+}
+
+/// The chain of roots of staged pairs `0..full`, with [`eval_one`]'s operations pair by pair:
+/// r = √r², δ = (r_i + r_j) − r, n = d·(1/r), and [`hertz_mindlin_x4`]'s √R*·√δ and its root,
+/// in place of their rows (see [`Stage`]). No pair's roots wait on another's, so a span's
+/// square roots pipeline rather than each batch's kernel stalling on its own; the loop is
+/// plain IEEE arithmetic on arrays, which the compiler lays into the region's widest lanes
+/// (8 on AVX-512) with the same bits.
+#[inline(always)]
+fn take_roots(stage: &mut Stage, full: usize) {
+    let [dx, dy, r2, r_sum, sqrt_r_eff] = &mut stage.rows;
+    let rows = dx[..full]
+        .iter_mut()
+        .zip(&mut dy[..full])
+        .zip(&mut r2[..full])
+        .zip(&mut r_sum[..full])
+        .zip(&mut sqrt_r_eff[..full]);
+    for ((((dx, dy), r2), r_sum), sqrt_r_eff) in rows {
+        let r = r2.sqrt();
+        let delta = *r_sum - r;
+        let inv = 1.0 / r;
+        let root = *sqrt_r_eff * delta.sqrt();
+        *dx *= inv;
+        *dy *= inv;
+        *r2 = delta;
+        *r_sum = root;
+        *sqrt_r_eff = root.sqrt();
     }
 }
 
@@ -557,10 +596,7 @@ fn eval_x4<L: Lanes>(
 ) {
     let Kernel { isa, law, kin, dt } = k;
     let batch = &stage.pair[q..q + 4];
-    let v = |r: usize| {
-        let four: [f64; 4] = stage.rows[r][q..q + 4].try_into().expect("four lanes");
-        L::from_array(isa, four)
-    };
+    let v = |r: usize| stage.lanes::<L>(isa, r, q);
     let (p0, p1, p2, p3) = (
         &pairs[batch[0]],
         &pairs[batch[1]],
@@ -569,7 +605,7 @@ fn eval_x4<L: Lanes>(
     );
     // The pairs' constants and springs, and both grains' velocities and spins, four
     // consecutive fields of each record loaded as one vector and transposed into rows.
-    let [r_sum, r_i, r_j, sqrt_r_eff] = L::transpose([
+    let [_, r_i, r_j, sqrt_r_eff] = L::transpose([
         pair_sizes(isa, p0),
         pair_sizes(isa, p1),
         pair_sizes(isa, p2),
@@ -593,10 +629,7 @@ fn eval_x4<L: Lanes>(
         grain_motion(isa, &kin[p2.j as usize]),
         grain_motion(isa, &kin[p3.j as usize]),
     ]);
-    let r = v(2).sqrt();
-    let delta = r_sum - r;
-    let inv = L::splat(isa, 1.0) / r;
-    let n = [v(0) * inv, v(1) * inv];
+    let (n, delta) = ([v(0), v(1)], v(2));
     let half = L::splat(isa, 0.5);
     let c_i = r_i - half * delta;
     let c_j = r_j - half * delta;
@@ -609,7 +642,8 @@ fn eval_x4<L: Lanes>(
         spin: c_i * omega_i + c_j * omega_j,
     };
     let mut xi = [xi_x, xi_y];
-    let (force, n_cross_ft, dissipation, history_work) = hertz_mindlin_x4(law, &lanes, &mut xi, dt);
+    let (force, n_cross_ft, dissipation, history_work) =
+        hertz_mindlin_x4_rooted(law, &lanes, [v(3), v(4)], &mut xi, dt);
     let (torque_i, torque_j) = (-c_i * n_cross_ft, -c_j * n_cross_ft);
     let h = history_work.to_array();
     let x0 = xi[0].to_array();
