@@ -99,9 +99,10 @@ fn traverse_killed_three_times_matches_uninterrupted() {
 
 /// The CI scene's Coulomb-stick, and the default `literal-mean` rule, whose every loaded grain
 /// creeps (DECISIONS.md D28): the same run on 1 and 2 threads, and in the portable lanes
-/// (`DRAGNET_LANES=portable`) as in the CPU's best (one AVX register where it has x86-64-v3),
-/// so the artefact ids do not depend on the CPU (DECISIONS.md D27). On a CPU without AVX2
-/// both lane runs are portable and that comparison checks only the switch.
+/// (`DRAGNET_LANES=portable`), in the x86-64-v3 region (`avx2`) and in the CPU's best (one AVX
+/// register where it has x86-64-v3, in an x86-64-v4 region where it has AVX-512), so the
+/// artefact ids do not depend on the CPU (DECISIONS.md D27). On a CPU without AVX-512 (or
+/// AVX2) some of these runs are the same path and their comparison checks only the switch.
 #[test]
 fn traverse_is_thread_count_and_lane_invariant() {
     for sets in [&[][..], &["basal.variant=literal-mean"][..]] {
@@ -125,6 +126,15 @@ fn traverse_is_thread_count_and_lane_invariant() {
             a["traverse"]["artifact"], portable["traverse"]["artifact"],
             "{sets:?}: portable lanes"
         );
+        let avx2 = run_json_with(
+            &dir.join("d"),
+            &[("RAYON_NUM_THREADS", "1"), ("DRAGNET_LANES", "avx2")],
+            sets,
+        );
+        assert_eq!(
+            a["traverse"]["artifact"], avx2["traverse"]["artifact"],
+            "{sets:?}: x86-64-v3 lanes"
+        );
         let again = run_json_with(&dir.join("a"), &[], sets);
         assert_eq!(again["traverse"]["cached"], true);
         assert_eq!(again["pack"]["cached"], true);
@@ -143,7 +153,13 @@ fn unknown_lane_choice_is_refused() {
     );
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    for part in ["DRAGNET_LANES", "\"avx512\"", "\"auto\"", "\"portable\""] {
+    for part in [
+        "DRAGNET_LANES",
+        "\"avx512\"",
+        "\"auto\"",
+        "\"avx2\"",
+        "\"portable\"",
+    ] {
         assert!(err.contains(part), "{part} missing from: {err}");
     }
     assert!(!store.exists(), "a refused command created the store");

@@ -6,7 +6,10 @@
 //! SSE2 halves in a default x86-64 build, whatever the CPU (the `wide` crate picks its width
 //! when it is compiled). On x86-64 CPUs with AVX2 the step runs the kernel on [`Avx`], one
 //! 256-bit register, chosen at run time through [`pulp`]'s x86-64-v3 token, whose `unsafe`
-//! stays inside that crate (this one forbids it). Every operation used is an IEEE one
+//! stays inside that crate (this one forbids it). Where the CPU also has AVX-512 the same
+//! code runs in a region compiled for x86-64-v4: the kernel keeps its four lanes, and the
+//! plain loops beside it (a span's chain of square roots, `world::forces`) are laid by the
+//! compiler into eight. Every operation used is an IEEE one
 //! rounded once (add, subtract, multiply, divide, square root) or exact (abs, compare,
 //! select, transpose), and no multiply and add are fused, so both forms give the scalar
 //! kernel's bits lane by lane: the artefact ids do not depend on the CPU (DECISIONS.md D27).
@@ -131,9 +134,10 @@ impl Lanes for wide::f64x4 {
 #[cfg(target_arch = "x86_64")]
 pub use avx::Avx;
 
-/// The environment variable that forces the portable lanes (`DRAGNET_LANES=portable`), so
-/// that one binary on one machine can show that both forms compute the same bits, or time
-/// them side by side. Unset or `auto`: the CPU's best.
+/// The environment variable that forces the portable lanes (`DRAGNET_LANES=portable`) or the
+/// x86-64-v3 region on a CPU with AVX-512 (`avx2`), so that one binary on one machine can
+/// show that every form computes the same bits, or time them side by side. Unset or `auto`:
+/// the CPU's best.
 pub const LANES_ENV: &str = "DRAGNET_LANES";
 
 /// Which lanes the step uses, from [`LANES_ENV`]; the error names the value and what is
@@ -142,6 +146,7 @@ pub fn lanes_from_env() -> Result<LaneChoice, LaneChoiceError> {
     match std::env::var(LANES_ENV) {
         Err(std::env::VarError::NotPresent) => Ok(LaneChoice::Auto),
         Ok(v) if v == "auto" => Ok(LaneChoice::Auto),
+        Ok(v) if v == "avx2" => Ok(LaneChoice::Avx2),
         Ok(v) if v == "portable" => Ok(LaneChoice::Portable),
         Ok(v) => Err(LaneChoiceError { value: v }),
         Err(std::env::VarError::NotUnicode(v)) => Err(LaneChoiceError {
@@ -153,8 +158,8 @@ pub fn lanes_from_env() -> Result<LaneChoice, LaneChoiceError> {
 /// A value of [`LANES_ENV`] that names no lane choice.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error(
-    "{LANES_ENV} = {value:?} is not a lane choice: allowed are \"auto\" (the CPU's best) and \
-     \"portable\""
+    "{LANES_ENV} = {value:?} is not a lane choice: allowed are \"auto\" (the CPU's best), \
+     \"avx2\" (x86-64-v3 even where the CPU has AVX-512) and \"portable\""
 )]
 pub struct LaneChoiceError {
     /// The value found.
@@ -164,28 +169,49 @@ pub struct LaneChoiceError {
 /// The lanes asked for: the CPU's best, or the portable form everywhere.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LaneChoice {
-    /// [`Avx`] where the CPU has x86-64-v3, else portable.
+    /// [`Avx`] where the CPU has x86-64-v3, in an x86-64-v4 region where it has AVX-512,
+    /// else portable.
     Auto,
+    /// [`Avx`] in an x86-64-v3 region where the CPU has it (never x86-64-v4), else portable.
+    Avx2,
     /// [`wide::f64x4`] whatever the CPU.
     Portable,
 }
 
+/// The lane choice of [`LANES_ENV`], read once (a value the CLI would refuse counts as
+/// `auto`).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn lane_choice() -> LaneChoice {
+    static CHOICE: std::sync::OnceLock<LaneChoice> = std::sync::OnceLock::new();
+    *CHOICE.get_or_init(|| lanes_from_env().unwrap_or(LaneChoice::Auto))
+}
+
 /// The x86-64-v3 token if the step is to use it: the CPU has it and [`LANES_ENV`] does not
-/// ask for the portable lanes (read once; a value the CLI would refuse counts as `auto`).
+/// ask for the portable lanes.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn avx_token() -> Option<pulp::x86::V3> {
-    static PORTABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    let portable = *PORTABLE.get_or_init(|| lanes_from_env() == Ok(LaneChoice::Portable));
-    if portable {
-        None
-    } else {
-        pulp::x86::V3::try_new()
+    match lane_choice() {
+        LaneChoice::Portable => None,
+        _ => pulp::x86::V3::try_new(),
+    }
+}
+
+/// The x86-64-v4 token if the step is to use it: the CPU has AVX-512 and [`LANES_ENV`] asks
+/// for the CPU's best.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn avx512_token() -> Option<pulp::x86::V4> {
+    match lane_choice() {
+        LaneChoice::Auto => pulp::x86::V4::try_new(),
+        _ => None,
     }
 }
 
 /// Runs `f` with the best [`Lanes`] this CPU has: [`Avx`] inside a region compiled for
-/// x86-64-v3 where the CPU has it (detected once, then a load), else [`wide::f64x4`].
+/// x86-64-v4 where the CPU has AVX-512, for x86-64-v3 where it has that (detected once, then
+/// a load), else [`wide::f64x4`].
 /// `f` must be `#[inline(always)]` down to the kernel for the AVX region to cover it.
 #[inline(always)]
 pub fn with_best_lanes<R>(f: impl WithLanes<Output = R>) -> R {
@@ -199,18 +225,15 @@ pub fn with_best_lanes<R>(f: impl WithLanes<Output = R>) -> R {
     f.run::<wide::f64x4>(())
 }
 
-/// The x86-64-v4 token where the CPU has AVX-512 (detected once, then a load).
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn avx512_token() -> Option<pulp::x86::V4> {
-    pulp::x86::V4::try_new()
-}
-
 /// The lanes the step runs on here, for the record of a benchmark.
 pub fn lanes_in_use() -> &'static str {
     #[cfg(target_arch = "x86_64")]
     if avx_token().is_some() {
-        return "avx (x86-64-v3)";
+        return if avx512_token().is_some() {
+            "avx (x86-64-v4 region)"
+        } else {
+            "avx (x86-64-v3)"
+        };
     }
     "portable (wide)"
 }
