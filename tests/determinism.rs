@@ -215,9 +215,11 @@ fn pushed(packing: &Packing, variant: &str, dt: f64, push: f64, touching_only: b
     if let Some(i) = w.intruder.as_mut() {
         i.motion.velocity = [0.0, 0.0];
     }
-    for p in w.props.iter_mut() {
-        p.applied = [push * p.basal.static_force, 0.0];
-    }
+    w.applied = w
+        .props
+        .iter()
+        .map(|p| [push * p.basal.static_force, 0.0])
+        .collect();
     let mut counted = vec![!touching_only; w.len()];
     if touching_only {
         w.evaluate_forces();

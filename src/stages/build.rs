@@ -124,13 +124,18 @@ pub fn grain_props(scene: &Scene, bodies: &Bodies) -> Vec<GrainProps> {
                     static_force: scene.basal.mu_static * mass * g,
                     dynamic_force: scene.basal.mu_dynamic * mass * g,
                 },
-                // + 0.0 turns a −0.0 into +0.0: force sums must start at +0.0 (world.rs, PairOut).
-                applied: bodies
-                    .applied
-                    .get(k)
-                    .map_or([0.0; 2], |f| [f[0] + 0.0, f[1] + 0.0]),
             }
         })
+        .collect()
+}
+
+/// The grains' steady applied forces ([`World::applied`]): empty where the bodies list none.
+pub fn applied_forces(bodies: &Bodies) -> Vec<[f64; 2]> {
+    // + 0.0 turns a −0.0 into +0.0: force sums must start at +0.0 (world.rs, PairOut).
+    bodies
+        .applied
+        .iter()
+        .map(|f| [f[0] + 0.0, f[1] + 0.0])
         .collect()
 }
 
@@ -153,6 +158,7 @@ pub fn world(
         dt,
         scene.integration.skin,
     );
+    w.applied = applied_forces(bodies);
     if let (Some(spec), Some(motion)) = (scene.intruder, intruder) {
         w.intruder = Some(IntruderBody {
             radius: 0.5 * spec.diameter,

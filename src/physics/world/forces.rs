@@ -74,10 +74,16 @@ impl World {
         self.scratch
             .contact_sums
             .resize(self.kin.len(), ContactSum::default());
+        assert!(
+            self.applied.is_empty() || self.applied.len() == self.kin.len(),
+            "World::applied has {} entries for {} grains: it must be empty or one per grain",
+            self.applied.len(),
+            self.kin.len()
+        );
         let shared = Shared {
             law: &law,
             kin,
-            props: &self.props,
+            applied: &self.applied,
             cross_out: &self.scratch.cross_out,
             cross_in: &self.scratch.cross_in,
             dt,
@@ -146,7 +152,8 @@ const SPAN: usize = 128;
 struct Shared<'a> {
     law: &'a PairLaw,
     kin: &'a [Kin],
-    props: &'a [GrainProps],
+    /// [`World::applied`]: empty, or one per grain.
+    applied: &'a [[f64; 2]],
     cross_out: &'a [PairOut],
     cross_in: &'a [(u32, u32)],
     dt: f64,
@@ -304,7 +311,7 @@ fn pair_range_in<L: Lanes>(
     let &Shared {
         law,
         kin,
-        props,
+        applied,
         cross_out,
         cross_in,
         dt,
@@ -313,10 +320,10 @@ fn pair_range_in<L: Lanes>(
     let kernel = Kernel::<L> { isa, law, kin, dt };
     let g0 = range.grain_lo;
     let mut incoming = cross_in[range.cross_in_lo..].iter().peekable();
-    for (o, (s, p)) in sums.iter_mut().zip(&props[g0..range.grain_hi]).enumerate() {
-        // `applied` is normalised to +0.0 when zero (see `stages::build::grain_props`).
+    for (o, s) in sums.iter_mut().enumerate() {
+        // `applied` is normalised to +0.0 when zero (see `stages::build::applied_forces`).
         *s = ContactSum {
-            force: p.applied,
+            force: applied.get(g0 + o).copied().unwrap_or([0.0; 2]),
             ..ContactSum::default()
         };
         while let Some(&&(g, c)) = incoming.peek() {

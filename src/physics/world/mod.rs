@@ -77,6 +77,11 @@ fn split() -> Split {
 pub struct World {
     /// Per-grain constants.
     pub props: Vec<GrainProps>,
+    /// Per grain, a steady applied force (N), each component +0.0 where zero (force sums
+    /// start at +0.0); empty where no grain has one, as in every scene of the paper, so that
+    /// the pair pass then starts each grain's sums at zero without reading a record for it.
+    /// Either empty or one entry per grain.
+    pub applied: Vec<[f64; 2]>,
     /// Per-grain kinematics.
     pub kin: Vec<Kin>,
     /// Basal stuck flags.
@@ -161,8 +166,6 @@ struct StepScratch {
     /// Per [`REDUCE_CHUNK`] block of grains: its energy-ledger sums (contact dissipation,
     /// basal loss, history work) and, on a fused step, its largest squared displacement.
     partials: Vec<[f64; 4]>,
-    /// Per grain, the basal rule's outcome of this step (scratch of the per-grain pass).
-    basal_out: Vec<crate::physics::basal::BasalOutcome>,
     /// Per grain, its contact sums, added to by the pair pass.
     contact_sums: Vec<ContactSum>,
     /// The pair pass's work items, fixed at each list build ([`Split`]).
@@ -184,6 +187,7 @@ impl World {
         assert!(n < u32::MAX as usize, "too many grains");
         World {
             props,
+            applied: Vec::new(),
             kin,
             stuck: vec![false; n],
             intruder: None,

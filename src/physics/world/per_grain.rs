@@ -35,28 +35,28 @@ impl World {
         self.scratch
             .partials
             .resize(self.kin.len().div_ceil(REDUCE_CHUNK), [0.0; 4]);
-        self.scratch
-            .basal_out
-            .resize(self.kin.len(), BasalOutcome::default());
         let min_items = self.min_items();
         self.kin
             .par_chunks_mut(REDUCE_CHUNK)
             .zip(self.props.par_chunks(REDUCE_CHUNK))
             .zip(self.stuck.par_chunks_mut(REDUCE_CHUNK))
             .zip(self.verlet.ref_x.par_chunks(REDUCE_CHUNK))
-            .zip(self.scratch.basal_out.par_chunks_mut(REDUCE_CHUNK))
             .zip(self.scratch.contact_sums.par_chunks(REDUCE_CHUNK))
             .zip(self.scratch.partials.par_iter_mut())
             .with_min_len(min_items)
-            .for_each(|((((((ks, ps), ss), rx), bo), cs), out)| {
-                *out = with_best_lanes(BlockJob {
-                    pass: &pass,
-                    ks,
-                    ps,
-                    ss,
-                    rx,
-                    bo,
-                    cs,
+            .for_each(|(((((ks, ps), ss), rx), cs), out)| {
+                let n = ks.len();
+                BLOCK_OUTCOMES.with_borrow_mut(|outcomes| {
+                    outcomes.resize(REDUCE_CHUNK, BasalOutcome::default());
+                    *out = with_best_lanes(BlockJob {
+                        pass: &pass,
+                        ks,
+                        ps,
+                        ss,
+                        rx,
+                        bo: &mut outcomes[..n],
+                        cs,
+                    })
                 })
             });
         let mut total = [0.0; 3];
@@ -74,6 +74,15 @@ impl World {
         self.step_energy.basal_dissipation = total[1];
         self.step_energy.history_work = total[2];
     }
+}
+
+thread_local! {
+    /// The basal rule's outcomes of the block a thread works on: written by sweep 1 and read
+    /// by sweep 2 while they are in the core's nearest cache, one block's worth per thread
+    /// (allocated once), rather than a grain-long scratch streamed through memory each step
+    /// (at 127k grains that was 96 bytes a grain of memory traffic).
+    static BLOCK_OUTCOMES: std::cell::RefCell<Vec<BasalOutcome>> =
+        const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// What the per-grain pass reads besides its blocks of grains. The sweeps are methods, each
@@ -523,7 +532,6 @@ mod tests {
                 inv_mass: 1.0 / mass,
                 inv_inertia: 2.0 / (mass * 4e-6),
                 basal,
-                applied: [0.0; 2],
             });
         }
         // Without viscous drag (every traverse) and with it (compression).

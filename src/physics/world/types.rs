@@ -22,8 +22,6 @@ pub struct GrainProps {
     pub inv_inertia: f64,
     /// Basal thresholds μ m g.
     pub basal: BasalGrain,
-    /// Steady applied force (N).
-    pub applied: [f64; 2],
 }
 
 /// Kinematic state of one grain: exactly one 64-byte cache line, so a neighbour's position,
