@@ -561,8 +561,9 @@ fn eval_stage<L: Lanes>(
 }
 
 /// The chain of roots of staged pairs `0..full`, with [`eval_one`]'s operations pair by pair:
-/// r = √r², δ = (r_i + r_j) − r, n = d·(1/r), and [`hertz_mindlin_x4`]'s √R*·√δ and its root,
-/// in place of their rows (see [`Stage`]). No pair's roots wait on another's, so a span's
+/// r = √r², δ = (r_i + r_j) − r, n = d·(1/r), and the kernel's √R*·√δ and its root (as
+/// [`hertz_mindlin_x4`](crate::physics::contact::hertz_mindlin_x4) takes them), in place of
+/// their rows (see [`Stage`]). No pair's roots wait on another's, so a span's
 /// square roots pipeline rather than each batch's kernel stalling on its own; the loop is
 /// plain IEEE arithmetic on arrays, which the compiler lays into the region's widest lanes
 /// (8 on AVX-512) with the same bits.
