@@ -46,9 +46,13 @@ fn load_run(store: &std::path::Path, id: &str) -> Run {
 #[test]
 fn traverse_killed_three_times_matches_uninterrupted() {
     let dir = util::temp_dir("tr-kill");
+    let started = std::time::Instant::now();
     let reference = run_json(&dir.join("ref"), &[]);
+    let whole = started.elapsed().as_millis() as u64;
     let store = dir.join("killed");
-    // Random moments: the clock's nanoseconds pick three delays in 0.3–2.0 s.
+    // Random moments: the clock's nanoseconds pick three delays in 10–60 % of the
+    // uninterrupted run's own wall time, so that the kills fall inside the run on any CPU
+    // (with fixed delays of 0.3–2.0 s a Zen 5 finished the whole 1.6 s run before the first).
     let mut seed = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .unwrap()
@@ -57,7 +61,7 @@ fn traverse_killed_three_times_matches_uninterrupted() {
         seed = seed
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
-        let delay = 300 + (seed >> 33) % 1700;
+        let delay = whole * (100 + (seed >> 33) % 500) / 1000;
         eprintln!("killing after {delay} ms");
         let mut child = Command::new(util::bin())
             .args(["run", &tiny(), "--store", store.to_str().unwrap()])
