@@ -121,24 +121,17 @@ fn traverse_is_thread_count_and_lane_invariant() {
             a["traverse"]["artifact"], b["traverse"]["artifact"],
             "{sets:?}"
         );
-        let portable = run_json_with(
-            &dir.join("c"),
-            &[("RAYON_NUM_THREADS", "1"), ("DRAGNET_LANES", "portable")],
-            sets,
-        );
-        assert_eq!(
-            a["traverse"]["artifact"], portable["traverse"]["artifact"],
-            "{sets:?}: portable lanes"
-        );
-        let avx2 = run_json_with(
-            &dir.join("d"),
-            &[("RAYON_NUM_THREADS", "1"), ("DRAGNET_LANES", "avx2")],
-            sets,
-        );
-        assert_eq!(
-            a["traverse"]["artifact"], avx2["traverse"]["artifact"],
-            "{sets:?}: x86-64-v3 lanes"
-        );
+        for lanes in ["portable", "avx2"] {
+            let other = run_json_with(
+                &dir.join(lanes),
+                &[("RAYON_NUM_THREADS", "1"), ("DRAGNET_LANES", lanes)],
+                sets,
+            );
+            assert_eq!(
+                a["traverse"]["artifact"], other["traverse"]["artifact"],
+                "{sets:?}: DRAGNET_LANES={lanes}"
+            );
+        }
         let again = run_json_with(&dir.join("a"), &[], sets);
         assert_eq!(again["traverse"]["cached"], true);
         assert_eq!(again["pack"]["cached"], true);
