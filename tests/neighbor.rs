@@ -39,17 +39,15 @@ fn parallel_cell_list_equals_serial_and_brute_force() {
     let skin = 1e-4;
     let mut serial = Vec::new();
     CellList::default().pairs_within(&x, &r, skin, &mut serial);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
     let mut parallel = Vec::new();
     let mut cells = CellList::default();
-    pool.install(|| {
+    for threads in [2, 3] {
+        let team = dragnet_team::Team::new(threads);
         // Twice, so that the blocks' buffers are reused as a rebuild reuses them.
-        cells.pairs_within_parallel(&x, &r, skin, &mut parallel);
-        cells.pairs_within_parallel(&x, &r, skin, &mut parallel);
-    });
+        cells.pairs_within_on_team(&team, &x, &r, skin, &mut parallel);
+        cells.pairs_within_on_team(&team, &x, &r, skin, &mut parallel);
+        assert_eq!(parallel, serial, "{threads} threads");
+    }
     assert!(
         serial.len() > 1000,
         "{} pairs: the test needs contacts",

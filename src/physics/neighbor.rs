@@ -5,7 +5,7 @@
 //! forces are summed in the same order however and whenever the list was built: the list
 //! decides what is *checked*, never what is *computed*.
 
-use rayon::prelude::*;
+use dragnet_team::Team;
 
 /// Reusable buffers of the cell list, so that a rebuild does not allocate once warmed up.
 #[derive(Debug, Default, Clone)]
@@ -54,19 +54,20 @@ impl CellList {
         skin: f64,
         out: &mut Vec<(u32, u32)>,
     ) {
-        self.pairs_within_on(x, radius, skin, out, false);
+        self.pairs_within_on(x, radius, skin, out, None);
     }
 
-    /// [`Self::pairs_within`], the search for each grain's partners shared out over the
-    /// current rayon pool in blocks of grains, joined in block order: the same list.
-    pub fn pairs_within_parallel(
+    /// [`Self::pairs_within`], the search for each grain's partners shared out over `team` in
+    /// blocks of grains, joined in block order: the same list.
+    pub fn pairs_within_on_team(
         &mut self,
+        team: &Team,
         x: &[[f64; 2]],
         radius: &[f64],
         skin: f64,
         out: &mut Vec<(u32, u32)>,
     ) {
-        self.pairs_within_on(x, radius, skin, out, true);
+        self.pairs_within_on(x, radius, skin, out, Some(team));
     }
 
     fn pairs_within_on(
@@ -75,7 +76,7 @@ impl CellList {
         radius: &[f64],
         skin: f64,
         out: &mut Vec<(u32, u32)>,
-        parallel: bool,
+        team: Option<&Team>,
     ) {
         out.clear();
         let n = x.len();
@@ -178,17 +179,14 @@ impl CellList {
             cell_of,
             most_candidates: (9 * most_in_cell).min(n),
         };
-        if parallel && n > SEARCH_BLOCK {
+        if let Some(team) = team.filter(|t| t.threads() > 1 && n > SEARCH_BLOCK) {
             blocks.resize_with(n.div_ceil(SEARCH_BLOCK), Default::default);
-            blocks
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(b, (candidates, pairs))| {
-                    pairs.clear();
-                    let lo = b * SEARCH_BLOCK;
-                    let hi = (lo + SEARCH_BLOCK).min(n);
-                    grid.search(lo..hi, x, radius, skin, candidates, pairs);
-                });
+            team.each(blocks, |b, (candidates, pairs)| {
+                pairs.clear();
+                let lo = b * SEARCH_BLOCK;
+                let hi = (lo + SEARCH_BLOCK).min(n);
+                grid.search(lo..hi, x, radius, skin, candidates, pairs);
+            });
             for (_, pairs) in blocks.iter() {
                 out.extend_from_slice(pairs);
             }

@@ -126,18 +126,20 @@ fn evaluate(
 }
 
 /// Adds the intruder's and then the walls' touching contacts to their grains' sums (each
-/// list sorted by grain), after the pair pass's grain pairs: each grain's forces, torque and
+/// list sorted by grain; `sums[0]` is grain `g0`'s, and the lists hold only grains that
+/// `sums` covers), after the pair pass's grain pairs: each grain's forces, torque and
 /// contact energy-ledger terms (contact dissipation, each pair booked on its first grain, and
-/// the history model's work) in the fixed order of [`World::per_grain_pass`]. A few hundred
-/// entries, so one serial loop.
+/// the history model's work) in the fixed order of [`World::step_passes`]. A few hundred
+/// entries, a thread's share of them on that thread.
 pub(super) fn add_body_contacts(
     sums: &mut [ContactSum],
+    g0: usize,
     intruder_contacts: &[BodyContact],
     wall_contacts: &[BodyContact],
 ) {
     for c in intruder_contacts.iter().chain(wall_contacts) {
         if c.touching {
-            let sum = &mut sums[c.grain as usize];
+            let sum = &mut sums[c.grain as usize - g0];
             sum.force[0] += c.force[0];
             sum.force[1] += c.force[1];
             sum.torque += c.torque;

@@ -1,145 +1,72 @@
-//! The force pass of a step: grain–grain pairs in parallel, with the grain–intruder and
-//! grain–wall contacts (`bodies.rs`) beside the cross pairs; the per-grain pass that takes
-//! their sums is in `per_grain.rs`.
+//! The grain–grain pairs of a step through the contact kernel: a thread's cross pairs
+//! ([`CrossPairs`]) and its ranges ([`pair_range`]), which `passes.rs` runs on the team.
 
-use super::bodies::{BodyPass, add_body_contacts};
 use super::*;
 use crate::physics::contact::{
     ContactInput, ContactLanes, PairLaw, hertz_mindlin, hertz_mindlin_x4_rooted,
 };
 use crate::physics::lanes::{Lanes, WithLanes, with_best_lanes};
 
-impl World {
-    /// The grain–grain pairs through the contact law, each touching pair's outputs added to
-    /// its two grains' [`ContactSum`]s, and then the intruder's and the walls' contacts
-    /// ([`add_body_contacts`]), so that the per-grain pass finds each grain's contacts summed.
-    ///
-    /// The sums are those of a walk over each grain's pairs in partner-id order, on any
-    /// thread count. The work items are runs of consecutive grains with the pairs whose first
-    /// grain is among them ([`PairRange`]; the list is sorted by (i, j)). A pair within one
-    /// range adds to both its grains there, in list order, which is each grain's partner-id
-    /// order. A *cross* pair, whose second grain lies in a later range, is evaluated first, on
-    /// this thread; its second grain's range starts that grain's sum with it (its first grain
-    /// has a lower id than any partner from the grain's own range), and its first grain's
-    /// range adds it where the pair stands in the list. A pair that does not touch adds
-    /// nothing, as its exact zeros would leave a sum that starts at +0.0 unchanged.
-    ///
-    /// A pair's outputs are stored in the list's `pair_out` only if `keep_outputs` (a step
-    /// whose caller may read them) or if it is a cross pair (the ranges read those); the sums
-    /// take them as they come from the kernel either way.
-    pub(super) fn pair_forces(&mut self, keep_outputs: bool) {
-        let parallel = self.parallel();
-        let kin = &self.kin[..];
-        let law = self.laws.grain_grain;
-        let dt = self.dt;
-        debug_assert_eq!(self.lists.pair_out.len(), self.lists.pairs.len());
-        // The cross pairs, staged and four at a time where they touch, as in `pair_range`; beside
-        // them on the parallel path, the intruder's and the walls' contacts (both short).
-        let bodies = BodyPass {
-            intruder: self.intruder.zip(self.intruder_state()),
-            walls: self.wall_state(),
-            laws: &self.laws,
-            props: &self.props,
-            kin,
-            dt,
-        };
-        let cross = CrossPairs {
-            law: &law,
-            kin,
-            dt,
-            cross: &self.scratch.cross,
-            pairs: &mut self.lists.pairs,
-            outs: &mut self.lists.pair_out,
-        };
-        let (intruder_contacts, wall_contacts) = (
-            &mut self.lists.intruder_contacts,
-            &mut self.lists.wall_contacts,
-        );
-        let ((), (intruder_force, boundary_work)) = if parallel {
-            rayon::join(
-                || with_best_lanes(cross),
-                || bodies.run(intruder_contacts, wall_contacts),
-            )
-        } else {
-            (
-                with_best_lanes(cross),
-                bodies.run(intruder_contacts, wall_contacts),
-            )
-        };
-        self.intruder_force = intruder_force;
-        self.step_energy.boundary_work = boundary_work;
-        for (out, &k) in self.scratch.cross_out.iter_mut().zip(&self.scratch.cross) {
-            *out = self.lists.pair_out[k as usize];
-        }
-        self.scratch
-            .contact_sums
-            .resize(self.kin.len(), ContactSum::default());
-        assert!(
-            self.applied.is_empty() || self.applied.len() == self.kin.len(),
-            "World::applied has {} entries for {} grains: it must be empty or one per grain",
-            self.applied.len(),
-            self.kin.len()
-        );
-        let shared = Shared {
-            law: &law,
-            kin,
-            applied: &self.applied,
-            cross_out: &self.scratch.cross_out,
-            cross_in: &self.scratch.cross_in,
-            dt,
-            keep_outputs,
-        };
-        let work = Work {
-            ranges: &self.scratch.ranges,
-            pairs: &mut self.lists.pairs,
-            outs: &mut self.lists.pair_out,
-            sums: &mut self.scratch.contact_sums,
-        };
-        work.run(&shared, parallel);
-        add_body_contacts(
-            &mut self.scratch.contact_sums,
-            &self.lists.intruder_contacts,
-            &self.lists.wall_contacts,
-        );
+/// The grains a kernel reads: `kin[g − g0]` is grain g's record (the whole world's on pass 1,
+/// a thread's own on pass 2).
+#[derive(Clone, Copy)]
+pub(super) struct Grains<'a> {
+    pub(super) kin: &'a [Kin],
+    pub(super) g0: usize,
+}
+
+impl<'a> Grains<'a> {
+    /// Grain `g`'s record.
+    #[inline(always)]
+    fn at(self, g: u32) -> &'a Kin {
+        &self.kin[g as usize - self.g0]
     }
 }
 
-/// The cross pairs (positions `cross` in the pair list) through the kernel, in chunks of
-/// [`SPAN`], their outputs in `outs`.
-struct CrossPairs<'a> {
-    law: &'a PairLaw,
-    kin: &'a [Kin],
-    dt: f64,
-    cross: &'a [u32],
-    pairs: &'a mut [Pair],
-    outs: &'a mut [PairOut],
+/// A share's cross pairs (positions `cross` in the pair list, whose share starts at
+/// `pair_lo`) through the kernel, in chunks of [`SPAN`], their outputs in `outs` and in
+/// `cross_out`.
+pub(super) struct CrossPairs<'a> {
+    pub(super) law: &'a PairLaw,
+    pub(super) kin: &'a [Kin],
+    pub(super) dt: f64,
+    pub(super) cross: &'a [u32],
+    pub(super) pair_lo: usize,
+    pub(super) pairs: &'a mut [Pair],
+    pub(super) outs: &'a mut [PairOut],
+    pub(super) cross_out: &'a mut [PairOut],
 }
 
-impl WithLanes for CrossPairs<'_> {
+/// [`CrossPairs`] borrowed, for the lane dispatch.
+pub(super) struct CrossPairsRef<'s, 'a>(pub(super) &'s mut CrossPairs<'a>);
+
+impl WithLanes for CrossPairsRef<'_, '_> {
     type Output = ();
     #[inline(always)]
     fn run<L: Lanes>(self, isa: L::Isa) {
-        let CrossPairs {
-            law,
-            kin,
-            dt,
-            cross,
-            pairs,
-            outs,
-        } = self;
-        let kernel = Kernel::<L> { isa, law, kin, dt };
+        let c = self.0;
+        let grains = Grains { kin: c.kin, g0: 0 };
+        let kernel = Kernel::<L> {
+            isa,
+            law: c.law,
+            grains,
+            dt: c.dt,
+        };
         let mut stage = Stage::new();
-        for chunk in cross.chunks(SPAN) {
+        for chunk in c.cross.chunks(SPAN) {
             stage.len = 0;
             for &k in chunk {
-                let k = k as usize;
-                let p = &mut pairs[k];
-                match separation(kin, p) {
+                let k = k as usize - c.pair_lo;
+                let p = &mut c.pairs[k];
+                match separation(grains, p) {
                     Some(sep) => stage.push(k, sep, p),
-                    None => outs[k] = PairOut::default(),
+                    None => c.outs[k] = PairOut::default(),
                 }
             }
-            eval_stage(kernel, &mut stage, pairs, outs, true, &mut NoSums);
+            eval_stage(kernel, &mut stage, c.pairs, c.outs, true, &mut NoSums);
+        }
+        for (out, &k) in c.cross_out.iter_mut().zip(c.cross) {
+            *out = c.outs[k as usize - c.pair_lo];
         }
     }
 }
@@ -148,71 +75,24 @@ impl WithLanes for CrossPairs<'_> {
 /// span, then its touching pairs through the kernel.
 const SPAN: usize = 128;
 
-/// What every work item of the pair pass reads.
-struct Shared<'a> {
-    law: &'a PairLaw,
-    kin: &'a [Kin],
+/// What every range of the pair pass reads.
+pub(super) struct Shared<'a> {
+    pub(super) law: &'a PairLaw,
     /// [`World::applied`]: empty, or one per grain.
-    applied: &'a [[f64; 2]],
-    cross_out: &'a [PairOut],
-    cross_in: &'a [(u32, u32)],
-    dt: f64,
-    /// Whether the outputs of the pairs within a range are stored (see `pair_forces`).
-    keep_outputs: bool,
-}
-
-/// Consecutive work items of the pair pass with the parts of the pair list, of the outputs
-/// and of the sums that they alone write.
-struct Work<'a> {
-    ranges: &'a [PairRange],
-    pairs: &'a mut [Pair],
-    outs: &'a mut [PairOut],
-    sums: &'a mut [ContactSum],
-}
-
-impl Work<'_> {
-    /// Runs the items, halving them into `rayon::join` while `parallel`, else in order.
-    fn run(self, shared: &Shared<'_>, parallel: bool) {
-        match self.ranges {
-            [] => {}
-            [range] => pair_range(shared, range, self.pairs, self.outs, self.sums),
-            ranges => {
-                let mid = ranges.len() / 2;
-                let (first, rest) = (&ranges[0], &ranges[mid]);
-                let pair_cut = rest.pair_lo - first.pair_lo;
-                let grain_cut = rest.grain_lo - first.grain_lo;
-                let (pairs_a, pairs_b) = self.pairs.split_at_mut(pair_cut);
-                let (outs_a, outs_b) = self.outs.split_at_mut(pair_cut);
-                let (sums_a, sums_b) = self.sums.split_at_mut(grain_cut);
-                let a = Work {
-                    ranges: &ranges[..mid],
-                    pairs: pairs_a,
-                    outs: outs_a,
-                    sums: sums_a,
-                };
-                let b = Work {
-                    ranges: &ranges[mid..],
-                    pairs: pairs_b,
-                    outs: outs_b,
-                    sums: sums_b,
-                };
-                if parallel {
-                    rayon::join(|| a.run(shared, true), || b.run(shared, true));
-                } else {
-                    a.run(shared, false);
-                    b.run(shared, false);
-                }
-            }
-        }
-    }
+    pub(super) applied: &'a [[f64; 2]],
+    pub(super) cross_out: &'a [PairOut],
+    pub(super) cross_in: &'a [(u32, u32)],
+    pub(super) dt: f64,
+    /// Whether the outputs of the pairs within a range are stored (see `step_passes`).
+    pub(super) keep_outputs: bool,
 }
 
 /// The separation [dx, dy, r²] of a listed pair if it touches; else `None`, clearing the
 /// history of a contact that just opened.
 #[inline(always)]
-fn separation(kin: &[Kin], p: &mut Pair) -> Option<[f64; 3]> {
-    let a = &kin[p.i as usize];
-    let b = &kin[p.j as usize];
+fn separation(grains: Grains<'_>, p: &mut Pair) -> Option<[f64; 3]> {
+    let a = grains.at(p.i);
+    let b = grains.at(p.j);
     let dx = a.x[0] - b.x[0];
     let dy = a.x[1] - b.x[1];
     let r2 = dx * dx + dy * dy;
@@ -260,8 +140,9 @@ fn add_second(s: &mut ContactSum, out: &PairOut) {
 ///
 /// The item runs in the CPU's best lanes ([`with_best_lanes`]: one AVX register where the
 /// CPU has x86-64-v3, else two SSE2 halves), the same bits either way.
-fn pair_range(
+pub(super) fn pair_range(
     shared: &Shared<'_>,
+    grains: Grains<'_>,
     range: &PairRange,
     pairs: &mut [Pair],
     outs: &mut [PairOut],
@@ -270,6 +151,7 @@ fn pair_range(
     /// One work item's arguments, for the lane dispatch.
     struct Item<'s, 'a> {
         shared: &'s Shared<'a>,
+        grains: Grains<'s>,
         range: &'s PairRange,
         pairs: &'s mut [Pair],
         outs: &'s mut [PairOut],
@@ -282,6 +164,7 @@ fn pair_range(
             pair_range_in::<L>(
                 isa,
                 self.shared,
+                self.grains,
                 self.range,
                 self.pairs,
                 self.outs,
@@ -291,6 +174,7 @@ fn pair_range(
     }
     with_best_lanes(Item {
         shared,
+        grains,
         range,
         pairs,
         outs,
@@ -303,6 +187,7 @@ fn pair_range(
 fn pair_range_in<L: Lanes>(
     isa: L::Isa,
     shared: &Shared<'_>,
+    grains: Grains<'_>,
     range: &PairRange,
     pairs: &mut [Pair],
     outs: &mut [PairOut],
@@ -310,14 +195,18 @@ fn pair_range_in<L: Lanes>(
 ) {
     let &Shared {
         law,
-        kin,
         applied,
         cross_out,
         cross_in,
         dt,
         keep_outputs,
     } = shared;
-    let kernel = Kernel::<L> { isa, law, kin, dt };
+    let kernel = Kernel::<L> {
+        isa,
+        law,
+        grains,
+        dt,
+    };
     let g0 = range.grain_lo;
     let mut incoming = cross_in[range.cross_in_lo..].iter().peekable();
     for (o, s) in sums.iter_mut().enumerate() {
@@ -354,7 +243,7 @@ fn pair_range_in<L: Lanes>(
                 continue;
             }
             let was_touching = p.touching;
-            match separation(kin, p) {
+            match separation(grains, p) {
                 Some(sep) => stage.push(k, sep, p),
                 // Only a contact that just opened has outputs to clear (the others' are
                 // zero since the list was built, or, on fused steps, not read).
@@ -379,9 +268,9 @@ fn pair_range_in<L: Lanes>(
 
 /// One touching pair through the scalar kernel; `sep` = [dx, dy, r²].
 #[inline(always)]
-fn eval_one(law: &PairLaw, kin: &[Kin], p: &mut Pair, sep: [f64; 3], dt: f64) -> PairOut {
-    let a = &kin[p.i as usize];
-    let b = &kin[p.j as usize];
+fn eval_one(law: &PairLaw, grains: Grains<'_>, p: &mut Pair, sep: [f64; 3], dt: f64) -> PairOut {
+    let a = grains.at(p.i);
+    let b = grains.at(p.j);
     let [dx, dy, r2] = sep;
     let r = r2.sqrt();
     let delta = p.r_sum - r;
@@ -413,7 +302,7 @@ fn eval_one(law: &PairLaw, kin: &[Kin], p: &mut Pair, sep: [f64; 3], dt: f64) ->
 struct Kernel<'a, L: Lanes> {
     isa: L::Isa,
     law: &'a PairLaw,
-    kin: &'a [Kin],
+    grains: Grains<'a>,
     dt: f64,
 }
 
@@ -552,7 +441,7 @@ fn eval_stage<L: Lanes>(
     for q in full..stage.len {
         let p = stage.pair[q];
         let sep = [stage.rows[0][q], stage.rows[1][q], stage.rows[2][q]];
-        let out = eval_one(k.law, k.kin, &mut pairs[p], sep, k.dt);
+        let out = eval_one(k.law, k.grains, &mut pairs[p], sep, k.dt);
         if keep {
             outs[p] = out;
         }
@@ -602,7 +491,12 @@ fn eval_x4<L: Lanes>(
     keep: bool,
     sink: &mut impl Sink,
 ) {
-    let Kernel { isa, law, kin, dt } = k;
+    let Kernel {
+        isa,
+        law,
+        grains,
+        dt,
+    } = k;
     let batch = &stage.pair[q..q + 4];
     let v = |r: usize| stage.lanes::<L>(isa, r, q);
     let (p0, p1, p2, p3) = (
@@ -626,16 +520,16 @@ fn eval_x4<L: Lanes>(
         pair_spring(isa, p3),
     ]);
     let [vx_i, vy_i, omega_i, _] = L::transpose([
-        grain_motion(isa, &kin[p0.i as usize]),
-        grain_motion(isa, &kin[p1.i as usize]),
-        grain_motion(isa, &kin[p2.i as usize]),
-        grain_motion(isa, &kin[p3.i as usize]),
+        grain_motion(isa, grains.at(p0.i)),
+        grain_motion(isa, grains.at(p1.i)),
+        grain_motion(isa, grains.at(p2.i)),
+        grain_motion(isa, grains.at(p3.i)),
     ]);
     let [vx_j, vy_j, omega_j, _] = L::transpose([
-        grain_motion(isa, &kin[p0.j as usize]),
-        grain_motion(isa, &kin[p1.j as usize]),
-        grain_motion(isa, &kin[p2.j as usize]),
-        grain_motion(isa, &kin[p3.j as usize]),
+        grain_motion(isa, grains.at(p0.j)),
+        grain_motion(isa, grains.at(p1.j)),
+        grain_motion(isa, grains.at(p2.j)),
+        grain_motion(isa, grains.at(p3.j)),
     ]);
     let (n, delta) = ([v(0), v(1)], v(2));
     let half = L::splat(isa, 0.5);

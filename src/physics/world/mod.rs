@@ -18,14 +18,19 @@
 //! scheduling or by when the neighbour list was built, so a run is bitwise identical on any
 //! thread count and across a checkpoint/resume. The step does no I/O and, once the buffers
 //! have grown to the scene, no allocation.
+//!
+//! The parallel passes run on a [`Team`] (crates/team): the calling thread and fixed helpers
+//! that spin between passes instead of sleeping, each pass split into one share per thread
+//! (DECISIONS.md D34). A world too small for threads runs the same shares on the caller alone.
 
-use rayon::prelude::*;
+use dragnet_team::Team;
 
 mod bodies;
 mod forces;
 mod history;
 mod neighbours;
 mod observe;
+mod passes;
 mod per_grain;
 mod types;
 
@@ -41,9 +46,9 @@ use crate::physics::neighbor::CellList;
 /// tests exercise the threaded path on scenes that run in seconds.
 #[derive(Debug, Clone, Copy)]
 struct Split {
-    grain_chunk: usize,
-    /// Grains of one work item of the pair pass ([`PairRange`]).
-    range_grains: usize,
+    /// Grains of one work item of the pair pass ([`PairRange`]); `None`: one item per thread
+    /// (see `World::build_shares`).
+    range_grains: Option<usize>,
     parallel_min_grains: usize,
 }
 
@@ -56,14 +61,12 @@ fn split() -> Split {
     *SPLIT.get_or_init(|| {
         if std::env::var_os("DRAGNET_PARALLEL_TEST").is_some_and(|v| v == "1") {
             Split {
-                grain_chunk: 64,
-                range_grains: 64,
+                range_grains: Some(64),
                 parallel_min_grains: 0,
             }
         } else {
             Split {
-                grain_chunk: 512,
-                range_grains: 2048,
+                range_grains: None,
                 parallel_min_grains: 2048,
             }
         }
@@ -177,6 +180,16 @@ struct StepScratch {
     /// (second grain, position in `cross`) of every cross pair, sorted: what each grain gets
     /// from earlier ranges, in partner-id order.
     cross_in: Vec<(u32, u32)>,
+    /// What each thread of the team takes of the ranges and the grains.
+    shares: Vec<ThreadShare>,
+    /// The blocks of [`REDUCE_CHUNK`] grains that run on from one share into later ones, in
+    /// order, each with the end of its first share's grains.
+    straddles: Vec<(usize, usize)>,
+    /// Per grain, its ledger terms and squared displacement, where a thread that continues
+    /// a straddling block leaves them (only those grains' entries are read).
+    terms: Vec<[f64; 4]>,
+    /// The team size the shares are for.
+    threads: usize,
 }
 
 impl World {
@@ -208,16 +221,15 @@ impl World {
         }
     }
 
-    fn parallel(&self) -> bool {
-        self.kin.len() >= self.split.parallel_min_grains && rayon::current_num_threads() > 1
-    }
-
-    /// The fewest work items a per-grain pass gives one task: 1 on the parallel path (split
-    /// freely), all of them on the serial one, where the iterator then folds them in order on
-    /// the calling thread and never hands work to the pool. So each pass is one iterator for
-    /// both paths.
-    fn min_items(&self) -> usize {
-        if self.parallel() { 1 } else { usize::MAX }
+    /// Threads for this world's passes: the rayon pool's size (`--threads`,
+    /// `RAYON_NUM_THREADS`), at most [`MAX_TEAM`], or 1 for a world of fewer than
+    /// `parallel_min_grains` grains.
+    fn team_size(&self) -> usize {
+        if self.kin.len() >= self.split.parallel_min_grains {
+            rayon::current_num_threads().clamp(1, MAX_TEAM)
+        } else {
+            1
+        }
     }
 
     /// Number of grains.
@@ -319,12 +331,14 @@ impl World {
     /// caller may read the grain pairs' forces ([`World::contacts`]), which the pair pass
     /// then keeps.
     fn forces(&mut self, kick: bool, drift: bool, observed: bool) {
-        if !self.verlet.list_valid || self.needs_rebuild() {
+        let threads = self.team_size();
+        if !self.verlet.list_valid || self.scratch.threads != threads || self.needs_rebuild() {
             self.rebuild();
         }
-        self.pair_forces(observed);
+        with_team(threads, |team| {
+            self.step_passes(team, observed, kick, drift)
+        });
         self.outputs_kept = observed;
-        self.per_grain_pass(kick, drift);
     }
 
     /// First half-kick and drift; also measures the largest displacement since the last
@@ -333,25 +347,74 @@ impl World {
     fn kick_drift(&mut self) {
         let dt = self.dt;
         let half = 0.5 * dt;
-        let kick_drift = |m: f64, ((k, p), r): ((&mut Kin, &GrainProps), &[f64; 2])| {
-            m.max(kick_drift_grain(k, p, *r, half, dt))
-        };
-        let chunk = self.split.grain_chunk;
         assert_eq!(
             self.verlet.ref_x.len(),
             self.kin.len(),
             "drift before the first list build"
         );
-        let min_items = self.min_items();
-        self.verlet.max_disp2 = self
-            .kin
-            .par_chunks_mut(chunk)
-            .zip(self.props.par_chunks(chunk))
-            .zip(self.verlet.ref_x.par_chunks(chunk))
-            .with_min_len(min_items)
-            .map(|((k, p), r)| k.iter_mut().zip(p).zip(r).fold(0.0, kick_drift))
-            .reduce(|| 0.0, f64::max);
+        /// One thread's grains, and their largest squared displacement.
+        struct Share<'a> {
+            kin: &'a mut [Kin],
+            props: &'a [GrainProps],
+            ref_x: &'a [[f64; 2]],
+            max_disp2: f64,
+        }
+        let n = self.kin.len();
+        let threads = self.team_size();
+        let mut shares: [Option<Share>; MAX_TEAM] = std::array::from_fn(|_| None);
+        let (mut kin, mut props, mut ref_x) =
+            (&mut self.kin[..], &self.props[..], &self.verlet.ref_x[..]);
+        with_team(threads, |team| {
+            for (t, share) in shares[..threads].iter_mut().enumerate() {
+                let len = (t + 1) * n / threads - t * n / threads;
+                let (k, k_rest) = std::mem::take(&mut kin).split_at_mut(len);
+                let (p, p_rest) = props.split_at(len);
+                let (r, r_rest) = ref_x.split_at(len);
+                (kin, props, ref_x) = (k_rest, p_rest, r_rest);
+                *share = Some(Share {
+                    kin: k,
+                    props: p,
+                    ref_x: r,
+                    max_disp2: 0.0,
+                });
+            }
+            team.each(&mut shares[..threads], |_, share| {
+                if let Some(s) = share {
+                    s.max_disp2 = s
+                        .kin
+                        .iter_mut()
+                        .zip(s.props)
+                        .zip(s.ref_x)
+                        .fold(0.0, |m, ((k, p), r)| {
+                            m.max(kick_drift_grain(k, p, *r, half, dt))
+                        });
+                }
+            });
+        });
+        self.verlet.max_disp2 = shares.iter().flatten().fold(0.0, |m, s| m.max(s.max_disp2));
     }
+}
+
+/// The most threads a world's passes use (the per-pass shares live in arrays of this size,
+/// so that no pass allocates).
+pub(super) const MAX_TEAM: usize = 64;
+
+thread_local! {
+    /// This thread's team for the step's passes, kept from step to step (its helpers spin
+    /// between passes) and remade when a world asks for another size; dropped, and its
+    /// helpers stopped, when the thread ends.
+    static TEAM: std::cell::RefCell<Option<Team>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Runs `f` with this thread's team of `threads` threads.
+fn with_team<R>(threads: usize, f: impl FnOnce(&Team) -> R) -> R {
+    TEAM.with_borrow_mut(|slot| {
+        if slot.as_ref().is_none_or(|t| t.threads() != threads) {
+            *slot = None;
+            *slot = Some(Team::new(threads));
+        }
+        f(slot.as_ref().expect("just made"))
+    })
 }
 
 /// The first half-kick and drift of one grain; returns its squared displacement from `r`, its

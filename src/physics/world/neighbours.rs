@@ -34,26 +34,24 @@ impl World {
     /// Rebuilds the Verlet lists, carrying the tangential history of listed pairs over.
     pub(super) fn rebuild(&mut self) {
         self.rebuilds += 1;
-        let n = self.kin.len();
         self.verlet.positions.clear();
         self.verlet.positions.extend(self.kin.iter().map(|k| k.x));
         self.verlet.radii.clear();
         self.verlet
             .radii
             .extend(self.props.iter().map(|p| p.radius));
-        // The search shared out over the pool on the parallel path (the same list).
-        let search = if self.parallel() {
-            CellList::pairs_within_parallel
-        } else {
-            CellList::pairs_within
-        };
-        search(
-            &mut self.verlet.cells,
-            &self.verlet.positions,
-            &self.verlet.radii,
-            self.skin,
-            &mut self.verlet.pair_ids,
-        );
+        // The search shared out over the step's team (the same list on any number of threads).
+        let threads = self.team_size();
+        let (skin, verlet) = (self.skin, &mut self.verlet);
+        with_team(threads, |team| {
+            verlet.cells.pairs_within_on_team(
+                team,
+                &verlet.positions,
+                &verlet.radii,
+                skin,
+                &mut verlet.pair_ids,
+            )
+        });
 
         // The new list with fresh histories, then the old list's carried over (both sorted).
         std::mem::swap(&mut self.lists.pairs, &mut self.lists.spare_pairs);
@@ -82,54 +80,7 @@ impl World {
             .pair_out
             .resize(self.lists.pairs.len(), PairOut::default());
 
-        // The pair pass's work items: runs of `range_grains` grains with their pairs, and
-        // the cross pairs between them (see `World::pair_forces`).
-        self.scratch.ranges.clear();
-        self.scratch.cross.clear();
-        // Runs of at most max(range_grains, n/8) grains, as few as that allows, so that a large
-        // cell has few runs and few cross pairs (the boundary between two runs crosses about
-        // the same number of pairs whatever their length); and of equal length, so that two
-        // threads halving them get the same work (the last run is not a short remainder).
-        let longest = self.split.range_grains.max(n / 8).max(1);
-        let step = n.div_ceil(n.div_ceil(longest).max(1)).max(1);
-        let mut pair_lo = 0;
-        for grain_lo in (0..n).step_by(step) {
-            let grain_hi = (grain_lo + step).min(n);
-            let pair_hi = pair_lo
-                + self.lists.pairs[pair_lo..].partition_point(|p| (p.i as usize) < grain_hi);
-            for (k, p) in self.lists.pairs[pair_lo..pair_hi].iter().enumerate() {
-                if p.j as usize >= grain_hi {
-                    self.scratch.cross.push((pair_lo + k) as u32);
-                }
-            }
-            self.scratch.ranges.push(PairRange {
-                grain_lo,
-                grain_hi,
-                pair_lo,
-                pair_hi,
-                cross_in_lo: 0,
-            });
-            pair_lo = pair_hi;
-        }
-        self.scratch.cross_out.clear();
-        self.scratch
-            .cross_out
-            .resize(self.scratch.cross.len(), PairOut::default());
-        self.scratch.cross_in.clear();
-        self.scratch.cross_in.extend(
-            self.scratch
-                .cross
-                .iter()
-                .enumerate()
-                .map(|(c, &k)| (self.lists.pairs[k as usize].j, c as u32)),
-        );
-        self.scratch.cross_in.sort_unstable();
-        for r in self.scratch.ranges.iter_mut() {
-            r.cross_in_lo = self
-                .scratch
-                .cross_in
-                .partition_point(|&(g, _)| (g as usize) < r.grain_lo);
-        }
+        self.build_shares(threads);
 
         // Intruder and wall lists, sorted by grain (then wall).
         if let Some((pos, _)) = self.intruder_state() {
@@ -172,5 +123,134 @@ impl World {
         self.verlet.ref_x.extend(self.kin.iter().map(|k| k.x));
         self.verlet.max_disp2 = 0.0;
         self.verlet.list_valid = true;
+    }
+
+    /// The pair pass's work items and the threads' shares of them, for a team of `threads`
+    /// (see `World::step_passes`): runs of consecutive grains with their pairs ([`PairRange`]),
+    /// the *cross* pairs between runs, and for each thread a run of ranges, the grain blocks
+    /// it takes through the per-grain pass in the same pass of the team, and the blocks
+    /// that straddle two threads' grains (taken after it).
+    ///
+    /// By default each thread has one range, its boundaries at the pair list's t/T points
+    /// moved to the nearest multiple of [`REDUCE_CHUNK`], so that no block straddles two
+    /// threads and one thread's pass reads and writes only its own grains. Under
+    /// `DRAGNET_PARALLEL_TEST` the ranges are `range_grains` long and dealt out by count, so
+    /// that tiny test scenes meet cross pairs, several ranges per thread and straddling
+    /// blocks. None of this changes a result.
+    fn build_shares(&mut self, threads: usize) {
+        let n = self.kin.len();
+        let pairs = &self.lists.pairs;
+        let scratch = &mut self.scratch;
+        scratch.ranges.clear();
+        scratch.cross.clear();
+        scratch.shares.clear();
+        scratch.straddles.clear();
+        scratch.threads = threads;
+        let push_range = |scratch: &mut StepScratch, grain_lo: usize, grain_hi: usize| {
+            let pair_lo = scratch.ranges.last().map_or(0, |r: &PairRange| r.pair_hi);
+            let pair_hi = pair_lo + pairs[pair_lo..].partition_point(|p| (p.i as usize) < grain_hi);
+            for (k, p) in pairs[pair_lo..pair_hi].iter().enumerate() {
+                if p.j as usize >= grain_hi {
+                    scratch.cross.push((pair_lo + k) as u32);
+                }
+            }
+            scratch.ranges.push(PairRange {
+                grain_lo,
+                grain_hi,
+                pair_lo,
+                pair_hi,
+                cross_in_lo: 0,
+            });
+        };
+        // Range boundaries, and for each thread its first range (`first_range[t]`).
+        let mut first_range = [0usize; MAX_TEAM + 1];
+        match self.split.range_grains {
+            Some(len) => {
+                let len = len.max(1);
+                for grain_lo in (0..n).step_by(len) {
+                    push_range(scratch, grain_lo, (grain_lo + len).min(n));
+                }
+                let r = scratch.ranges.len();
+                for (t, first) in first_range[..=threads].iter_mut().enumerate() {
+                    *first = t * r / threads;
+                }
+            }
+            None => {
+                let mut grain_lo = 0;
+                for (t, first) in first_range[..=threads].iter_mut().enumerate() {
+                    *first = t;
+                    if t == threads {
+                        break;
+                    }
+                    let grain_hi = if t + 1 == threads {
+                        n
+                    } else {
+                        let target = (t + 1) * pairs.len() / threads;
+                        pairs
+                            .get(target)
+                            .map_or(n, |p| p.i as usize)
+                            .clamp(grain_lo, n)
+                    };
+                    push_range(scratch, grain_lo, grain_hi);
+                    grain_lo = grain_hi;
+                }
+            }
+        }
+        for t in 0..threads {
+            let (range_lo, range_hi) = (first_range[t], first_range[t + 1]);
+            let (grain_lo, grain_hi, pair_lo, pair_hi) =
+                match scratch.ranges.get(range_lo..range_hi) {
+                    Some([first, .., last]) => {
+                        (first.grain_lo, last.grain_hi, first.pair_lo, last.pair_hi)
+                    }
+                    Some([only]) => (only.grain_lo, only.grain_hi, only.pair_lo, only.pair_hi),
+                    _ => {
+                        let at = scratch
+                            .shares
+                            .last()
+                            .map_or((0, 0), |s: &ThreadShare| (s.grain_hi, s.pair_hi));
+                        (at.0, at.0, at.1, at.1)
+                    }
+                };
+            let cross_lo = scratch.cross.partition_point(|&k| (k as usize) < pair_lo);
+            let cross_hi = scratch.cross.partition_point(|&k| (k as usize) < pair_hi);
+            scratch.shares.push(ThreadShare {
+                range_lo,
+                range_hi,
+                grain_lo,
+                grain_hi,
+                pair_lo,
+                pair_hi,
+                cross_lo,
+                cross_hi,
+                block_lo: grain_lo.div_ceil(REDUCE_CHUNK),
+                block_hi: grain_hi.div_ceil(REDUCE_CHUNK),
+            });
+            // A block that starts in this share and runs on into the next.
+            let b = grain_hi / REDUCE_CHUNK;
+            if grain_hi % REDUCE_CHUNK != 0 && grain_hi < n && b * REDUCE_CHUNK >= grain_lo {
+                scratch.straddles.push((b, grain_hi));
+            }
+        }
+        scratch.terms.resize(n, [0.0; 4]);
+
+        scratch.cross_out.clear();
+        scratch
+            .cross_out
+            .resize(scratch.cross.len(), PairOut::default());
+        scratch.cross_in.clear();
+        scratch.cross_in.extend(
+            scratch
+                .cross
+                .iter()
+                .enumerate()
+                .map(|(c, &k)| (pairs[k as usize].j, c as u32)),
+        );
+        scratch.cross_in.sort_unstable();
+        for r in scratch.ranges.iter_mut() {
+            r.cross_in_lo = scratch
+                .cross_in
+                .partition_point(|&(g, _)| (g as usize) < r.grain_lo);
+        }
     }
 }

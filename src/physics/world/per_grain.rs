@@ -1,8 +1,6 @@
 //! The per-grain pass of a step: each grain's contact resultant, basal friction and viscous
 //! drag, the second half-kick, and (fused) the next step's first half-kick and drift.
 
-use rayon::prelude::*;
-
 use super::*;
 use crate::physics::basal::{
     BasalGrain, BasalLanes, BasalOutcome, BasalVariant, basal_friction, literal_mean_in_lanes,
@@ -10,55 +8,10 @@ use crate::physics::basal::{
 use crate::physics::lanes::{Lanes, WithLanes, with_best_lanes};
 
 impl World {
-    /// The per-grain pass, from each grain's contact sums (`pair_forces`: its contact forces
-    /// in a fixed order, grain partners by id, then the intruder, then the walls by index):
-    /// the post-force modifiers (viscous drag, basal friction, §4.2), if `kick` the second
-    /// half-kick, and if `drift` the next step's first half-kick and drift. It works in blocks
-    /// of [`REDUCE_CHUNK`] grains, each summing its grains' energy-ledger terms in grain order
-    /// (and taking their largest displacement), the blocks then combined in order: the same
-    /// bits on any thread count, and one pass over memory (two sweeps of each cache-resident
-    /// block) and one parallel region for what took three.
-    pub(super) fn per_grain_pass(&mut self, kick: bool, drift: bool) {
-        let pass = PerGrain {
-            half: 0.5 * self.dt,
-            dt: self.dt,
-            kick,
-            drift,
-            basal: self.laws.basal,
-            viscous: self.laws.viscous,
-        };
-        assert_eq!(
-            self.verlet.ref_x.len(),
-            self.kin.len(),
-            "the per-grain pass before the first list build"
-        );
-        self.scratch
-            .partials
-            .resize(self.kin.len().div_ceil(REDUCE_CHUNK), [0.0; 4]);
-        let min_items = self.min_items();
-        self.kin
-            .par_chunks_mut(REDUCE_CHUNK)
-            .zip(self.props.par_chunks(REDUCE_CHUNK))
-            .zip(self.stuck.par_chunks_mut(REDUCE_CHUNK))
-            .zip(self.verlet.ref_x.par_chunks(REDUCE_CHUNK))
-            .zip(self.scratch.contact_sums.par_chunks(REDUCE_CHUNK))
-            .zip(self.scratch.partials.par_iter_mut())
-            .with_min_len(min_items)
-            .for_each(|(((((ks, ps), ss), rx), cs), out)| {
-                let n = ks.len();
-                BLOCK_OUTCOMES.with_borrow_mut(|outcomes| {
-                    outcomes.resize(REDUCE_CHUNK, BasalOutcome::default());
-                    *out = with_best_lanes(BlockJob {
-                        pass: &pass,
-                        ks,
-                        ps,
-                        ss,
-                        rx,
-                        bo: &mut outcomes[..n],
-                        cs,
-                    })
-                })
-            });
+    /// The step's energy ledger from the blocks' partial sums (contact dissipation, basal
+    /// loss, history work), combined in block order (the same bits on any thread count), and
+    /// on a fused step (`drift`) the largest displacement since the list was built.
+    pub(super) fn finish_ledger(&mut self, drift: bool) {
         let mut total = [0.0; 3];
         let mut disp2 = 0.0f64;
         for p in &self.scratch.partials {
@@ -76,6 +29,97 @@ impl World {
     }
 }
 
+/// Consecutive grains, from the first grain of a block of [`REDUCE_CHUNK`] on: their
+/// records and contact sums, and the partial sums of the blocks a thread of the per-grain
+/// pass works through in order (its whole blocks; `World::step_passes`).
+pub(super) struct BlockShare<'a> {
+    pub(super) ks: &'a mut [Kin],
+    pub(super) ps: &'a [GrainProps],
+    pub(super) ss: &'a mut [bool],
+    pub(super) rx: &'a [[f64; 2]],
+    pub(super) cs: &'a mut [ContactSum],
+    pub(super) partials: &'a mut [[f64; 4]],
+}
+
+impl<'a> BlockShare<'a> {
+    /// The first `grains` grains with the first `blocks` partials, and the rest.
+    pub(super) fn split(self, grains: usize, blocks: usize) -> (BlockShare<'a>, BlockShare<'a>) {
+        let (ks, ks_rest) = self.ks.split_at_mut(grains);
+        let (ps, ps_rest) = self.ps.split_at(grains);
+        let (ss, ss_rest) = self.ss.split_at_mut(grains);
+        let (rx, rx_rest) = self.rx.split_at(grains);
+        let (cs, cs_rest) = self.cs.split_at_mut(grains);
+        let (partials, partials_rest) = self.partials.split_at_mut(blocks);
+        (
+            BlockShare {
+                ks,
+                ps,
+                ss,
+                rx,
+                cs,
+                partials,
+            },
+            BlockShare {
+                ks: ks_rest,
+                ps: ps_rest,
+                ss: ss_rest,
+                rx: rx_rest,
+                cs: cs_rest,
+                partials: partials_rest,
+            },
+        )
+    }
+
+    /// The grains block by block (one per partial) in order, each through [`BlockJob`] in the
+    /// CPU's best lanes: the post-force modifiers (viscous drag, basal friction, §4.2), if
+    /// `kick` the second half-kick, if `drift` the next step's first half-kick and drift; its
+    /// ledger terms summed in grain order and its largest displacement into its partial.
+    pub(super) fn run(self, pass: &PerGrain) {
+        self.run_with(pass, None)
+    }
+
+    /// [`Self::run`] for grains that continue a block another thread began (at most one
+    /// block's worth): each grain's ledger terms and squared displacement into `terms`
+    /// instead of a partial.
+    pub(super) fn record(self, pass: &PerGrain, terms: &mut [[f64; 4]]) {
+        debug_assert!(self.ks.len() <= REDUCE_CHUNK && terms.len() == self.ks.len());
+        self.run_with(pass, Some(terms))
+    }
+
+    fn run_with(self, pass: &PerGrain, mut terms: Option<&mut [[f64; 4]]>) {
+        let mut unused = [[0.0; 4]; 1];
+        let partials = if terms.is_some() {
+            &mut unused[..]
+        } else {
+            self.partials
+        };
+        BLOCK_OUTCOMES.with_borrow_mut(|outcomes| {
+            outcomes.resize(REDUCE_CHUNK, BasalOutcome::default());
+            let blocks = self
+                .ks
+                .chunks_mut(REDUCE_CHUNK)
+                .zip(self.ps.chunks(REDUCE_CHUNK))
+                .zip(self.ss.chunks_mut(REDUCE_CHUNK))
+                .zip(self.rx.chunks(REDUCE_CHUNK))
+                .zip(self.cs.chunks(REDUCE_CHUNK))
+                .zip(partials.iter_mut());
+            for (((((ks, ps), ss), rx), cs), out) in blocks {
+                let n = ks.len();
+                *out = with_best_lanes(BlockJob {
+                    pass,
+                    ks,
+                    ps,
+                    ss,
+                    rx,
+                    bo: &mut outcomes[..n],
+                    cs,
+                    terms: terms.take(),
+                });
+            }
+        })
+    }
+}
+
 thread_local! {
     /// The basal rule's outcomes of the block a thread works on: written by sweep 1 and read
     /// by sweep 2 while they are in the core's nearest cache, one block's worth per thread
@@ -88,13 +132,13 @@ thread_local! {
 /// What the per-grain pass reads besides its blocks of grains. The sweeps are methods, each
 /// `#[inline(always)]`, so that a block compiles into one function in the region that
 /// [`with_best_lanes`] picks (closures in another codegen unit would stay outside it).
-struct PerGrain {
-    half: f64,
-    dt: f64,
-    kick: bool,
-    drift: bool,
-    basal: Option<BasalLaw>,
-    viscous: f64,
+pub(super) struct PerGrain {
+    pub(super) half: f64,
+    pub(super) dt: f64,
+    pub(super) kick: bool,
+    pub(super) drift: bool,
+    pub(super) basal: Option<BasalLaw>,
+    pub(super) viscous: f64,
 }
 
 impl PerGrain {
@@ -350,6 +394,10 @@ struct BlockJob<'p, 'b> {
     bo: &'b mut [BasalOutcome],
     /// The grains' contact sums (grain pairs, intruder, walls).
     cs: &'b [ContactSum],
+    /// Where the grains' ledger terms and squared displacements go one by one instead of into
+    /// the block's sums: a block's part after its first thread's (`World::step_passes`),
+    /// which the caller adds to that thread's partial in grain order.
+    terms: Option<&'b mut [[f64; 4]]>,
 }
 
 impl BlockJob<'_, '_> {
@@ -374,16 +422,23 @@ impl BlockJob<'_, '_> {
     /// [`Self::finish_all`] for constant flags, the drift's among them.
     #[inline(always)]
     fn finish_drift<const VISCOUS: bool, const BASAL: bool, const KICK: bool>(self) -> [f64; 4] {
-        if self.pass.drift {
-            self.finish_loop::<VISCOUS, BASAL, KICK, true>()
-        } else {
-            self.finish_loop::<VISCOUS, BASAL, KICK, false>()
+        match (self.pass.drift, self.terms.is_some()) {
+            (true, false) => self.finish_loop::<VISCOUS, BASAL, KICK, true, false>(),
+            (false, false) => self.finish_loop::<VISCOUS, BASAL, KICK, false, false>(),
+            (true, true) => self.finish_loop::<VISCOUS, BASAL, KICK, true, true>(),
+            (false, true) => self.finish_loop::<VISCOUS, BASAL, KICK, false, true>(),
         }
     }
 
-    /// [`Self::finish_all`] for constant flags.
+    /// [`Self::finish_all`] for constant flags; `RECORD`: each grain's terms into `terms`.
     #[inline(always)]
-    fn finish_loop<const VISCOUS: bool, const BASAL: bool, const KICK: bool, const DRIFT: bool>(
+    fn finish_loop<
+        const VISCOUS: bool,
+        const BASAL: bool,
+        const KICK: bool,
+        const DRIFT: bool,
+        const RECORD: bool,
+    >(
         self,
     ) -> [f64; 4] {
         let BlockJob {
@@ -394,20 +449,31 @@ impl BlockJob<'_, '_> {
             rx,
             bo,
             cs,
+            terms,
         } = self;
         let mut sum = [0.0; 4];
-        for ((((k, c), p), s), (out, r)) in ks
+        let terms = terms.unwrap_or_default();
+        for (g, ((((k, c), p), s), (out, r))) in ks
             .iter_mut()
             .zip(cs)
             .zip(ps)
             .zip(ss.iter_mut())
             .zip(bo.iter().zip(rx))
+            .enumerate()
         {
-            sum[0] += c.dissipation;
-            sum[2] += c.history_work;
-            sum[1] += pass.finish::<VISCOUS, BASAL, KICK>(k, c, p, s, out);
-            if DRIFT {
-                sum[3] = sum[3].max(super::kick_drift_grain(k, p, *r, pass.half, pass.dt));
+            let basal = pass.finish::<VISCOUS, BASAL, KICK>(k, c, p, s, out);
+            let disp2 = if DRIFT {
+                super::kick_drift_grain(k, p, *r, pass.half, pass.dt)
+            } else {
+                0.0
+            };
+            if RECORD {
+                terms[g] = [c.dissipation, basal, c.history_work, disp2];
+            } else {
+                sum[0] += c.dissipation;
+                sum[2] += c.history_work;
+                sum[1] += basal;
+                sum[3] = sum[3].max(disp2);
             }
         }
         sum

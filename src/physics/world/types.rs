@@ -72,7 +72,7 @@ pub(crate) struct PairOut {
 }
 
 /// One grain's running contact sums, which the pair pass adds each touching pair to (see
-/// `World::pair_forces`), then the intruder's and the walls' contacts: the force starts at
+/// `World::step_passes`), then the intruder's and the walls' contacts: the force starts at
 /// the grain's applied force, and a grain's pairs arrive in partner-id order. The per-grain
 /// pass reads them. The fields stay in this order (`repr(C)`): the first four are added to
 /// as one vector (`add_row` in `forces.rs`) and gathered as one (`per_grain.rs`).
@@ -90,7 +90,7 @@ pub(crate) struct ContactSum {
 /// A run of consecutive grains and the listed pairs whose first grain is among them (the list
 /// is sorted by (i, j), so those pairs are consecutive too): one work item of the pair pass.
 /// The pairs that reach a later range (j ≥ `grain_hi`), the *cross* pairs, are evaluated
-/// before the ranges (see `World::pair_forces`).
+/// before the ranges (see `World::step_passes`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct PairRange {
     pub(crate) grain_lo: usize,
@@ -99,6 +99,24 @@ pub(crate) struct PairRange {
     pub(crate) pair_hi: usize,
     /// First entry of `World::cross_in` whose grain is in this range.
     pub(crate) cross_in_lo: usize,
+}
+
+/// What one thread of the team takes in a step (`World::build_shares`): ranges
+/// `range_lo..range_hi`, whose grains are `grain_lo..grain_hi` and pairs `pair_lo..pair_hi`,
+/// their cross pairs (positions `cross_lo..cross_hi` of `World::cross`), and the blocks of
+/// [`REDUCE_CHUNK`](super::REDUCE_CHUNK) grains `block_lo..block_hi` that start among its grains.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct ThreadShare {
+    pub(crate) range_lo: usize,
+    pub(crate) range_hi: usize,
+    pub(crate) grain_lo: usize,
+    pub(crate) grain_hi: usize,
+    pub(crate) pair_lo: usize,
+    pub(crate) pair_hi: usize,
+    pub(crate) cross_lo: usize,
+    pub(crate) cross_hi: usize,
+    pub(crate) block_lo: usize,
+    pub(crate) block_hi: usize,
 }
 
 /// A grain listed near the intruder or a wall.

@@ -1,0 +1,281 @@
+//! The two passes of the team that make a step's forces and per-grain pass
+//! ([`World::step_passes`]): the kernel work is in `forces.rs` and `bodies.rs`, the per-grain
+//! work in `per_grain.rs`.
+
+use super::bodies::{BodyPass, add_body_contacts};
+use super::forces::{CrossPairs, CrossPairsRef, Grains, Shared, pair_range};
+use super::per_grain::{BlockShare, PerGrain};
+use super::*;
+use crate::physics::lanes::with_best_lanes;
+use dragnet_team::Team;
+
+impl World {
+    /// The forces of the current pre-force state and the per-grain pass, in two passes of the
+    /// team (one share per thread, [`World::build_shares`]):
+    ///
+    /// 1. each thread's cross pairs through the kernel (their outputs into `cross_out`), and
+    ///    on the last thread the intruder's and the walls' contacts;
+    /// 2. each thread's ranges ([`pair_range`]: every touching pair added to its two grains'
+    ///    [`ContactSum`]s), then its grains' intruder and wall contacts
+    ///    ([`add_body_contacts`]), then its whole blocks of grains through the per-grain pass
+    ///    ([`BlockShare::run`]); blocks that straddle two threads follow on the caller.
+    ///
+    /// A range's pairs touch only its own grains (its pairs with a later range's grain are
+    /// cross pairs, done in pass 1), so in pass 2 a thread reads and moves only its own grains
+    /// and needs no barrier between its pair work and its per-grain work.
+    ///
+    /// The sums are those of a walk over each grain's pairs in partner-id order, on any thread
+    /// count. A pair within one range adds to both its grains there, in list order, which is
+    /// each grain's partner-id order. A cross pair's second grain starts its sum with it (its
+    /// first grain has a lower id than any partner from the grain's own range), and its first
+    /// grain's range adds it where the pair stands in the list. A pair that does not touch adds
+    /// nothing, as its exact zeros would leave a sum that starts at +0.0 unchanged. Then come
+    /// the grain's intruder contact and its wall contacts, by wall.
+    ///
+    /// A pair's outputs are stored in the list's `pair_out` only if `keep_outputs` (a step
+    /// whose caller may read them) or if it is a cross pair; the sums take them as they come
+    /// from the kernel either way.
+    pub(super) fn step_passes(&mut self, team: &Team, keep_outputs: bool, kick: bool, drift: bool) {
+        let threads = team.threads();
+        assert_eq!(
+            self.scratch.threads, threads,
+            "shares built for another team size"
+        );
+        assert!(
+            self.applied.is_empty() || self.applied.len() == self.kin.len(),
+            "World::applied has {} entries for {} grains: it must be empty or one per grain",
+            self.applied.len(),
+            self.kin.len()
+        );
+        debug_assert_eq!(self.lists.pair_out.len(), self.lists.pairs.len());
+        let law = self.laws.grain_grain;
+        let dt = self.dt;
+        let n = self.kin.len();
+        self.scratch.contact_sums.resize(n, ContactSum::default());
+        self.scratch
+            .partials
+            .resize(n.div_ceil(REDUCE_CHUNK), [0.0; 4]);
+
+        // Pass 1: the cross pairs, and the bodies on the last thread.
+        let mut bodies = Some(BodyPass {
+            intruder: self.intruder.zip(self.intruder_state()),
+            walls: self.wall_state(),
+            laws: &self.laws,
+            props: &self.props,
+            kin: &self.kin,
+            dt,
+        });
+        let mut firsts: [Option<CrossFirst>; MAX_TEAM] = std::array::from_fn(|_| None);
+        {
+            let shares = &self.scratch.shares;
+            let (mut pairs, mut outs) = (&mut self.lists.pairs[..], &mut self.lists.pair_out[..]);
+            let mut cross_out = &mut self.scratch.cross_out[..];
+            let (mut intruder, mut walls) = (
+                Some(&mut self.lists.intruder_contacts[..]),
+                Some(&mut self.lists.wall_contacts[..]),
+            );
+            for (t, (share, first)) in shares.iter().zip(&mut firsts).enumerate() {
+                let len = share.pair_hi - share.pair_lo;
+                let (p, p_rest) = std::mem::take(&mut pairs).split_at_mut(len);
+                let (o, o_rest) = std::mem::take(&mut outs).split_at_mut(len);
+                let (c, c_rest) =
+                    std::mem::take(&mut cross_out).split_at_mut(share.cross_hi - share.cross_lo);
+                (pairs, outs, cross_out) = (p_rest, o_rest, c_rest);
+                let last = t + 1 == threads;
+                *first = Some(CrossFirst {
+                    cross: CrossPairs {
+                        law: &law,
+                        kin: &self.kin,
+                        dt,
+                        cross: &self.scratch.cross[share.cross_lo..share.cross_hi],
+                        pair_lo: share.pair_lo,
+                        pairs: p,
+                        outs: o,
+                        cross_out: c,
+                    },
+                    bodies: if last {
+                        bodies.take().zip(intruder.take().zip(walls.take()))
+                    } else {
+                        None
+                    },
+                    result: None,
+                });
+            }
+        }
+        team.each(&mut firsts[..threads], |_, first| {
+            if let Some(first) = first {
+                first.run();
+            }
+        });
+        let (intruder_force, boundary_work) = firsts[threads - 1]
+            .as_mut()
+            .and_then(|f| f.result.take())
+            .expect("the last share runs the bodies");
+        self.intruder_force = intruder_force;
+        self.step_energy.boundary_work = boundary_work;
+
+        // Pass 2: each thread's ranges, its grains' body contacts, its whole blocks.
+        let pass = PerGrain {
+            half: 0.5 * dt,
+            dt,
+            kick,
+            drift,
+            basal: self.laws.basal,
+            viscous: self.laws.viscous,
+        };
+        assert_eq!(
+            self.verlet.ref_x.len(),
+            n,
+            "the per-grain pass before the first list build"
+        );
+        let shared = Shared {
+            law: &law,
+            applied: &self.applied,
+            cross_out: &self.scratch.cross_out,
+            cross_in: &self.scratch.cross_in,
+            dt,
+            keep_outputs,
+        };
+        let mut seconds: [Option<ThreadPass>; MAX_TEAM] = std::array::from_fn(|_| None);
+        {
+            let shares = &self.scratch.shares;
+            let (mut pairs, mut outs) = (&mut self.lists.pairs[..], &mut self.lists.pair_out[..]);
+            let mut grains = BlockShare {
+                ks: &mut self.kin,
+                ps: &self.props,
+                ss: &mut self.stuck,
+                rx: &self.verlet.ref_x,
+                cs: &mut self.scratch.contact_sums,
+                partials: &mut self.scratch.partials,
+            };
+            let mut terms = &mut self.scratch.terms[..];
+            for (share, second) in shares.iter().zip(&mut seconds) {
+                let len = share.pair_hi - share.pair_lo;
+                let (p, p_rest) = std::mem::take(&mut pairs).split_at_mut(len);
+                let (o, o_rest) = std::mem::take(&mut outs).split_at_mut(len);
+                (pairs, outs) = (p_rest, o_rest);
+                let grain_count = share.grain_hi - share.grain_lo;
+                let (own, rest) = grains.split(grain_count, share.block_hi - share.block_lo);
+                let (own_terms, terms_rest) = std::mem::take(&mut terms).split_at_mut(grain_count);
+                (grains, terms) = (rest, terms_rest);
+                let bodies_of = |list: &'_ [BodyContact]| {
+                    let lo = list.partition_point(|c| (c.grain as usize) < share.grain_lo);
+                    let hi = list.partition_point(|c| (c.grain as usize) < share.grain_hi);
+                    lo..hi
+                };
+                *second = Some(ThreadPass {
+                    ranges: &self.scratch.ranges[share.range_lo..share.range_hi],
+                    pairs: p,
+                    outs: o,
+                    grains: own,
+                    terms: own_terms,
+                    grain_lo: share.grain_lo,
+                    tail: (share.block_lo * REDUCE_CHUNK).min(share.grain_hi) - share.grain_lo,
+                    intruder: &self.lists.intruder_contacts
+                        [bodies_of(&self.lists.intruder_contacts)],
+                    walls: &self.lists.wall_contacts[bodies_of(&self.lists.wall_contacts)],
+                });
+            }
+        }
+        team.each(&mut seconds[..threads], |_, second| {
+            if let Some(second) = second.take() {
+                second.run(&shared, &pass);
+            }
+        });
+
+        // A block that straddles threads: its later grains' terms after its first thread's
+        // partial, in grain order (the sums of one walk over the block).
+        for &(b, head_end) in &self.scratch.straddles {
+            let end = ((b + 1) * REDUCE_CHUNK).min(n);
+            let partial = &mut self.scratch.partials[b];
+            for t in &self.scratch.terms[head_end..end] {
+                partial[0] += t[0];
+                partial[1] += t[1];
+                partial[2] += t[2];
+                partial[3] = partial[3].max(t[3]);
+            }
+        }
+        self.finish_ledger(drift);
+    }
+}
+
+/// The intruder's and the walls' contact lists, for the thread that evaluates them.
+type BodyLists<'a> = (&'a mut [BodyContact], &'a mut [BodyContact]);
+
+/// Pass 1 of one thread: its cross pairs, and on the last thread the bodies' contacts with
+/// what they return (the force on the intruder and the boundary work).
+struct CrossFirst<'a> {
+    cross: CrossPairs<'a>,
+    bodies: Option<(BodyPass<'a>, BodyLists<'a>)>,
+    result: Option<([f64; 2], f64)>,
+}
+
+impl CrossFirst<'_> {
+    fn run(&mut self) {
+        let CrossFirst {
+            cross,
+            bodies,
+            result,
+        } = self;
+        with_best_lanes(CrossPairsRef(cross));
+        if let Some((pass, (intruder, walls))) = bodies {
+            *result = Some(pass.run(intruder, walls));
+        }
+    }
+}
+
+/// Pass 2 of one thread: its ranges with their pairs, and its grains.
+struct ThreadPass<'a> {
+    ranges: &'a [PairRange],
+    pairs: &'a mut [Pair],
+    outs: &'a mut [PairOut],
+    /// The thread's grains (`grain_lo..`), with the partials of the blocks that start among
+    /// them.
+    grains: BlockShare<'a>,
+    /// Ledger terms of its grains, written for the first `tail` (the end of a block that an
+    /// earlier thread began).
+    terms: &'a mut [[f64; 4]],
+    grain_lo: usize,
+    tail: usize,
+    /// Its grains' intruder and wall contacts.
+    intruder: &'a [BodyContact],
+    walls: &'a [BodyContact],
+}
+
+impl ThreadPass<'_> {
+    fn run(self, shared: &Shared<'_>, pass: &PerGrain) {
+        let ThreadPass {
+            ranges,
+            mut pairs,
+            mut outs,
+            grains,
+            terms,
+            grain_lo,
+            tail,
+            intruder,
+            walls,
+        } = self;
+        {
+            let own = Grains {
+                kin: grains.ks,
+                g0: grain_lo,
+            };
+            let mut sums = &mut grains.cs[..];
+            for range in ranges {
+                let len = range.pair_hi - range.pair_lo;
+                let (p, p_rest) = std::mem::take(&mut pairs).split_at_mut(len);
+                let (o, o_rest) = std::mem::take(&mut outs).split_at_mut(len);
+                let (s, s_rest) =
+                    std::mem::take(&mut sums).split_at_mut(range.grain_hi - range.grain_lo);
+                (pairs, outs, sums) = (p_rest, o_rest, s_rest);
+                pair_range(shared, own, range, p, o, s);
+            }
+        }
+        add_body_contacts(grains.cs, grain_lo, intruder, walls);
+        let (continued, blocks) = grains.split(tail, 0);
+        if tail > 0 {
+            continued.record(pass, &mut terms[..tail]);
+        }
+        blocks.run(pass);
+    }
+}
