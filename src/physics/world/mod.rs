@@ -38,11 +38,12 @@ pub use types::*;
 
 use crate::physics::neighbor::CellList;
 
-/// How the per-grain and per-pair passes are split into parallel work items.
+/// How the pair pass is split into work items and when a world uses threads.
 ///
-/// No pass reduces floating-point values across items, so the split never changes a result;
-/// it is fixed (never derived from the thread count) all the same. Setting the environment
-/// variable `DRAGNET_PARALLEL_TEST=1` makes even a tiny scene use small parallel chunks, so that
+/// No pass reduces floating-point values across items (the ledger's blocks are fixed by
+/// [`REDUCE_CHUNK`], not by the split), so the split never changes a result: by default one
+/// range per thread (`World::build_shares`). Setting the environment variable
+/// `DRAGNET_PARALLEL_TEST=1` makes even a tiny scene use threads and short ranges, so that
 /// tests exercise the threaded path on scenes that run in seconds.
 #[derive(Debug, Clone, Copy)]
 struct Split {
