@@ -127,13 +127,13 @@ impl World {
 
     /// The pair pass's work items and the threads' shares of them, for a team of `threads`
     /// (see `World::step_passes`): runs of consecutive grains with their pairs ([`PairRange`]),
-    /// the *cross* pairs between runs, and for each thread a run of ranges, the grain blocks
-    /// it takes through the per-grain pass in the same pass of the team, and the blocks
-    /// that straddle two threads' grains (taken after it).
+    /// the *cross* pairs between runs, for each thread a run of ranges ([`ThreadShare`]),
+    /// whose grains it also takes through the per-grain pass, and the ledger blocks of
+    /// [`REDUCE_CHUNK`] grains that run on from one thread's grains into the next's (their
+    /// later grains' terms are added after the pass).
     ///
     /// By default each thread has one range, its boundaries at the pair list's t/T points
-    /// moved to the nearest multiple of [`REDUCE_CHUNK`], so that no block straddles two
-    /// threads and one thread's pass reads and writes only its own grains. Under
+    /// (equal pair counts; a boundary rounded to a block boundary balanced worse, D34). Under
     /// `DRAGNET_PARALLEL_TEST` the ranges are `range_grains` long and dealt out by count, so
     /// that tiny test scenes meet cross pairs, several ranges per thread and straddling
     /// blocks. None of this changes a result.

@@ -17,8 +17,10 @@ impl World {
     ///    on the last thread the intruder's and the walls' contacts;
     /// 2. each thread's ranges ([`pair_range`]: every touching pair added to its two grains'
     ///    [`ContactSum`]s), then its grains' intruder and wall contacts
-    ///    ([`add_body_contacts`]), then its whole blocks of grains through the per-grain pass
-    ///    ([`BlockShare::run`]); blocks that straddle two threads follow on the caller.
+    ///    ([`add_body_contacts`]), then its grains through the per-grain pass
+    ///    ([`BlockShare::run`]; the grains that end a ledger block an earlier thread began
+    ///    through [`BlockShare::record`], whose terms the caller then adds to that block's
+    ///    partial in grain order).
     ///
     /// A range's pairs touch only its own grains (its pairs with a later range's grain are
     /// cross pairs, done in pass 1), so in pass 2 a thread reads and moves only its own grains

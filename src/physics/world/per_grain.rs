@@ -29,9 +29,10 @@ impl World {
     }
 }
 
-/// Consecutive grains, from the first grain of a block of [`REDUCE_CHUNK`] on: their
-/// records and contact sums, and the partial sums of the blocks a thread of the per-grain
-/// pass works through in order (its whole blocks; `World::step_passes`).
+/// Consecutive grains, from the first grain of a block of [`REDUCE_CHUNK`] on (or, for
+/// [`BlockShare::record`], the end of one): their records and contact sums, and the partial
+/// sums of the blocks a thread of the per-grain pass works through in order
+/// (`World::step_passes`).
 pub(super) struct BlockShare<'a> {
     pub(super) ks: &'a mut [Kin],
     pub(super) ps: &'a [GrainProps],
