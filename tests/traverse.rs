@@ -102,7 +102,8 @@ fn traverse_killed_three_times_matches_uninterrupted() {
 }
 
 /// The CI scene's Coulomb-stick, and the default `literal-mean` rule, whose every loaded grain
-/// creeps (DECISIONS.md D28): the same run on 1 and 2 threads, and in the portable lanes
+/// creeps (DECISIONS.md D28): the same run on 1 and 2 threads (short ranges, and one range
+/// per thread as in a large scene; DECISIONS.md D34), and in the portable lanes
 /// (`DRAGNET_LANES=portable`), in the x86-64-v3 region (`avx2`) and in the CPU's best (one AVX
 /// register where it has x86-64-v3, in an x86-64-v4 region where it has AVX-512), so the
 /// artefact ids do not depend on the CPU (DECISIONS.md D27). On a CPU without AVX-512 (or
@@ -120,6 +121,20 @@ fn traverse_is_thread_count_and_lane_invariant() {
         assert_eq!(
             a["traverse"]["artifact"], b["traverse"]["artifact"],
             "{sets:?}"
+        );
+        // The default split on 2 threads (one range per thread, a ledger block that
+        // straddles them), as a large scene has it.
+        let shares = run_json_with(
+            &dir.join("shares"),
+            &[
+                ("RAYON_NUM_THREADS", "2"),
+                ("DRAGNET_PARALLEL_TEST", "shares"),
+            ],
+            sets,
+        );
+        assert_eq!(
+            a["traverse"]["artifact"], shares["traverse"]["artifact"],
+            "{sets:?}: DRAGNET_PARALLEL_TEST=shares"
         );
         for lanes in ["portable", "avx2"] {
             let other = run_json_with(

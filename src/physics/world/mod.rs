@@ -43,8 +43,9 @@ use crate::physics::neighbor::CellList;
 /// No pass reduces floating-point values across items (the ledger's blocks are fixed by
 /// [`REDUCE_CHUNK`], not by the split), so the split never changes a result: by default one
 /// range per thread (`World::build_shares`). Setting the environment variable
-/// `DRAGNET_PARALLEL_TEST=1` makes even a tiny scene use threads and short ranges, so that
-/// tests exercise the threaded path on scenes that run in seconds.
+/// `DRAGNET_PARALLEL_TEST=1` makes even a tiny scene use threads and short ranges, and
+/// `DRAGNET_PARALLEL_TEST=shares` threads with the default one range per thread, so that
+/// tests exercise both threaded paths on scenes that run in seconds.
 #[derive(Debug, Clone, Copy)]
 struct Split {
     /// Grains of one work item of the pair pass ([`PairRange`]); `None`: one item per thread
@@ -60,9 +61,15 @@ pub(crate) const REDUCE_CHUNK: usize = 512;
 fn split() -> Split {
     static SPLIT: std::sync::OnceLock<Split> = std::sync::OnceLock::new();
     *SPLIT.get_or_init(|| {
-        if std::env::var_os("DRAGNET_PARALLEL_TEST").is_some_and(|v| v == "1") {
+        let test = std::env::var_os("DRAGNET_PARALLEL_TEST");
+        if test.as_ref().is_some_and(|v| v == "1") {
             Split {
                 range_grains: Some(64),
+                parallel_min_grains: 0,
+            }
+        } else if test.is_some_and(|v| v == "shares") {
+            Split {
+                range_grains: None,
                 parallel_min_grains: 0,
             }
         } else {
@@ -223,11 +230,16 @@ impl World {
     }
 
     /// Threads for this world's passes: the rayon pool's size (`--threads`,
-    /// `RAYON_NUM_THREADS`), at most [`MAX_TEAM`], or 1 for a world of fewer than
-    /// `parallel_min_grains` grains.
+    /// `RAYON_NUM_THREADS`), but never more than the cores this process may use (a team
+    /// waits by spinning, and more threads than cores turn every pass into a round of
+    /// time slices: 3 threads on 2 cores ran the tiny scene in 31 s against 1.5 s on one,
+    /// D34) nor [`MAX_TEAM`]; 1 for a world of fewer than `parallel_min_grains` grains.
     fn team_size(&self) -> usize {
+        static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+        let cores =
+            *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
         if self.kin.len() >= self.split.parallel_min_grains {
-            rayon::current_num_threads().clamp(1, MAX_TEAM)
+            rayon::current_num_threads().min(cores).clamp(1, MAX_TEAM)
         } else {
             1
         }
