@@ -37,14 +37,11 @@ pub(super) struct CrossPairs<'a> {
     pub(super) cross_out: &'a mut [PairOut],
 }
 
-/// [`CrossPairs`] borrowed, for the lane dispatch.
-pub(super) struct CrossPairsRef<'s, 'a>(pub(super) &'s mut CrossPairs<'a>);
-
-impl WithLanes for CrossPairsRef<'_, '_> {
+impl WithLanes for &mut CrossPairs<'_> {
     type Output = ();
     #[inline(always)]
     fn run<L: Lanes>(self, isa: L::Isa) {
-        let c = self.0;
+        let c = self;
         let grains = Grains { kin: c.kin, g0: 0 };
         let kernel = Kernel::<L> {
             isa,

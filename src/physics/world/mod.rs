@@ -380,14 +380,10 @@ impl World {
         with_team(threads, |team| {
             for (t, share) in shares[..threads].iter_mut().enumerate() {
                 let len = (t + 1) * n / threads - t * n / threads;
-                let (k, k_rest) = std::mem::take(&mut kin).split_at_mut(len);
-                let (p, p_rest) = props.split_at(len);
-                let (r, r_rest) = ref_x.split_at(len);
-                (kin, props, ref_x) = (k_rest, p_rest, r_rest);
                 *share = Some(Share {
-                    kin: k,
-                    props: p,
-                    ref_x: r,
+                    kin: front(&mut kin, len),
+                    props: front_of(&mut props, len),
+                    ref_x: front_of(&mut ref_x, len),
                     max_disp2: 0.0,
                 });
             }
@@ -406,6 +402,17 @@ impl World {
         });
         self.verlet.max_disp2 = shares.iter().flatten().fold(0.0, |m, s| m.max(s.max_disp2));
     }
+}
+
+/// The first `len` elements of `rest`, which keeps the others: a pass's slices dealt out share
+/// by share.
+fn front<'a, T>(rest: &mut &'a mut [T], len: usize) -> &'a mut [T] {
+    rest.split_off_mut(..len).expect("a share within its slice")
+}
+
+/// [`front`] for a shared slice.
+fn front_of<'a, T>(rest: &mut &'a [T], len: usize) -> &'a [T] {
+    rest.split_off(..len).expect("a share within its slice")
 }
 
 /// The most threads a world's passes use (the per-pass shares live in arrays of this size,

@@ -80,8 +80,6 @@ impl World {
             .pair_out
             .resize(self.lists.pairs.len(), PairOut::default());
 
-        self.build_shares(threads);
-
         // Intruder and wall lists, sorted by grain (then wall).
         if let Some((pos, _)) = self.intruder_state() {
             let reach = self.intruder.map(|b| b.radius).unwrap_or(0.0) + self.skin;
@@ -118,6 +116,9 @@ impl World {
             carry(&self.lists.spare_bodies, &mut self.lists.wall_contacts);
             self.verlet.ref_walls = h;
         }
+
+        // The pair pass's work items, after the body lists (the shares hold their ranges).
+        self.build_shares(threads);
 
         self.verlet.ref_x.clear();
         self.verlet.ref_x.extend(self.kin.iter().map(|k| k.x));
@@ -225,6 +226,8 @@ impl World {
                 cross_hi,
                 block_lo: grain_lo.div_ceil(REDUCE_CHUNK),
                 block_hi: grain_hi.div_ceil(REDUCE_CHUNK),
+                intruder: bodies_of(&self.lists.intruder_contacts, grain_lo, grain_hi),
+                walls: bodies_of(&self.lists.wall_contacts, grain_lo, grain_hi),
             });
             // A block that starts in this share and runs on into the next.
             let b = grain_hi / REDUCE_CHUNK;
@@ -253,4 +256,12 @@ impl World {
                 .partition_point(|&(g, _)| (g as usize) < r.grain_lo);
         }
     }
+}
+
+/// The positions of the entries of a body list (sorted by grain) whose grain is in
+/// `grain_lo..grain_hi`.
+fn bodies_of(list: &[BodyContact], grain_lo: usize, grain_hi: usize) -> std::ops::Range<usize> {
+    let lo = list.partition_point(|c| (c.grain as usize) < grain_lo);
+    let hi = list.partition_point(|c| (c.grain as usize) < grain_hi);
+    lo..hi
 }

@@ -3,7 +3,7 @@
 //! work in `per_grain.rs`.
 
 use super::bodies::{BodyPass, add_body_contacts};
-use super::forces::{CrossPairs, CrossPairsRef, Grains, Shared, pair_range};
+use super::forces::{CrossPairs, Grains, Shared, pair_range};
 use super::per_grain::{BlockShare, PerGrain};
 use super::*;
 use crate::physics::lanes::with_best_lanes;
@@ -78,11 +78,8 @@ impl World {
             );
             for (t, (share, first)) in shares.iter().zip(&mut firsts).enumerate() {
                 let len = share.pair_hi - share.pair_lo;
-                let (p, p_rest) = std::mem::take(&mut pairs).split_at_mut(len);
-                let (o, o_rest) = std::mem::take(&mut outs).split_at_mut(len);
-                let (c, c_rest) =
-                    std::mem::take(&mut cross_out).split_at_mut(share.cross_hi - share.cross_lo);
-                (pairs, outs, cross_out) = (p_rest, o_rest, c_rest);
+                let (p, o) = (front(&mut pairs, len), front(&mut outs, len));
+                let c = front(&mut cross_out, share.cross_hi - share.cross_lo);
                 let last = t + 1 == threads;
                 *first = Some(CrossFirst {
                     cross: CrossPairs {
@@ -116,7 +113,7 @@ impl World {
         self.intruder_force = intruder_force;
         self.step_energy.boundary_work = boundary_work;
 
-        // Pass 2: each thread's ranges, its grains' body contacts, its whole blocks.
+        // Pass 2: each thread's ranges, its grains' body contacts, its grains.
         let pass = PerGrain {
             half: 0.5 * dt,
             dt,
@@ -153,18 +150,11 @@ impl World {
             let mut terms = &mut self.scratch.terms[..];
             for (share, second) in shares.iter().zip(&mut seconds) {
                 let len = share.pair_hi - share.pair_lo;
-                let (p, p_rest) = std::mem::take(&mut pairs).split_at_mut(len);
-                let (o, o_rest) = std::mem::take(&mut outs).split_at_mut(len);
-                (pairs, outs) = (p_rest, o_rest);
+                let (p, o) = (front(&mut pairs, len), front(&mut outs, len));
                 let grain_count = share.grain_hi - share.grain_lo;
                 let (own, rest) = grains.split(grain_count, share.block_hi - share.block_lo);
-                let (own_terms, terms_rest) = std::mem::take(&mut terms).split_at_mut(grain_count);
-                (grains, terms) = (rest, terms_rest);
-                let bodies_of = |list: &'_ [BodyContact]| {
-                    let lo = list.partition_point(|c| (c.grain as usize) < share.grain_lo);
-                    let hi = list.partition_point(|c| (c.grain as usize) < share.grain_hi);
-                    lo..hi
-                };
+                grains = rest;
+                let own_terms = front(&mut terms, grain_count);
                 *second = Some(ThreadPass {
                     ranges: &self.scratch.ranges[share.range_lo..share.range_hi],
                     pairs: p,
@@ -173,9 +163,8 @@ impl World {
                     terms: own_terms,
                     grain_lo: share.grain_lo,
                     tail: (share.block_lo * REDUCE_CHUNK).min(share.grain_hi) - share.grain_lo,
-                    intruder: &self.lists.intruder_contacts
-                        [bodies_of(&self.lists.intruder_contacts)],
-                    walls: &self.lists.wall_contacts[bodies_of(&self.lists.wall_contacts)],
+                    intruder: &self.lists.intruder_contacts[share.intruder.clone()],
+                    walls: &self.lists.wall_contacts[share.walls.clone()],
                 });
             }
         }
@@ -219,7 +208,7 @@ impl CrossFirst<'_> {
             bodies,
             result,
         } = self;
-        with_best_lanes(CrossPairsRef(cross));
+        with_best_lanes(cross);
         if let Some((pass, (intruder, walls))) = bodies {
             *result = Some(pass.run(intruder, walls));
         }
@@ -265,11 +254,8 @@ impl ThreadPass<'_> {
             let mut sums = &mut grains.cs[..];
             for range in ranges {
                 let len = range.pair_hi - range.pair_lo;
-                let (p, p_rest) = std::mem::take(&mut pairs).split_at_mut(len);
-                let (o, o_rest) = std::mem::take(&mut outs).split_at_mut(len);
-                let (s, s_rest) =
-                    std::mem::take(&mut sums).split_at_mut(range.grain_hi - range.grain_lo);
-                (pairs, outs, sums) = (p_rest, o_rest, s_rest);
+                let (p, o) = (front(&mut pairs, len), front(&mut outs, len));
+                let s = front(&mut sums, range.grain_hi - range.grain_lo);
                 pair_range(shared, own, range, p, o, s);
             }
         }

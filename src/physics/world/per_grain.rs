@@ -76,24 +76,6 @@ impl<'a> BlockShare<'a> {
     /// `kick` the second half-kick, if `drift` the next step's first half-kick and drift; its
     /// ledger terms summed in grain order and its largest displacement into its partial.
     pub(super) fn run(self, pass: &PerGrain) {
-        self.run_with(pass, None)
-    }
-
-    /// [`Self::run`] for grains that continue a block another thread began (at most one
-    /// block's worth): each grain's ledger terms and squared displacement into `terms`
-    /// instead of a partial.
-    pub(super) fn record(self, pass: &PerGrain, terms: &mut [[f64; 4]]) {
-        debug_assert!(self.ks.len() <= REDUCE_CHUNK && terms.len() == self.ks.len());
-        self.run_with(pass, Some(terms))
-    }
-
-    fn run_with(self, pass: &PerGrain, mut terms: Option<&mut [[f64; 4]]>) {
-        let mut unused = [[0.0; 4]; 1];
-        let partials = if terms.is_some() {
-            &mut unused[..]
-        } else {
-            self.partials
-        };
         BLOCK_OUTCOMES.with_borrow_mut(|outcomes| {
             outcomes.resize(REDUCE_CHUNK, BasalOutcome::default());
             let blocks = self
@@ -103,7 +85,7 @@ impl<'a> BlockShare<'a> {
                 .zip(self.ss.chunks_mut(REDUCE_CHUNK))
                 .zip(self.rx.chunks(REDUCE_CHUNK))
                 .zip(self.cs.chunks(REDUCE_CHUNK))
-                .zip(partials.iter_mut());
+                .zip(self.partials.iter_mut());
             for (((((ks, ps), ss), rx), cs), out) in blocks {
                 let n = ks.len();
                 *out = with_best_lanes(BlockJob {
@@ -114,9 +96,30 @@ impl<'a> BlockShare<'a> {
                     rx,
                     bo: &mut outcomes[..n],
                     cs,
-                    terms: terms.take(),
+                    terms: None,
                 });
             }
+        })
+    }
+
+    /// [`Self::run`] for grains that continue a block another thread began (at most one
+    /// block's worth, one [`BlockJob`]): each grain's ledger terms and squared displacement
+    /// into `terms` instead of a partial.
+    pub(super) fn record(self, pass: &PerGrain, terms: &mut [[f64; 4]]) {
+        let n = self.ks.len();
+        debug_assert!(n <= REDUCE_CHUNK && terms.len() == n);
+        BLOCK_OUTCOMES.with_borrow_mut(|outcomes| {
+            outcomes.resize(REDUCE_CHUNK, BasalOutcome::default());
+            with_best_lanes(BlockJob {
+                pass,
+                ks: self.ks,
+                ps: self.ps,
+                ss: self.ss,
+                rx: self.rx,
+                bo: &mut outcomes[..n],
+                cs: self.cs,
+                terms: Some(terms),
+            });
         })
     }
 }

@@ -103,9 +103,10 @@ pub(crate) struct PairRange {
 
 /// What one thread of the team takes in a step (`World::build_shares`): ranges
 /// `range_lo..range_hi`, whose grains are `grain_lo..grain_hi` and pairs `pair_lo..pair_hi`,
-/// their cross pairs (positions `cross_lo..cross_hi` of `World::cross`), and the blocks of
-/// [`REDUCE_CHUNK`](super::REDUCE_CHUNK) grains `block_lo..block_hi` that start among its grains.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// their cross pairs (positions `cross_lo..cross_hi` of `World::cross`), the blocks of
+/// [`REDUCE_CHUNK`](super::REDUCE_CHUNK) grains `block_lo..block_hi` that start among its
+/// grains, and the positions of its grains' entries in the intruder's and the walls' lists.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub(crate) struct ThreadShare {
     pub(crate) range_lo: usize,
     pub(crate) range_hi: usize,
@@ -117,6 +118,8 @@ pub(crate) struct ThreadShare {
     pub(crate) cross_hi: usize,
     pub(crate) block_lo: usize,
     pub(crate) block_hi: usize,
+    pub(crate) intruder: std::ops::Range<usize>,
+    pub(crate) walls: std::ops::Range<usize>,
 }
 
 /// A grain listed near the intruder or a wall.
