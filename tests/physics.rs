@@ -5,7 +5,7 @@
 
 use crate::util::{self, rel};
 use dragnet::physics::contact::{ContactInput, Elastic, PairLaw, hertz_mindlin};
-use dragnet::physics::world::DynState;
+use dragnet::physics::world::{DynState, Partner, WALL_NORMALS, WallMotion};
 use dragnet::scene::defaults;
 use dragnet::store::{Store, Stored};
 use proptest::prelude::*;
@@ -718,6 +718,64 @@ proptest! {
             }
         }
     }
+}
+
+/// Walls that move inward do work on the grains they push: each step's boundary work is
+/// Σ F · v_wall Δt over the touching wall contacts, with F the force on the grain
+/// (`World::contacts`) and v_wall the wall's velocity (its inward normal times its speed); and
+/// walls at rest do none. Two grains, each pressed by one of two moving walls.
+#[test]
+fn moving_walls_work_is_force_times_wall_velocity() {
+    let text = "[cell]\nlx = 0.02\nly = 0.02\n[intruder]\npresent = false\n\
+                [integration]\ndt = 1.0e-6\n\
+                [[grains.list]]\nx = 0.00799\ny = 0.0\ndiameter = 0.004\n\
+                [[grains.list]]\nx = 0.0\ny = 0.00799\ndiameter = 0.004\n";
+    let scene = util::scene(text);
+    let speed = 0.01;
+    let moving = WallMotion {
+        start: [0.01, 0.01],
+        target: [0.009, 0.009],
+        speed,
+    };
+    let mut w = util::world_with_walls(&scene, Some(moving));
+    let (mut steps, mut pushed, mut total) = (0, 0, 0.0);
+    for _ in 0..3000 {
+        w.step_observed(&mut |w| {
+            let (_, s) = w.wall_state().expect("walls");
+            let mut expected = 0.0;
+            for c in w.contacts() {
+                if let Partner::Wall(k) = c.partner {
+                    let n = WALL_NORMALS[k as usize];
+                    let v = [n[0] * s[k as usize / 2], n[1] * s[k as usize / 2]];
+                    expected += (c.force[0] * v[0] + c.force[1] * v[1]) * w.dt;
+                    pushed += 1;
+                }
+            }
+            let got = w.step_energy.boundary_work;
+            assert!(
+                (got - expected).abs() <= 1e-12 * expected.abs(),
+                "step {}: boundary work {got:e} J, Σ F·v Δt {expected:e} J",
+                w.step
+            );
+            total += got;
+            steps += 1;
+        });
+    }
+    assert!(
+        pushed > 1000,
+        "the walls touched the grains in {pushed} contact-steps"
+    );
+    assert!(total > 0.0, "walls moving in did {total:e} J on the grains");
+
+    // Walls at rest, each grain 10 µm into one.
+    let mut at_rest = util::world(&util::scene(&text.replace("0.00799", "0.00801")));
+    at_rest.step_observed(&mut |_| {});
+    assert!(
+        !at_rest.contacts().is_empty(),
+        "the grains touch the walls at rest"
+    );
+    assert_eq!(at_rest.step_energy.boundary_work, 0.0);
+    assert_eq!(steps, 3000);
 }
 
 /// The fused step (`World::step`: the next step's first half-kick and drift inside the

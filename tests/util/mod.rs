@@ -17,12 +17,17 @@ pub fn scene(text: &str) -> Scene {
 /// A world of the listed grains of `scene`, with its walls fixed at the cell, its intruder at
 /// rest at its start, Δt = integration.dt, and the scene's basal law.
 pub fn world(scene: &Scene) -> World {
+    let walls = build::cell_half_widths(scene).map(WallMotion::fixed);
+    world_with_walls(scene, walls)
+}
+
+/// [`world`] with the walls moving as `walls` says (or none).
+pub fn world_with_walls(scene: &Scene, walls: Option<WallMotion>) -> World {
     let (bodies, kin) = build::listed_bodies(scene).expect("listed grains");
     let intruder = scene.intruder.map(|i| IntruderMotion {
         origin: i.start,
         velocity: [0.0, 0.0],
     });
-    let walls = build::cell_half_widths(scene).map(WallMotion::fixed);
     build::world(
         scene,
         &bodies,

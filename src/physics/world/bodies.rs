@@ -1,5 +1,7 @@
-//! The grain–intruder and grain–wall contacts of a step: few and serial, evaluated beside the
-//! pair pass's cross pairs (`forces.rs`) and added to their grains' sums after the grain pairs.
+//! The grain–intruder and grain–wall contacts of a step: few. The intruder's are evaluated
+//! beside the pair pass's cross pairs (`forces.rs`), in grain order on one thread (the force on
+//! the intruder is their sum); each thread evaluates the wall contacts of its own grains.
+//! Both are added to their grains' sums after the grain pairs.
 
 use super::*;
 use crate::physics::contact::{ContactInput, PairLaw, hertz_mindlin};
@@ -7,27 +9,22 @@ use crate::physics::contact::{ContactInput, PairLaw, hertz_mindlin};
 /// Two plane vectors (a body's position and velocity, the walls' half-widths and speeds).
 type TwoVectors = ([f64; 2], [f64; 2]);
 
-/// The grain–intruder and grain–wall contacts of a step (few, sequential), each contact's
-/// outputs stored on it for the per-grain pass: what they read.
-pub(super) struct BodyPass<'a> {
+/// The grain–intruder contacts of a step (few, sequential), each contact's outputs stored on it
+/// for the per-grain pass: what they read.
+pub(super) struct IntruderPass<'a> {
     /// The intruder with its position and velocity ([`World::intruder_state`]).
     pub(super) intruder: Option<(IntruderBody, TwoVectors)>,
-    /// The walls' half-widths and inward speeds ([`World::wall_state`]).
-    pub(super) walls: Option<TwoVectors>,
     pub(super) laws: &'a Laws,
     pub(super) props: &'a [GrainProps],
     pub(super) kin: &'a [Kin],
     pub(super) dt: f64,
 }
 
-impl BodyPass<'_> {
+impl IntruderPass<'_> {
     /// The contacts' forces, each stored on its contact; returns the force on the intruder
-    /// (−Σ F over its contacts, in grain order) and the bodies' work on the grains this step.
-    pub(super) fn run(
-        &self,
-        intruder_contacts: &mut [BodyContact],
-        wall_contacts: &mut [BodyContact],
-    ) -> ([f64; 2], f64) {
+    /// (−Σ F over its contacts, in grain order) and the intruder's work on the grains this
+    /// step (from +0.0, in grain order; the walls' terms follow it, [`add_wall_work`]).
+    pub(super) fn run(&self, intruder_contacts: &mut [BodyContact]) -> ([f64; 2], f64) {
         let dt = self.dt;
         let mut intruder_force = [0.0; 2];
         let mut work = 0.0;
@@ -71,38 +68,84 @@ impl BodyPass<'_> {
             }
             intruder_force = total;
         }
-        if let Some((h, s)) = self.walls {
-            let law = self.laws.grain_wall;
-            for c in wall_contacts.iter_mut() {
-                let g = c.grain as usize;
-                let w = c.wall as usize;
-                let p = &self.props[g];
-                let k = &self.kin[g];
-                let gap = wall_gaps(k.x, h)[w];
-                let delta = p.radius - gap;
-                if delta <= 0.0 {
-                    c.touching = false;
-                    c.xi = [0.0; 2];
-                    continue;
-                }
-                let n = WALL_NORMALS[w];
-                // A wall moving inward moves along its normal at the inward speed.
-                let speed = s[w / 2];
-                let vw = [n[0] * speed, n[1] * speed];
-                let c_i = p.radius - 0.5 * delta;
-                let input = ContactInput {
-                    n,
-                    delta,
-                    sqrt_r_eff: p.radius.sqrt(),
-                    sqrt_m_eff: p.mass.sqrt(),
-                    v_rel: [k.v[0] - vw[0], k.v[1] - vw[1]],
-                    spin: c_i * k.omega,
-                };
-                let force = evaluate(c, &law, &input, c_i, dt);
-                work += (force[0] * vw[0] + force[1] * vw[1]) * dt;
-            }
-        }
         (intruder_force, work)
+    }
+}
+
+/// What a thread's wall contacts read besides its grains: the walls' half-widths and inward
+/// speeds ([`World::wall_state`]), the law and Δt.
+#[derive(Clone, Copy)]
+pub(super) struct WallPass<'a> {
+    pub(super) walls: TwoVectors,
+    pub(super) law: &'a PairLaw,
+    pub(super) props: &'a [GrainProps],
+    pub(super) dt: f64,
+}
+
+impl WallPass<'_> {
+    /// One thread's wall contacts, those of its own grains (`kin[0]` is grain `g0`), each
+    /// contact's outputs stored on it; returns whether every touching contact's term of the
+    /// walls' work ([`wall_work_term`]) is zero, as it is for walls at rest, so that the
+    /// caller need not read the contacts back to add them (an exact zero leaves the sum
+    /// unchanged, [`add_wall_work`]).
+    pub(super) fn run(&self, kin: &[Kin], g0: usize, wall_contacts: &mut [BodyContact]) -> bool {
+        let (h, s) = self.walls;
+        let mut zero = true;
+        for c in wall_contacts.iter_mut() {
+            let g = c.grain as usize;
+            let w = c.wall as usize;
+            let p = &self.props[g];
+            let k = &kin[g - g0];
+            let gap = wall_gaps(k.x, h)[w];
+            let delta = p.radius - gap;
+            if delta <= 0.0 {
+                c.touching = false;
+                c.xi = [0.0; 2];
+                continue;
+            }
+            let n = WALL_NORMALS[w];
+            let vw = wall_velocity(w, s);
+            let c_i = p.radius - 0.5 * delta;
+            let input = ContactInput {
+                n,
+                delta,
+                sqrt_r_eff: p.radius.sqrt(),
+                sqrt_m_eff: p.mass.sqrt(),
+                v_rel: [k.v[0] - vw[0], k.v[1] - vw[1]],
+                spin: c_i * k.omega,
+            };
+            let force = evaluate(c, self.law, &input, c_i, self.dt);
+            zero &= wall_work_term(force, vw, self.dt) == 0.0;
+        }
+        zero
+    }
+}
+
+/// Wall `w`'s velocity: a wall moving inward moves along its normal at the inward speed `s`.
+#[inline]
+fn wall_velocity(w: usize, s: [f64; 2]) -> [f64; 2] {
+    let n = WALL_NORMALS[w];
+    let speed = s[w / 2];
+    [n[0] * speed, n[1] * speed]
+}
+
+/// A wall contact's work on its grain this step, F · v_wall Δt.
+#[inline]
+fn wall_work_term(force: [f64; 2], vw: [f64; 2], dt: f64) -> f64 {
+    (force[0] * vw[0] + force[1] * vw[1]) * dt
+}
+
+/// Adds the walls' work this step to `work` (the intruder's, [`IntruderPass::run`]): each
+/// touching contact's term in list order, from its stored force, as one walk over the
+/// intruder's and then the walls' contacts adds them.
+pub(super) fn add_wall_work(
+    work: &mut f64,
+    walls: TwoVectors,
+    wall_contacts: &[BodyContact],
+    dt: f64,
+) {
+    for c in wall_contacts.iter().filter(|c| c.touching) {
+        *work += wall_work_term(c.force, wall_velocity(c.wall as usize, walls.1), dt);
     }
 }
 

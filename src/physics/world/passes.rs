@@ -2,7 +2,7 @@
 //! ([`World::step_passes`]): the kernel work is in `forces.rs` and `bodies.rs`, the per-grain
 //! work in `per_grain.rs`.
 
-use super::bodies::{BodyPass, add_body_contacts};
+use super::bodies::{IntruderPass, WallPass, add_body_contacts, add_wall_work};
 use super::forces::{CrossPairs, Grains, Shared, pair_range};
 use super::per_grain::{BlockShare, PerGrain};
 use super::*;
@@ -14,17 +14,21 @@ impl World {
     /// team (one share per thread, [`World::build_shares`]):
     ///
     /// 1. each thread's cross pairs through the kernel (their outputs into `cross_out`), and
-    ///    on the last thread the intruder's and the walls' contacts;
-    /// 2. each thread's ranges ([`pair_range`]: every touching pair added to its two grains'
-    ///    [`ContactSum`]s), then its grains' intruder and wall contacts
-    ///    ([`add_body_contacts`]), then its grains through the per-grain pass
+    ///    on the last thread the intruder's contacts;
+    /// 2. each thread's wall contacts (its own grains'), its ranges ([`pair_range`]: every
+    ///    touching pair added to its two grains' [`ContactSum`]s), then its grains' intruder
+    ///    and wall contacts ([`add_body_contacts`]), then its grains through the per-grain pass
     ///    ([`BlockShare::run`]; the grains that end a ledger block an earlier thread began
     ///    through [`BlockShare::record`], whose terms the caller then adds to that block's
     ///    partial in grain order).
     ///
     /// A range's pairs touch only its own grains (its pairs with a later range's grain are
     /// cross pairs, done in pass 1), so in pass 2 a thread reads and moves only its own grains
-    /// and needs no barrier between its pair work and its per-grain work.
+    /// and needs no barrier between its pair work and its per-grain work. Its grains' wall
+    /// contacts are its own too (with the vCPUs far apart, evaluating them all on one thread
+    /// moved each wall grain's record across and back every step: D34); the walls' work is
+    /// added after the pass in list order, or not at all where every term is zero (walls at
+    /// rest), which leaves the sum as it is.
     ///
     /// The sums are those of a walk over each grain's pairs in partner-id order, on any thread
     /// count. A pair within one range adds to both its grains there, in list order, which is
@@ -51,6 +55,7 @@ impl World {
         );
         debug_assert_eq!(self.lists.pair_out.len(), self.lists.pairs.len());
         let law = self.laws.grain_grain;
+        let law_wall = self.laws.grain_wall;
         let dt = self.dt;
         let n = self.kin.len();
         self.scratch.contact_sums.resize(n, ContactSum::default());
@@ -58,10 +63,9 @@ impl World {
             .partials
             .resize(n.div_ceil(REDUCE_CHUNK), [0.0; 4]);
 
-        // Pass 1: the cross pairs, and the bodies on the last thread.
-        let mut bodies = Some(BodyPass {
+        // Pass 1: the cross pairs, and the intruder on the last thread.
+        let mut bodies = Some(IntruderPass {
             intruder: self.intruder.zip(self.intruder_state()),
-            walls: self.wall_state(),
             laws: &self.laws,
             props: &self.props,
             kin: &self.kin,
@@ -72,10 +76,7 @@ impl World {
             let shares = &self.scratch.shares;
             let (mut pairs, mut outs) = (&mut self.lists.pairs[..], &mut self.lists.pair_out[..]);
             let mut cross_out = &mut self.scratch.cross_out[..];
-            let (mut intruder, mut walls) = (
-                Some(&mut self.lists.intruder_contacts[..]),
-                Some(&mut self.lists.wall_contacts[..]),
-            );
+            let mut intruder = Some(&mut self.lists.intruder_contacts[..]);
             for (t, (share, first)) in shares.iter().zip(&mut firsts).enumerate() {
                 let len = share.pair_hi - share.pair_lo;
                 let (p, o) = (front(&mut pairs, len), front(&mut outs, len));
@@ -93,7 +94,7 @@ impl World {
                         cross_out: c,
                     },
                     bodies: if last {
-                        bodies.take().zip(intruder.take().zip(walls.take()))
+                        bodies.take().zip(intruder.take())
                     } else {
                         None
                     },
@@ -106,14 +107,13 @@ impl World {
                 first.run();
             }
         });
-        let (intruder_force, boundary_work) = firsts[threads - 1]
+        let (intruder_force, intruder_work) = firsts[threads - 1]
             .as_mut()
             .and_then(|f| f.result.take())
-            .expect("the last share runs the bodies");
+            .expect("the last share runs the intruder");
         self.intruder_force = intruder_force;
-        self.step_energy.boundary_work = boundary_work;
 
-        // Pass 2: each thread's ranges, its grains' body contacts, its grains.
+        // Pass 2: each thread's wall contacts and ranges, its grains' body contacts, its grains.
         let pass = PerGrain {
             half: 0.5 * dt,
             dt,
@@ -135,8 +135,18 @@ impl World {
             dt,
             keep_outputs,
         };
-        let mut seconds: [Option<ThreadPass>; MAX_TEAM] = std::array::from_fn(|_| None);
+        let wall_state = self.wall_state();
+        let walls = wall_state.map(|w| WallPass {
+            walls: w,
+            law: &law_wall,
+            props: &self.props,
+            dt,
+        });
+        // Each thread's pass, and whether every term of its walls' work was zero.
+        let mut seconds: [(Option<ThreadPass>, bool); MAX_TEAM] =
+            std::array::from_fn(|_| (None, true));
         {
+            let mut wall_contacts = &mut self.lists.wall_contacts[..];
             let shares = &self.scratch.shares;
             let (mut pairs, mut outs) = (&mut self.lists.pairs[..], &mut self.lists.pair_out[..]);
             let mut grains = BlockShare {
@@ -148,7 +158,7 @@ impl World {
                 partials: &mut self.scratch.partials,
             };
             let mut terms = &mut self.scratch.terms[..];
-            for (share, second) in shares.iter().zip(&mut seconds) {
+            for (share, (second, _)) in shares.iter().zip(&mut seconds) {
                 let len = share.pair_hi - share.pair_lo;
                 let (p, o) = (front(&mut pairs, len), front(&mut outs, len));
                 let grain_count = share.grain_hi - share.grain_lo;
@@ -164,15 +174,22 @@ impl World {
                     grain_lo: share.grain_lo,
                     tail: (share.block_lo * REDUCE_CHUNK).min(share.grain_hi) - share.grain_lo,
                     intruder: &self.lists.intruder_contacts[share.intruder.clone()],
-                    walls: &self.lists.wall_contacts[share.walls.clone()],
+                    walls: front(&mut wall_contacts, share.walls.len()),
                 });
             }
         }
-        team.each(&mut seconds[..threads], |_, second| {
+        team.each(&mut seconds[..threads], |_, (second, zero_work)| {
             if let Some(second) = second.take() {
-                second.run(&shared, &pass);
+                *zero_work = second.run(&shared, &pass, walls.as_ref());
             }
         });
+        let mut boundary_work = intruder_work;
+        if let Some(w) = wall_state
+            && !seconds[..threads].iter().all(|(_, zero)| *zero)
+        {
+            add_wall_work(&mut boundary_work, w, &self.lists.wall_contacts, dt);
+        }
+        self.step_energy.boundary_work = boundary_work;
 
         // A block that straddles threads: its later grains' terms after its first thread's
         // partial, in grain order (the sums of one walk over the block).
@@ -190,14 +207,11 @@ impl World {
     }
 }
 
-/// The intruder's and the walls' contact lists, for the thread that evaluates them.
-type BodyLists<'a> = (&'a mut [BodyContact], &'a mut [BodyContact]);
-
-/// Pass 1 of one thread: its cross pairs, and on the last thread the bodies' contacts with
-/// what they return (the force on the intruder and the boundary work).
+/// Pass 1 of one thread: its cross pairs, and on the last thread the intruder's contacts with
+/// what they return (the force on the intruder and its work).
 struct CrossFirst<'a> {
     cross: CrossPairs<'a>,
-    bodies: Option<(BodyPass<'a>, BodyLists<'a>)>,
+    bodies: Option<(IntruderPass<'a>, &'a mut [BodyContact])>,
     result: Option<([f64; 2], f64)>,
 }
 
@@ -209,8 +223,8 @@ impl CrossFirst<'_> {
             result,
         } = self;
         with_best_lanes(cross);
-        if let Some((pass, (intruder, walls))) = bodies {
-            *result = Some(pass.run(intruder, walls));
+        if let Some((pass, intruder)) = bodies {
+            *result = Some(pass.run(intruder));
         }
     }
 }
@@ -228,13 +242,14 @@ struct ThreadPass<'a> {
     terms: &'a mut [[f64; 4]],
     grain_lo: usize,
     tail: usize,
-    /// Its grains' intruder and wall contacts.
+    /// Its grains' intruder and wall contacts (the latter evaluated here).
     intruder: &'a [BodyContact],
-    walls: &'a [BodyContact],
+    walls: &'a mut [BodyContact],
 }
 
 impl ThreadPass<'_> {
-    fn run(self, shared: &Shared<'_>, pass: &PerGrain) {
+    /// Returns whether every term of its walls' work was zero ([`WallPass::run`]).
+    fn run(self, shared: &Shared<'_>, pass: &PerGrain, wall_pass: Option<&WallPass<'_>>) -> bool {
         let ThreadPass {
             ranges,
             mut pairs,
@@ -246,6 +261,7 @@ impl ThreadPass<'_> {
             intruder,
             walls,
         } = self;
+        let zero_work = wall_pass.is_none_or(|w| w.run(grains.ks, grain_lo, walls));
         {
             let own = Grains {
                 kin: grains.ks,
@@ -265,5 +281,6 @@ impl ThreadPass<'_> {
             continued.record(pass, &mut terms[..tail]);
         }
         blocks.run(pass);
+        zero_work
     }
 }
