@@ -53,33 +53,6 @@ impl World {
             )
         });
 
-        // The new list with fresh histories, then the old list's carried over (both sorted).
-        std::mem::swap(&mut self.lists.pairs, &mut self.lists.spare_pairs);
-        self.lists.pairs.clear();
-        for &(i, j) in &self.verlet.pair_ids {
-            let (pi, pj) = (&self.props[i as usize], &self.props[j as usize]);
-            let r_eff = pi.radius * pj.radius / (pi.radius + pj.radius);
-            let m_eff = pi.mass * pj.mass / (pi.mass + pj.mass);
-            self.lists.pairs.push(Pair {
-                i,
-                j,
-                touching: false,
-                r_sum: pi.radius + pj.radius,
-                r_i: pi.radius,
-                r_j: pj.radius,
-                sqrt_r_eff: r_eff.sqrt(),
-                sqrt_m_eff: m_eff.sqrt(),
-                xi: [0.0; 2],
-            });
-        }
-        carry(&self.lists.spare_pairs, &mut self.lists.pairs);
-
-        // Outputs start at zero: the kernel writes only pairs that touch or just stopped.
-        self.lists.pair_out.clear();
-        self.lists
-            .pair_out
-            .resize(self.lists.pairs.len(), PairOut::default());
-
         // Intruder and wall lists, sorted by grain (then wall).
         if let Some((pos, _)) = self.intruder_state() {
             let reach = self.intruder.map(|b| b.radius).unwrap_or(0.0) + self.skin;
@@ -117,8 +90,10 @@ impl World {
             self.verlet.ref_walls = h;
         }
 
-        // The pair pass's work items, after the body lists (the shares hold their ranges).
+        // The pair pass's work items, after the body lists (the shares hold their ranges),
+        // then each share's pair records, made by the thread that steps them.
         self.build_shares(threads);
+        self.build_pairs(threads);
 
         self.verlet.ref_x.clear();
         self.verlet.ref_x.extend(self.kin.iter().map(|k| k.x));
@@ -140,7 +115,7 @@ impl World {
     /// blocks. None of this changes a result.
     fn build_shares(&mut self, threads: usize) {
         let n = self.kin.len();
-        let pairs = &self.lists.pairs;
+        let pairs = &self.verlet.pair_ids;
         let scratch = &mut self.scratch;
         scratch.ranges.clear();
         scratch.cross.clear();
@@ -149,9 +124,9 @@ impl World {
         scratch.threads = threads;
         let push_range = |scratch: &mut StepScratch, grain_lo: usize, grain_hi: usize| {
             let pair_lo = scratch.ranges.last().map_or(0, |r: &PairRange| r.pair_hi);
-            let pair_hi = pair_lo + pairs[pair_lo..].partition_point(|p| (p.i as usize) < grain_hi);
+            let pair_hi = pair_lo + pairs[pair_lo..].partition_point(|p| (p.0 as usize) < grain_hi);
             for (k, p) in pairs[pair_lo..pair_hi].iter().enumerate() {
-                if p.j as usize >= grain_hi {
+                if p.1 as usize >= grain_hi {
                     scratch.cross.push((pair_lo + k) as u32);
                 }
             }
@@ -189,7 +164,7 @@ impl World {
                         let target = (t + 1) * pairs.len() / threads;
                         pairs
                             .get(target)
-                            .map_or(n, |p| p.i as usize)
+                            .map_or(n, |p| p.0 as usize)
                             .clamp(grain_lo, n)
                     };
                     push_range(scratch, grain_lo, grain_hi);
@@ -247,7 +222,7 @@ impl World {
                 .cross
                 .iter()
                 .enumerate()
-                .map(|(c, &k)| (pairs[k as usize].j, c as u32)),
+                .map(|(c, &k)| (pairs[k as usize].1, c as u32)),
         );
         scratch.cross_in.sort_unstable();
         for r in scratch.ranges.iter_mut() {
@@ -255,6 +230,67 @@ impl World {
                 .cross_in
                 .partition_point(|&(g, _)| (g as usize) < r.grain_lo);
         }
+    }
+}
+
+impl World {
+    /// The pair records of the new list (`verlet.pair_ids`), each share's made by its own
+    /// thread, which steps them next and so finds them in its own cache rather than the
+    /// caller's: fresh coefficients, the histories of the old list's same pairs carried over
+    /// ([`carry`] on the parts of both lists whose first grain is in the share: the same
+    /// matches as over the whole lists), the outputs zeroed (the kernel writes only pairs that
+    /// touch or just stopped).
+    fn build_pairs(&mut self, threads: usize) {
+        std::mem::swap(&mut self.lists.pairs, &mut self.lists.spare_pairs);
+        let len = self.verlet.pair_ids.len();
+        // Only entries beyond the old length are written here; each share overwrites its own.
+        self.lists.pairs.resize(len, Pair::default());
+        self.lists.pair_out.resize(len, PairOut::default());
+        /// One share's part of the lists.
+        struct Part<'a> {
+            grains: std::ops::Range<usize>,
+            ids: &'a [(u32, u32)],
+            pairs: &'a mut [Pair],
+            outs: &'a mut [PairOut],
+        }
+        let mut parts: [Option<Part>; MAX_TEAM] = std::array::from_fn(|_| None);
+        let (mut pairs, mut outs) = (&mut self.lists.pairs[..], &mut self.lists.pair_out[..]);
+        let mut ids = &self.verlet.pair_ids[..];
+        for (share, part) in self.scratch.shares.iter().zip(&mut parts) {
+            let n = share.pair_hi - share.pair_lo;
+            *part = Some(Part {
+                grains: share.grain_lo..share.grain_hi,
+                ids: front_of(&mut ids, n),
+                pairs: front(&mut pairs, n),
+                outs: front(&mut outs, n),
+            });
+        }
+        let (props, old) = (&self.props, &self.lists.spare_pairs[..]);
+        with_team(threads, |team| {
+            team.each(&mut parts[..threads], |_, part| {
+                let Some(part) = part else { return };
+                for (p, &(i, j)) in part.pairs.iter_mut().zip(part.ids) {
+                    let (pi, pj) = (&props[i as usize], &props[j as usize]);
+                    let r_eff = pi.radius * pj.radius / (pi.radius + pj.radius);
+                    let m_eff = pi.mass * pj.mass / (pi.mass + pj.mass);
+                    *p = Pair {
+                        i,
+                        j,
+                        touching: false,
+                        r_sum: pi.radius + pj.radius,
+                        r_i: pi.radius,
+                        r_j: pj.radius,
+                        sqrt_r_eff: r_eff.sqrt(),
+                        sqrt_m_eff: m_eff.sqrt(),
+                        xi: [0.0; 2],
+                    };
+                }
+                let lo = old.partition_point(|p| (p.i as usize) < part.grains.start);
+                let hi = old.partition_point(|p| (p.i as usize) < part.grains.end);
+                carry(&old[lo..hi], part.pairs);
+                part.outs.fill(PairOut::default());
+            })
+        });
     }
 }
 
