@@ -144,6 +144,65 @@ fn killed_sweep_resumes_without_redoing_work() {
     assert!(st["ns_per_particle_step"].as_f64().unwrap() > 0.0);
 }
 
+/// A sweep stopped by a signal exits 130, and `--status` calls the stage it stopped
+/// interrupted (it resumes from its checkpoint), not failed; the rerun finishes every point.
+#[test]
+fn signalled_sweep_is_interrupted_not_failed() {
+    let dir = util::temp_dir("sweep-term");
+    let store = dir.join("s");
+    let child = Command::new(util::bin())
+        .args([
+            "sweep",
+            &tiny_sweep(),
+            "--store",
+            store.to_str().unwrap(),
+            "--out",
+        ])
+        .arg(dir.join("out"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(3000));
+    let _ = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "the signal came after the end: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let status = |store: &std::path::Path| {
+        let out = util::run(
+            &[
+                "sweep",
+                &tiny_sweep(),
+                "--status",
+                "--json",
+                "--store",
+                store.to_str().unwrap(),
+            ],
+            &[],
+        );
+        util::assert_ok(&out);
+        util::json(&out)
+    };
+    let st = status(&store);
+    let stages: Vec<&str> = st["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|p| ["pack", "traverse", "analyze"].map(|k| p[k].as_str().unwrap()))
+        .collect();
+    assert!(stages.contains(&"interrupted"), "{st}");
+    assert!(!stages.contains(&"failed"), "{st}");
+    assert_eq!(st["failed"], 0, "{st}");
+    util::assert_ok(&sweep(&store, &dir.join("out")));
+    assert_eq!(status(&store)["done"], 4);
+}
+
 #[test]
 fn two_sweeps_on_one_store_share_the_work() {
     let dir = util::temp_dir("sweep-two");

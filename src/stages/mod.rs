@@ -169,6 +169,10 @@ pub fn interrupted() -> bool {
     interrupt_flag().load(Ordering::Relaxed)
 }
 
+/// The journal's `stage_failed` error of a stage that stopped on a signal after writing a
+/// checkpoint: it resumes when rerun, so `sweep --status` calls it interrupted, not failed.
+pub const INTERRUPTED_BY_SIGNAL: &str = "interrupted by a signal; checkpoint written";
+
 /// Error of a stage: the store, or the stage's own failure.
 #[derive(Debug, thiserror::Error)]
 pub enum StageError {

@@ -246,7 +246,7 @@ pub fn run(
         }
         if interrupted() {
             save(&world, relax_start)?;
-            running.fail("interrupted by a signal; checkpoint written")?;
+            running.fail(super::INTERRUPTED_BY_SIGNAL)?;
             return Err(StageError::Interrupted {
                 stage: "pack".into(),
                 key: running.key.clone(),

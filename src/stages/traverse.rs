@@ -502,7 +502,7 @@ pub fn run_from(
             let cp_id = running.checkpoint("checkpoint", m, t0 + world.time(), &cp)?;
             last_good = (t0 + world.time(), cp_id);
             if stop && m < cad.total {
-                running.fail("interrupted by a signal; checkpoint written")?;
+                running.fail(super::INTERRUPTED_BY_SIGNAL)?;
                 return Err(StageError::Interrupted {
                     stage: "traverse".into(),
                     key,

@@ -190,7 +190,11 @@ pub fn run_points(
                     progress(&format!(
                         "{} {} ({:.0} s)",
                         p.label,
-                        if result.is_ok() { "done" } else { "FAILED" },
+                        match &result {
+                            Ok(_) => "done",
+                            Err(StageError::Interrupted { .. }) => "interrupted",
+                            Err(_) => "FAILED",
+                        },
                         start.elapsed().as_secs_f64()
                     ));
                     outcomes
@@ -592,7 +596,8 @@ pub fn study_panels(
     Ok(written)
 }
 
-/// The state of one stage key: done, running (its lock is held), failed, or left.
+/// The state of one stage key: done, running (its lock is held), failed, interrupted (stopped
+/// by a signal, or killed: a rerun resumes it), or left.
 pub fn key_state(store: &Store, key: &str) -> Result<&'static str, StoreError> {
     let st = status(store, key)?;
     if st.finished.is_some() {
@@ -601,11 +606,11 @@ pub fn key_state(store: &Store, key: &str) -> Result<&'static str, StoreError> {
     if store.stage_lock_held(key) {
         return Ok("running");
     }
-    Ok(if !st.failures.is_empty() {
-        "failed"
-    } else if st.starts > 0 {
-        "interrupted"
-    } else {
-        "left"
+    // The last failure decides: a stage stopped by a signal resumes from its checkpoint.
+    Ok(match st.failures.last() {
+        Some(e) if e == crate::stages::INTERRUPTED_BY_SIGNAL => "interrupted",
+        Some(_) => "failed",
+        None if st.starts > 0 => "interrupted",
+        None => "left",
     })
 }
