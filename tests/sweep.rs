@@ -30,6 +30,40 @@ fn sweep(store: &std::path::Path, out: &std::path::Path) -> std::process::Output
     )
 }
 
+/// The tiny sweep started in the background (stdout dropped, stderr kept), to be stopped.
+fn spawn_sweep(store: &std::path::Path, out: &std::path::Path) -> std::process::Child {
+    Command::new(util::bin())
+        .args([
+            "sweep",
+            &tiny_sweep(),
+            "--store",
+            store.to_str().unwrap(),
+            "--out",
+        ])
+        .arg(out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// `sweep --status --json` of the tiny sweep on `store`.
+fn status(store: &std::path::Path) -> serde_json::Value {
+    let out = util::run(
+        &[
+            "sweep",
+            &tiny_sweep(),
+            "--status",
+            "--json",
+            "--store",
+            store.to_str().unwrap(),
+        ],
+        &[],
+    );
+    util::assert_ok(&out);
+    util::json(&out)
+}
+
 /// Finished events per key, and the stages that started again after finishing.
 fn finishes(store: &std::path::Path) -> (BTreeMap<String, usize>, usize) {
     let st = Store::open(store).unwrap();
@@ -51,19 +85,7 @@ fn killed_sweep_resumes_without_redoing_work() {
     let out = sweep(&dir.join("ref"), &dir.join("ref-out"));
     util::assert_ok(&out);
     let store = dir.join("killed");
-    let mut child = Command::new(util::bin())
-        .args([
-            "sweep",
-            &tiny_sweep(),
-            "--store",
-            store.to_str().unwrap(),
-            "--out",
-        ])
-        .arg(dir.join("killed-out"))
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_sweep(&store, &dir.join("killed-out"));
     std::thread::sleep(Duration::from_millis(4000));
     child.kill().unwrap();
     child.wait().unwrap();
@@ -122,19 +144,7 @@ fn killed_sweep_resumes_without_redoing_work() {
     util::assert_ok(&out);
     assert_eq!(std::fs::read_to_string(&again).unwrap(), page);
     // `--status` of the finished sweep: every point done, and a speed measured from its runs.
-    let out = util::run(
-        &[
-            "sweep",
-            &tiny_sweep(),
-            "--status",
-            "--json",
-            "--store",
-            dir.join("ref").to_str().unwrap(),
-        ],
-        &[],
-    );
-    util::assert_ok(&out);
-    let st = util::json(&out);
+    let st = status(&dir.join("ref"));
     assert_eq!(st["done"], 4, "{st}");
     assert_eq!(st["hours_left"], 0.0);
     assert!(
@@ -150,19 +160,7 @@ fn killed_sweep_resumes_without_redoing_work() {
 fn signalled_sweep_is_interrupted_not_failed() {
     let dir = util::temp_dir("sweep-term");
     let store = dir.join("s");
-    let child = Command::new(util::bin())
-        .args([
-            "sweep",
-            &tiny_sweep(),
-            "--store",
-            store.to_str().unwrap(),
-            "--out",
-        ])
-        .arg(dir.join("out"))
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn_sweep(&store, &dir.join("out"));
     std::thread::sleep(Duration::from_millis(3000));
     let _ = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
@@ -174,21 +172,6 @@ fn signalled_sweep_is_interrupted_not_failed() {
         "the signal came after the end: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let status = |store: &std::path::Path| {
-        let out = util::run(
-            &[
-                "sweep",
-                &tiny_sweep(),
-                "--status",
-                "--json",
-                "--store",
-                store.to_str().unwrap(),
-            ],
-            &[],
-        );
-        util::assert_ok(&out);
-        util::json(&out)
-    };
     let st = status(&store);
     let stages: Vec<&str> = st["points"]
         .as_array()
