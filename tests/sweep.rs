@@ -64,6 +64,21 @@ fn status(store: &std::path::Path) -> serde_json::Value {
     util::json(&out)
 }
 
+/// Returns once the sweep on `store` is inside its first traverse (1–2 s long; the whole
+/// tiny sweep takes ≈ 4 s on two cores), so that a stop lands mid-way on any machine.
+fn inside_first_traverse(store: &std::path::Path) {
+    let journal = store.join("journal.jsonl");
+    let started = std::time::Instant::now();
+    while !std::fs::read_to_string(&journal).is_ok_and(|j| j.contains(r#""stage":"traverse""#)) {
+        assert!(
+            started.elapsed() < Duration::from_secs(120),
+            "no traverse started"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+}
+
 /// Finished events per key, and the stages that started again after finishing.
 fn finishes(store: &std::path::Path) -> (BTreeMap<String, usize>, usize) {
     let st = Store::open(store).unwrap();
@@ -86,7 +101,7 @@ fn killed_sweep_resumes_without_redoing_work() {
     util::assert_ok(&out);
     let store = dir.join("killed");
     let mut child = spawn_sweep(&store, &dir.join("killed-out"));
-    std::thread::sleep(Duration::from_millis(4000));
+    inside_first_traverse(&store);
     child.kill().unwrap();
     child.wait().unwrap();
     let (before, _) = finishes(&store);
@@ -161,7 +176,7 @@ fn signalled_sweep_is_interrupted_not_failed() {
     let dir = util::temp_dir("sweep-term");
     let store = dir.join("s");
     let child = spawn_sweep(&store, &dir.join("out"));
-    std::thread::sleep(Duration::from_millis(3000));
+    inside_first_traverse(&store);
     let _ = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status();
