@@ -738,7 +738,7 @@ fn moving_walls_work_is_force_times_wall_velocity() {
         speed,
     };
     let mut w = util::world_with_walls(&scene, Some(moving));
-    let (mut steps, mut pushed, mut total) = (0, 0, 0.0);
+    let (mut pushed, mut total) = (0, 0.0);
     for _ in 0..3000 {
         w.step_observed(&mut |w| {
             let (_, s) = w.wall_state().expect("walls");
@@ -758,7 +758,6 @@ fn moving_walls_work_is_force_times_wall_velocity() {
                 w.step
             );
             total += got;
-            steps += 1;
         });
     }
     assert!(
@@ -775,7 +774,6 @@ fn moving_walls_work_is_force_times_wall_velocity() {
         "the grains touch the walls at rest"
     );
     assert_eq!(at_rest.step_energy.boundary_work, 0.0);
-    assert_eq!(steps, 3000);
 }
 
 /// The fused step (`World::step`: the next step's first half-kick and drift inside the

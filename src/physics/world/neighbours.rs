@@ -231,9 +231,7 @@ impl World {
                 .partition_point(|&(g, _)| (g as usize) < r.grain_lo);
         }
     }
-}
 
-impl World {
     /// The pair records of the new list (`verlet.pair_ids`), each share's made by its own
     /// thread, which steps them next and so finds them in its own cache rather than the
     /// caller's: fresh coefficients, the histories of the old list's same pairs carried over
