@@ -167,6 +167,9 @@ fn killed_sweep_resumes_without_redoing_work() {
         "{st}"
     );
     assert!(st["ns_per_particle_step"].as_f64().unwrap() > 0.0);
+    // The rate counts the points run at once: at most the sweep's 4 (one per core).
+    let at_once = st["points_at_once"].as_f64().unwrap();
+    assert!((1.0..=4.0 + 1e-9).contains(&at_once), "{st}");
 }
 
 /// A sweep stopped by a signal exits 130, and `--status` calls the stage it stopped
@@ -175,6 +178,8 @@ fn killed_sweep_resumes_without_redoing_work() {
 fn signalled_sweep_is_interrupted_not_failed() {
     let dir = util::temp_dir("sweep-term");
     let store = dir.join("s");
+    let work = |st: &serde_json::Value| st["particle_steps_left"].as_f64().unwrap();
+    let all_work = work(&status(&store));
     let child = spawn_sweep(&store, &dir.join("out"));
     inside_first_traverse(&store);
     let _ = Command::new("kill")
@@ -197,6 +202,8 @@ fn signalled_sweep_is_interrupted_not_failed() {
     assert!(stages.contains(&"interrupted"), "{st}");
     assert!(!stages.contains(&"failed"), "{st}");
     assert_eq!(st["failed"], 0, "{st}");
+    // The signal wrote a checkpoint: the interrupted traverse counts only what it has left.
+    assert!(work(&st) < all_work, "{st}");
     util::assert_ok(&sweep(&store, &dir.join("out")));
     assert_eq!(status(&store)["done"], 4);
 }

@@ -10,10 +10,8 @@ use clap::Args;
 use super::{CliError, StoreArgs, create_store, progress_line};
 use dragnet::stages::{StageError, pack, traverse};
 use dragnet::store::Store;
-use dragnet::study::run::{
-    Outcome, key_state, point_stages, results, run_points, single_run_wall, write_study,
-};
-use dragnet::study::sweep;
+use dragnet::study::run::{Outcome, key_state, point_stages, results, run_points, write_study};
+use dragnet::study::{progress, sweep};
 
 /// Arguments of `sweep`.
 #[derive(Args, Debug)]
@@ -148,12 +146,12 @@ pub fn cmd_sweep(args: SweepArgs) -> Result<(), CliError> {
     }
 }
 
-/// Nanoseconds per particle-step assumed when the store has timed no traverse of the sweep:
-/// a whole traverse of the paper's scene on this project's 2-core reference machine, 2
-/// threads (data/validation/README.md: 3 170 steps/s of 7 925 grains alone, 40 ns; 1 600–2 100
-/// with other work beside it, 60–79 ns). The step on the packing (`dragnet bench`) is faster,
-/// 27–44 ns, because a traversed state has more contacts and the traverse books every step.
-const FALLBACK_NS: f64 = 50.0;
+/// Nanoseconds per particle-step assumed when the store holds no checkpointed traverse of the
+/// sweep: the paper's base case at the paper's Δt, a whole traverse on 2 threads of this
+/// project's 2-core reference machine (data/validation/README.md, session 23: 44 min 16 s,
+/// 13 940 steps/s of 7 925 grains, 9.1 ns), rounded up. A slower machine makes the estimate
+/// short until the first checkpoints come in.
+const FALLBACK_NS: f64 = 10.0;
 
 fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
     let store = match Store::open(&args.store.store) {
@@ -163,8 +161,8 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
     };
     let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
     let mut steps_left = 0.0f64;
-    // Measured speed: the traverses of this sweep that ran in one go in this store.
-    let (mut timed_wall, mut timed_steps, mut timed) = (0.0f64, 0.0f64, 0usize);
+    // Measured speed: the checkpoints of this sweep's traverses in this store.
+    let mut progress: Vec<progress::Progress> = Vec::new();
     let mut rows = Vec::new();
     // Points that share a traverse (variants that only analyse differently) count it once.
     let mut counted: std::collections::BTreeSet<String> = std::collections::BTreeSet::new();
@@ -183,15 +181,20 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
         if let Some(store) = &store {
             let stages = point_stages(store, &sw.scene, p)?;
             states[0] = key_state(store, &stages.pack.0)?;
-            if let Some((tkey, run)) = &stages.traverse {
+            if let Some((tkey, _)) = &stages.traverse {
                 states[1] = key_state(store, tkey)?;
-                if !shared
-                    && run.is_some()
-                    && let Some(wall) = single_run_wall(store, tkey)?
-                {
-                    timed_wall += wall;
-                    timed_steps += cad.total as f64 * grains;
-                    timed += 1;
+                if !shared {
+                    let checkpoints = dragnet::stages::status(store, tkey)?.checkpoint_times;
+                    // A traverse stopped part way resumes from its last checkpoint.
+                    if states[1] != "done"
+                        && let Some((_, step)) = checkpoints.last()
+                    {
+                        steps_left -= (*step).min(cad.total) as f64 * grains;
+                    }
+                    progress.push(progress::Progress {
+                        grains,
+                        checkpoints,
+                    });
                 }
             }
             if let Some((akey, _)) = &stages.analyze {
@@ -213,20 +216,32 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
         *counts.entry(overall).or_default() += 1;
         rows.push((p.label.clone(), states, overall));
     }
-    let (ns, basis) = if timed > 0 && timed_steps > 0.0 {
-        (
-            timed_wall / timed_steps * 1e9,
-            format!("measured over {timed} traverse(s) of this sweep in this store"),
-        )
-    } else {
-        (
+    let rate = progress::sweep_rate(&progress);
+    let (ns, per_s, basis) = match rate {
+        Some(r) => (
+            r.ns_per_particle_step,
+            r.particle_steps_per_s,
+            format!(
+                "measured: this sweep's traverses in this store ran {:.3e} particle-steps/s \
+                 over {:.2} h of checkpoints, {:.1} points at once, {:.1} ns per \
+                 particle-step each; stops left out",
+                r.particle_steps_per_s,
+                r.busy_s / 3600.0,
+                r.points_at_once,
+                r.ns_per_particle_step
+            ),
+        ),
+        None => (
             FALLBACK_NS,
-            "assumed: no traverse of this sweep has been timed in this store yet (the 2-core \
-             reference machine's speed)"
-                .to_string(),
-        )
+            1e9 / FALLBACK_NS,
+            format!(
+                "assumed: no traverse of this sweep has checkpointed in this store yet \
+                 ({FALLBACK_NS} ns per particle-step, the 2-core reference machine's whole \
+                 base-case traverse)"
+            ),
+        ),
     };
-    let eta_h = steps_left * ns * 1e-9 / 3600.0;
+    let eta_h = steps_left / per_s / 3600.0;
     let count = |k: &str| *counts.get(k).unwrap_or(&0);
     if args.json {
         let points: Vec<serde_json::Value> = rows
@@ -241,6 +256,8 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
                 "stage": "sweep-status", "points": points, "done": count("done"),
                 "running": count("running"), "failed": count("failed"), "left": count("left"),
                 "particle_steps_left": steps_left, "ns_per_particle_step": ns,
+                "particle_steps_per_s": per_s,
+                "points_at_once": rate.map_or(1.0, |r| r.points_at_once),
                 "speed_basis": basis, "hours_left": eta_h,
             })
         );
@@ -255,7 +272,7 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
     }
     println!(
         "{} points: {} done, {} running, {} failed, {} left; traverse work left {:.2e} \
-         particle-steps ≈ {:.1} h at {:.1} ns per particle-step, one point at a time ({basis})",
+         particle-steps ≈ {:.1} h ({basis})",
         sw.points.len(),
         count("done"),
         count("running"),
@@ -263,7 +280,6 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
         count("left"),
         steps_left,
         eta_h,
-        ns
     );
     Ok(())
 }

@@ -63,6 +63,9 @@ pub struct StageStatus {
     pub finished: Option<BTreeMap<String, String>>,
     /// Checkpoint objects in journal order (oldest first), with step.
     pub checkpoints: Vec<(u64, ObjectId)>,
+    /// Wall-clock time (s since the epoch) and step of each checkpoint, in journal order:
+    /// how fast the stage ran (`study::progress`).
+    pub checkpoint_times: Vec<(f64, u64)>,
     /// Snapshot objects in journal order, with step and time.
     pub snapshots: Vec<(u64, f64, ObjectId)>,
     /// How many times the stage was started (a resume counts).
@@ -92,6 +95,7 @@ pub fn status(store: &Store, key: &str) -> Result<StageStatus, StoreError> {
                 if let Ok(id) = object.parse() {
                     if label == "checkpoint" {
                         s.checkpoints.push((step, id));
+                        s.checkpoint_times.push((e.time, step));
                     } else {
                         s.snapshots.push((step, t, id));
                     }

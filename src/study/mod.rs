@@ -9,6 +9,7 @@
 //! §7.1) and none for the other quantities.
 
 pub mod bench;
+pub mod progress;
 pub mod report;
 pub mod run;
 pub mod scaling;
