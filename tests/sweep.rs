@@ -167,6 +167,13 @@ fn killed_sweep_resumes_without_redoing_work() {
         "{st}"
     );
     assert!(st["ns_per_particle_step"].as_f64().unwrap() > 0.0);
+    // Each done point names its run and analysis: those of the study's table.
+    let csv = std::fs::read_to_string(dir.join("ref-out/study.csv")).unwrap();
+    for p in st["points"].as_array().unwrap() {
+        let run = p["run"].as_str().expect("a done point names its run");
+        assert!(csv.contains(run), "run {run} of {p} is not in study.csv");
+        assert_eq!(p["analysis"].as_str().map(str::len), Some(64), "{p}");
+    }
     // The rate counts the points run at once: at most the sweep's 4 (one per core).
     let at_once = st["points_at_once"].as_f64().unwrap();
     assert!((1.0..=4.0 + 1e-9).contains(&at_once), "{st}");

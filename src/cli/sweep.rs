@@ -174,6 +174,8 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
         };
         let cad = traverse::Cadence::of(&scene);
         let mut states = ["left"; 3];
+        // The run and its analysis, once finished: what `validate`, `report` and `show` take.
+        let (mut run_id, mut analysis_id) = (None, None);
         // The traverse is a function of the scene (and its packing of the scene): points
         // that differ only in their analysis share it.
         let shared = !counted
@@ -181,8 +183,9 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
         if let Some(store) = &store {
             let stages = point_stages(store, &sw.scene, p)?;
             states[0] = key_state(store, &stages.pack.0)?;
-            if let Some((tkey, _)) = &stages.traverse {
+            if let Some((tkey, run)) = &stages.traverse {
                 states[1] = key_state(store, tkey)?;
+                run_id = run.map(|r| r.hex());
                 if !shared {
                     let checkpoints = dragnet::stages::status(store, tkey)?.checkpoint_times;
                     // A traverse stopped part way resumes from its last checkpoint.
@@ -197,8 +200,9 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
                     });
                 }
             }
-            if let Some((akey, _)) = &stages.analyze {
+            if let Some((akey, analysis)) = &stages.analyze {
                 states[2] = key_state(store, akey)?;
+                analysis_id = analysis.map(|a| a.hex());
             }
         }
         if states[1] != "done" && !shared {
@@ -214,7 +218,7 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
             "left"
         };
         *counts.entry(overall).or_default() += 1;
-        rows.push((p.label.clone(), states, overall));
+        rows.push((p.label.clone(), states, overall, run_id, analysis_id));
     }
     let rate = progress::sweep_rate(&progress);
     let (ns, per_s, basis) = match rate {
@@ -246,8 +250,11 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
     if args.json {
         let points: Vec<serde_json::Value> = rows
             .iter()
-            .map(|(label, s, overall)| {
-                serde_json::json!({"label": label, "pack": s[0], "traverse": s[1], "analyze": s[2], "state": overall})
+            .map(|(label, s, overall, run, analysis)| {
+                serde_json::json!({
+                    "label": label, "pack": s[0], "traverse": s[1], "analyze": s[2],
+                    "state": overall, "run": run, "analysis": analysis,
+                })
             })
             .collect();
         println!(
@@ -264,11 +271,12 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
         return Ok(());
     }
     println!(
-        "{:<40} {:<12} {:<12} {:<12}",
+        "{:<40} {:<12} {:<12} {:<12} run",
         "point", "pack", "traverse", "analyze"
     );
-    for (label, s, _) in &rows {
-        println!("{:<40} {:<12} {:<12} {:<12}", label, s[0], s[1], s[2]);
+    for (label, s, _, run, _) in &rows {
+        let run = run.as_deref().map_or("-", |r| &r[..12]);
+        println!("{:<40} {:<12} {:<12} {:<12} {run}", label, s[0], s[1], s[2]);
     }
     println!(
         "{} points: {} done, {} running, {} failed, {} left; traverse work left {:.2e} \
