@@ -99,6 +99,9 @@ fn killed_sweep_resumes_without_redoing_work() {
     let dir = util::temp_dir("sweep-kill");
     let out = sweep(&dir.join("ref"), &dir.join("ref-out"));
     util::assert_ok(&out);
+    // Each point's progress line says where the sweep stands; the last, that all are done.
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(log.contains("4 of 4 points done, traverse work left ≈ 0 min"), "{log}");
     let store = dir.join("killed");
     let mut child = spawn_sweep(&store, &dir.join("killed-out"));
     inside_first_traverse(&store);

@@ -2,15 +2,14 @@
 //! once, resumable; `--status` reports without running; `--plan` prints the points as JSON
 //! (the Snakemake workflow reads it).
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use clap::Args;
 
 use super::{CliError, StoreArgs, create_store, progress_line};
-use dragnet::stages::{StageError, pack, traverse};
+use dragnet::stages::StageError;
 use dragnet::store::Store;
-use dragnet::study::run::{Outcome, key_state, point_stages, results, run_points, write_study};
+use dragnet::study::run::{Outcome, results, run_points, write_study};
 use dragnet::study::{progress, sweep};
 
 /// Arguments of `sweep`.
@@ -146,114 +145,27 @@ pub fn cmd_sweep(args: SweepArgs) -> Result<(), CliError> {
     }
 }
 
-/// Nanoseconds per particle-step assumed when the store holds no checkpointed traverse of the
-/// sweep: the paper's base case at the paper's Δt, a whole traverse on 2 threads of this
-/// project's 2-core reference machine (data/validation/README.md, session 23: 44 min 16 s,
-/// 13 940 steps/s of 7 925 grains, 9.1 ns), rounded up. A slower machine makes the estimate
-/// short until the first checkpoints come in.
-const FALLBACK_NS: f64 = 10.0;
-
 fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
     let store = match Store::open(&args.store.store) {
         Ok(s) => Some(s),
         Err(dragnet::store::StoreError::Missing(_)) => None,
         Err(e) => return Err(e.into()),
     };
-    let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
-    let mut steps_left = 0.0f64;
-    // Measured speed: the checkpoints of this sweep's traverses in this store.
-    let mut progress: Vec<progress::Progress> = Vec::new();
-    let mut rows = Vec::new();
-    // Points that share a traverse (variants that only analyse differently) count it once.
-    let mut counted: std::collections::BTreeSet<String> = std::collections::BTreeSet::new();
-    for p in &sw.points {
-        let scene = dragnet::scene::load(&sw.scene, &p.overrides)?;
-        let grains = {
-            let c = pack::grain_counts(&scene);
-            (c.small + c.large) as f64
-        };
-        let cad = traverse::Cadence::of(&scene);
-        let mut states = ["left"; 3];
-        // The run and its analysis, once finished: what `validate`, `report` and `show` take.
-        let (mut run_id, mut analysis_id) = (None, None);
-        // The traverse is a function of the scene (and its packing of the scene): points
-        // that differ only in their analysis share it.
-        let shared = !counted
-            .insert(serde_json::to_string(&traverse::canonical_scene(&scene)).expect("serialises"));
-        if let Some(store) = &store {
-            let stages = point_stages(store, &sw.scene, p)?;
-            states[0] = key_state(store, &stages.pack.0)?;
-            if let Some((tkey, run)) = &stages.traverse {
-                states[1] = key_state(store, tkey)?;
-                run_id = run.map(|r| r.hex());
-                if !shared {
-                    let checkpoints = dragnet::stages::status(store, tkey)?.checkpoint_times;
-                    // A traverse stopped part way resumes from its last checkpoint.
-                    if states[1] != "done"
-                        && let Some((_, step)) = checkpoints.last()
-                    {
-                        steps_left -= (*step).min(cad.total) as f64 * grains;
-                    }
-                    progress.push(progress::Progress {
-                        grains,
-                        checkpoints,
-                    });
-                }
-            }
-            if let Some((akey, analysis)) = &stages.analyze {
-                states[2] = key_state(store, akey)?;
-                analysis_id = analysis.map(|a| a.hex());
-            }
-        }
-        if states[1] != "done" && !shared {
-            steps_left += cad.total as f64 * grains;
-        }
-        let overall = if states.iter().all(|s| *s == "done") {
-            "done"
-        } else if states.contains(&"running") {
-            "running"
-        } else if states.contains(&"failed") {
-            "failed"
-        } else {
-            "left"
-        };
-        *counts.entry(overall).or_default() += 1;
-        rows.push((p.label.clone(), states, overall, run_id, analysis_id));
-    }
-    let rate = progress::sweep_rate(&progress);
-    let (ns, per_s, basis) = match rate {
-        Some(r) => (
-            r.ns_per_particle_step,
-            r.particle_steps_per_s,
-            format!(
-                "measured: this sweep's traverses in this store ran {:.3e} particle-steps/s \
-                 over {:.2} h of checkpoints, {:.1} points at once, {:.1} ns per \
-                 particle-step each; stops left out",
-                r.particle_steps_per_s,
-                r.busy_s / 3600.0,
-                r.points_at_once,
-                r.ns_per_particle_step
-            ),
-        ),
-        None => (
-            FALLBACK_NS,
-            1e9 / FALLBACK_NS,
-            format!(
-                "assumed: no traverse of this sweep has checkpointed in this store yet \
-                 ({FALLBACK_NS} ns per particle-step, the 2-core reference machine's whole \
-                 base-case traverse)"
-            ),
-        ),
-    };
-    let eta_h = steps_left / per_s / 3600.0;
-    let count = |k: &str| *counts.get(k).unwrap_or(&0);
+    let st = progress::sweep_status(store.as_ref(), sw)?;
+    let (steps_left, eta_h, basis) = (st.particle_steps_left, st.hours_left(), st.basis());
+    let ns = st
+        .rate
+        .map_or(progress::FALLBACK_NS, |r| r.ns_per_particle_step);
+    let count = |k: &str| st.count(k);
     if args.json {
-        let points: Vec<serde_json::Value> = rows
+        let points: Vec<serde_json::Value> = st
+            .points
             .iter()
-            .map(|(label, s, overall, run, analysis)| {
+            .map(|p| {
+                let s = p.stages;
                 serde_json::json!({
-                    "label": label, "pack": s[0], "traverse": s[1], "analyze": s[2],
-                    "state": overall, "run": run, "analysis": analysis,
+                    "label": p.label, "pack": s[0], "traverse": s[1], "analyze": s[2],
+                    "state": p.overall, "run": p.run, "analysis": p.analysis,
                 })
             })
             .collect();
@@ -263,8 +175,8 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
                 "stage": "sweep-status", "points": points, "done": count("done"),
                 "running": count("running"), "failed": count("failed"), "left": count("left"),
                 "particle_steps_left": steps_left, "ns_per_particle_step": ns,
-                "particle_steps_per_s": per_s,
-                "points_at_once": rate.map_or(1.0, |r| r.points_at_once),
+                "particle_steps_per_s": st.particle_steps_per_s(),
+                "points_at_once": st.rate.map_or(1.0, |r| r.points_at_once),
                 "speed_basis": basis, "hours_left": eta_h,
             })
         );
@@ -274,20 +186,23 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
         "{:<40} {:<12} {:<12} {:<12} run",
         "point", "pack", "traverse", "analyze"
     );
-    for (label, s, _, run, _) in &rows {
-        let run = run.as_deref().map_or("-", |r| &r[..12]);
-        println!("{:<40} {:<12} {:<12} {:<12} {run}", label, s[0], s[1], s[2]);
+    for p in &st.points {
+        let (s, run) = (p.stages, p.run.as_deref().map_or("-", |r| &r[..12]));
+        println!(
+            "{:<40} {:<12} {:<12} {:<12} {run}",
+            p.label, s[0], s[1], s[2]
+        );
     }
     println!(
         "{} points: {} done, {} running, {} failed, {} left; traverse work left {:.2e} \
-         particle-steps ≈ {:.1} h ({basis})",
-        sw.points.len(),
+         particle-steps ≈ {} ({basis})",
+        st.points.len(),
         count("done"),
         count("running"),
         count("failed"),
         count("left"),
         steps_left,
-        eta_h,
+        st.time_left(),
     );
     Ok(())
 }

@@ -8,6 +8,14 @@
 //! pace while it runs; an interval much longer than its own median is a stop, and is left
 //! out. The sweep's rate is the particle-steps of the intervals kept over the wall time in
 //! which at least one of them ran: two points at once count twice, as they should.
+//!
+//! [`sweep_status`] is what `sweep --status` prints and what a running sweep's progress lines
+//! end with: each point's stages, the work left and the hours it needs at that rate.
+
+use super::run::{StudyError, key_state, point_stages};
+use super::sweep::Sweep;
+use crate::stages::{pack, traverse};
+use crate::store::Store;
 
 /// One traverse's checkpoints: the grains it steps and the `(wall time s, step)` of each
 /// checkpoint in journal order.
@@ -39,6 +47,162 @@ pub struct SweepRate {
 /// with the load beside it (tens of per cent); a paused or interrupted one leaves a gap of
 /// minutes to hours.
 const STOP_FACTOR: f64 = 2.0;
+
+/// Nanoseconds per particle-step assumed when the store holds no checkpointed traverse of the
+/// sweep: the paper's base case at the paper's Δt, a whole traverse on 2 threads of this
+/// project's 2-core reference machine (data/validation/README.md, session 23: 44 min 16 s,
+/// 13 940 steps/s of 7 925 grains, 9.1 ns), rounded up. A slower machine makes the estimate
+/// short until the first checkpoints come in.
+pub const FALLBACK_NS: f64 = 10.0;
+
+/// One point of a sweep as the store has it.
+#[derive(Debug, Clone)]
+pub struct PointStatus {
+    /// The point's label.
+    pub label: String,
+    /// The pack, traverse and analyze stages: `done`, `running`, `failed`, `interrupted` or
+    /// `left` ([`key_state`]).
+    pub stages: [&'static str; 3],
+    /// `done` if all three are, else `running`, `failed` or `left`.
+    pub overall: &'static str,
+    /// The run and its analysis (full ids), once finished.
+    pub run: Option<String>,
+    /// The analysis (full id), once finished.
+    pub analysis: Option<String>,
+}
+
+/// Where a sweep stands in a store, and how fast its traverses have run there.
+#[derive(Debug, Clone)]
+pub struct SweepStatus {
+    /// The points in file order.
+    pub points: Vec<PointStatus>,
+    /// Particle-steps of traverse left (a traverse that several points share counted once,
+    /// a stopped one from its last checkpoint).
+    pub particle_steps_left: f64,
+    /// The rate measured on this sweep's checkpoints, if any.
+    pub rate: Option<SweepRate>,
+}
+
+impl SweepStatus {
+    /// Points whose overall state is `state`.
+    pub fn count(&self, state: &str) -> usize {
+        self.points.iter().filter(|p| p.overall == state).count()
+    }
+
+    /// Particle-steps per second the estimate assumes: the measured rate, or [`FALLBACK_NS`].
+    pub fn particle_steps_per_s(&self) -> f64 {
+        self.rate
+            .map_or(1e9 / FALLBACK_NS, |r| r.particle_steps_per_s)
+    }
+
+    /// Hours of traverse left at [`Self::particle_steps_per_s`].
+    pub fn hours_left(&self) -> f64 {
+        self.particle_steps_left / self.particle_steps_per_s() / 3600.0
+    }
+
+    /// [`Self::hours_left`] in words: hours, or minutes below one hour.
+    pub fn time_left(&self) -> String {
+        let h = self.hours_left();
+        if h >= 1.0 {
+            format!("{h:.1} h")
+        } else {
+            format!("{:.0} min", h * 60.0)
+        }
+    }
+
+    /// Where the rate comes from, in words.
+    pub fn basis(&self) -> String {
+        match self.rate {
+            Some(r) => format!(
+                "measured: this sweep's traverses in this store ran {:.3e} particle-steps/s \
+                 over {:.2} h of checkpoints, {:.1} points at once, {:.1} ns per \
+                 particle-step each; stops left out",
+                r.particle_steps_per_s,
+                r.busy_s / 3600.0,
+                r.points_at_once,
+                r.ns_per_particle_step
+            ),
+            None => format!(
+                "assumed: no traverse of this sweep has checkpointed in this store yet \
+                 ({FALLBACK_NS} ns per particle-step, the 2-core reference machine's whole \
+                 base-case traverse)"
+            ),
+        }
+    }
+}
+
+/// Each point's stages in `store` (`None`: no store yet, everything left), the traverse work
+/// left and the rate of the sweep's checkpointed traverses. Runs nothing.
+pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, StudyError> {
+    let mut points = Vec::with_capacity(sw.points.len());
+    let mut steps_left = 0.0f64;
+    let mut progress: Vec<Progress> = Vec::new();
+    // Points that share a traverse (variants that only analyse differently) count it once.
+    let mut counted = std::collections::BTreeSet::new();
+    for p in &sw.points {
+        let scene = crate::scene::load(&sw.scene, &p.overrides)?;
+        let grains = {
+            let c = pack::grain_counts(&scene);
+            (c.small + c.large) as f64
+        };
+        let cad = traverse::Cadence::of(&scene);
+        let mut stages = ["left"; 3];
+        let (mut run, mut analysis) = (None, None);
+        // The traverse is a function of the scene (and its packing of the scene): points
+        // that differ only in their analysis share it.
+        let shared = !counted
+            .insert(serde_json::to_string(&traverse::canonical_scene(&scene)).expect("serialises"));
+        if let Some(store) = store {
+            let keys = point_stages(store, &sw.scene, p)?;
+            stages[0] = key_state(store, &keys.pack.0)?;
+            if let Some((tkey, id)) = &keys.traverse {
+                stages[1] = key_state(store, tkey)?;
+                run = id.map(|r| r.hex());
+                if !shared {
+                    let checkpoints = crate::stages::status(store, tkey)?.checkpoint_times;
+                    // A traverse stopped part way resumes from its last checkpoint.
+                    if stages[1] != "done"
+                        && let Some((_, step)) = checkpoints.last()
+                    {
+                        steps_left -= (*step).min(cad.total) as f64 * grains;
+                    }
+                    progress.push(Progress {
+                        grains,
+                        checkpoints,
+                    });
+                }
+            }
+            if let Some((akey, id)) = &keys.analyze {
+                stages[2] = key_state(store, akey)?;
+                analysis = id.map(|a| a.hex());
+            }
+        }
+        if stages[1] != "done" && !shared {
+            steps_left += cad.total as f64 * grains;
+        }
+        let overall = if stages.iter().all(|s| *s == "done") {
+            "done"
+        } else if stages.contains(&"running") {
+            "running"
+        } else if stages.contains(&"failed") {
+            "failed"
+        } else {
+            "left"
+        };
+        points.push(PointStatus {
+            label: p.label.clone(),
+            stages,
+            overall,
+            run,
+            analysis,
+        });
+    }
+    Ok(SweepStatus {
+        points,
+        particle_steps_left: steps_left,
+        rate: sweep_rate(&progress),
+    })
+}
 
 /// The rate of the traverses that have at least two checkpoints in a row, or `None` when
 /// none has. Intervals across a stop, or whose step did not advance (a resume from an older

@@ -187,8 +187,28 @@ pub fn run_points(
                     ) {
                         result = pool.install(|| run_point(store, &sw.scene, p));
                     }
+                    // Where the sweep stands, as `sweep --status` would say it (left out if
+                    // the journal cannot be read just now).
+                    let standing = super::progress::sweep_status(Some(store), sw)
+                        .map(|st| {
+                            format!(
+                                "; {} of {} points done, traverse work left ≈ {} at {}",
+                                st.count("done"),
+                                st.points.len(),
+                                st.time_left(),
+                                if st.rate.is_some() {
+                                    "the rate so far".to_string()
+                                } else {
+                                    format!(
+                                        "an assumed {} ns per particle-step",
+                                        super::progress::FALLBACK_NS
+                                    )
+                                }
+                            )
+                        })
+                        .unwrap_or_default();
                     progress(&format!(
-                        "{} {} ({:.0} s)",
+                        "{} {} ({:.0} s){standing}",
                         p.label,
                         match &result {
                             Ok(_) => "done",
