@@ -101,7 +101,10 @@ fn killed_sweep_resumes_without_redoing_work() {
     util::assert_ok(&out);
     // Each point's progress line says where the sweep stands; the last, that all are done.
     let log = String::from_utf8_lossy(&out.stderr);
-    assert!(log.contains("4 of 4 points done, traverse work left ≈ 0 min"), "{log}");
+    assert!(
+        log.contains("4 of 4 points done, traverse work left ≈ 0 min"),
+        "{log}"
+    );
     let store = dir.join("killed");
     let mut child = spawn_sweep(&store, &dir.join("killed-out"));
     inside_first_traverse(&store);
@@ -147,6 +150,35 @@ fn killed_sweep_resumes_without_redoing_work() {
     {
         assert!(page.contains(run), "run {run} is not in the study report");
     }
+    // A file with two more points than the store holds: `report` refuses it, `--partial`
+    // writes a page of the four that finished, named as partial, in a folder of its own.
+    let wider = sweep_file(
+        &dir,
+        "wider.toml",
+        "[[group]]\nname = \"grid\"\nvary = { \"pack.phi\" = [0.76, 0.80, 0.78], \"basal.scale\" = [1.0, 0.1] }\n",
+    );
+    let report_wider = |extra: &[&str]| {
+        let mut a = vec!["report", wider.to_str().unwrap()];
+        a.extend_from_slice(extra);
+        util::run(&a, &[])
+    };
+    let ref_store = dir.join("ref");
+    let refused = report_wider(&["--store", ref_store.to_str().unwrap()]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--partial"));
+    let partial_page = dir.join("partial/report.html");
+    let out = report_wider(&[
+        "--store",
+        ref_store.to_str().unwrap(),
+        "--partial",
+        "--out",
+        partial_page.to_str().unwrap(),
+    ]);
+    util::assert_ok(&out);
+    let html = std::fs::read_to_string(&partial_page).unwrap();
+    assert!(html.contains("partial: 4 of 6 points finished"));
+    let rows = std::fs::read_to_string(dir.join("partial/study.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 1 + 4, "{rows}");
     let again = dir.join("again/report.html");
     let out = util::run(
         &[

@@ -17,8 +17,13 @@ use dragnet::study::{self, report, run, sweep, validate};
     dragnet report pipeline/paper.toml --out paper-study.html")]
 pub struct ReportArgs {
     /// A run id (or unique prefix, or its stage key), or a sweep file whose points have all
-    /// finished.
+    /// finished (or, with `--partial`, some).
     target: String,
+    /// For a sweep file: a page of the points finished so far, the others named as missing,
+    /// to look at a study while its sweep still runs (default folder
+    /// `dragnet-out/sweep-partial-<file stem>`, so that it never stands in for the study's).
+    #[arg(long)]
+    partial: bool,
     /// The page to write (default `report.html` in the run's or the study's output directory;
     /// a run's tables and figures are written beside it).
     #[arg(long)]
@@ -61,19 +66,19 @@ pub fn study_report(
     rows: &[study::PointResult],
     dir: &Path,
     out: Option<PathBuf>,
+    partial: Option<(usize, usize)>,
 ) -> Result<PathBuf, CliError> {
     let aggs = study::aggregate(rows);
     let checks = study::checks(&aggs);
     let page = out.unwrap_or_else(|| dir.join("report.html"));
-    report::write_study_report(
-        store,
-        &format!("dragnet study {}", file.display()),
-        rows,
-        &aggs,
-        &checks,
-        dir,
-        &page,
-    )?;
+    let title = match partial {
+        Some((done, all)) => format!(
+            "dragnet study {} (partial: {done} of {all} points finished)",
+            file.display()
+        ),
+        None => format!("dragnet study {}", file.display()),
+    };
+    report::write_study_report(store, &title, rows, &aggs, &checks, dir, &page)?;
     Ok(page)
 }
 
@@ -94,27 +99,47 @@ pub fn cmd_report(args: ReportArgs) -> Result<(), CliError> {
                 None => missing.push(p.label.clone()),
             }
         }
-        if !missing.is_empty() {
-            return Err(CliError::Usage(format!(
-                "{} of {} points of {} have not finished ({}{}); `dragnet sweep {}` runs them",
-                missing.len(),
-                sw.points.len(),
-                path.display(),
-                missing
-                    .iter()
-                    .take(3)
-                    .cloned()
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                if missing.len() > 3 { ", …" } else { "" },
-                path.display()
-            )));
+        if outcomes.is_empty() || (!missing.is_empty() && !args.partial) {
+            return Err(CliError::Usage(
+                format!(
+                    "{} of {} points of {} have not finished ({}{}); `dragnet sweep {}` runs them",
+                    missing.len(),
+                    sw.points.len(),
+                    path.display(),
+                    missing
+                        .iter()
+                        .take(3)
+                        .cloned()
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    if missing.len() > 3 { ", …" } else { "" },
+                    path.display()
+                ) + if args.partial || missing.is_empty() {
+                    ""
+                } else {
+                    " (`--partial` writes a page of those that have)"
+                },
+            ));
         }
+        let partial = (!missing.is_empty()).then_some((outcomes.len(), sw.points.len()));
+        if partial.is_some() {
+            eprintln!(
+                "[report] partial: {} of {} points finished; missing: {}",
+                outcomes.len(),
+                sw.points.len(),
+                missing.join(", ")
+            );
+        }
+        let prefix = if partial.is_some() {
+            "sweep-partial"
+        } else {
+            "sweep"
+        };
         let dir =
-            beside_page(&args.out).unwrap_or_else(|| super::sweep::default_out("sweep", &path));
+            beside_page(&args.out).unwrap_or_else(|| super::sweep::default_out(prefix, &path));
         let rows = run::results(&store, &sw, &outcomes)?;
         run::write_study(&rows, &sw.scene_text, &dir)?;
-        study_report(&store, &path, &rows, &dir, args.out)?
+        study_report(&store, &path, &rows, &dir, args.out, partial)?
     } else {
         let id = store.resolve(&args.target)?;
         let dir = beside_page(&args.out);

@@ -118,7 +118,7 @@ pub fn cmd_sweep(args: SweepArgs) -> Result<(), CliError> {
     let rows = results(&store, &sw, &outcomes)?;
     let report = write_study(&rows, &sw.scene_text, &dir)?;
     dragnet::study::run::study_panels(&store, &rows, &dir)?;
-    let page = super::report::study_report(&store, &args.file, &rows, &dir, None)?;
+    let page = super::report::study_report(&store, &args.file, &rows, &dir, None, None)?;
     if args.json {
         println!(
             "{}",
