@@ -65,7 +65,7 @@ pub struct PointStatus {
     pub stages: [&'static str; 3],
     /// `done` if all three are, else `running`, `failed` or `left`.
     pub overall: &'static str,
-    /// The run and its analysis (full ids), once finished.
+    /// The run (full id), once the traverse finished.
     pub run: Option<String>,
     /// The analysis (full id), once finished.
     pub analysis: Option<String>,
