@@ -123,6 +123,14 @@ fn killed_sweep_resumes_without_redoing_work() {
         after.len() > before.len(),
         "the kill came after the end (it should come mid-way)"
     );
+    // The journal folded once per key (what `--status` and the progress lines walk) says
+    // what folding it for each key alone says, resumes and the kill's leftovers included.
+    let st = Store::open(&store).unwrap();
+    let all = dragnet::stages::Statuses::read(&st).unwrap();
+    for key in after.keys() {
+        let one = dragnet::stages::status(&st, key).unwrap();
+        assert_eq!(format!("{:?}", all.get(key)), format!("{one:?}"), "{key}");
+    }
     // 4 points share 2 packings (one per φ): 2 + 4 traverses + 4 analyses.
     assert_eq!(after.len(), 2 + 4 + 4, "{after:?}");
     for f in ["study.csv", "study.parquet"] {

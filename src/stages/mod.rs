@@ -80,37 +80,63 @@ pub struct StageStatus {
 pub fn status(store: &Store, key: &str) -> Result<StageStatus, StoreError> {
     let mut s = StageStatus::default();
     for e in store.journal().read()? {
-        if e.event.key() != key {
-            continue;
-        }
-        match e.event {
-            Event::StageStarted { .. } => s.starts += 1,
-            Event::Checkpoint {
-                label,
-                step,
-                t,
-                object,
-                ..
-            } => {
-                if let Ok(id) = object.parse() {
-                    if label == "checkpoint" {
-                        s.checkpoints.push((step, id));
-                        s.checkpoint_times.push((e.time, step));
-                    } else {
-                        s.snapshots.push((step, t, id));
-                    }
-                }
-            }
-            Event::StageFinished {
-                outputs, wall_s, ..
-            } => {
-                s.finished = Some(outputs);
-                s.wall_s = Some(wall_s);
-            }
-            Event::StageFailed { error, .. } => s.failures.push(error),
+        if e.event.key() == key {
+            fold(&mut s, e);
         }
     }
     Ok(s)
+}
+
+/// What [`status`] gives for every key of the journal, from one read: for walking many
+/// stages (a sweep's points) without reading the journal once per key.
+#[derive(Debug, Default)]
+pub struct Statuses(BTreeMap<String, StageStatus>);
+
+impl Statuses {
+    /// Reads and folds the whole journal.
+    pub fn read(store: &Store) -> Result<Self, StoreError> {
+        let mut all: BTreeMap<String, StageStatus> = BTreeMap::new();
+        for e in store.journal().read()? {
+            let key = e.event.key().to_string();
+            fold(all.entry(key).or_default(), e);
+        }
+        Ok(Statuses(all))
+    }
+
+    /// The status of `key` (that of a key the journal never names: nothing recorded).
+    pub fn get(&self, key: &str) -> StageStatus {
+        self.0.get(key).cloned().unwrap_or_default()
+    }
+}
+
+/// Adds one journal entry of a key to its status.
+fn fold(s: &mut StageStatus, e: crate::store::JournalEntry) {
+    match e.event {
+        Event::StageStarted { .. } => s.starts += 1,
+        Event::Checkpoint {
+            label,
+            step,
+            t,
+            object,
+            ..
+        } => {
+            if let Ok(id) = object.parse() {
+                if label == "checkpoint" {
+                    s.checkpoints.push((step, id));
+                    s.checkpoint_times.push((e.time, step));
+                } else {
+                    s.snapshots.push((step, t, id));
+                }
+            }
+        }
+        Event::StageFinished {
+            outputs, wall_s, ..
+        } => {
+            s.finished = Some(outputs);
+            s.wall_s = Some(wall_s);
+        }
+        Event::StageFailed { error, .. } => s.failures.push(error),
+    }
 }
 
 /// The outcome of [`begin`].

@@ -12,9 +12,9 @@
 //! [`sweep_status`] is what `sweep --status` prints and what a running sweep's progress lines
 //! end with: each point's stages, the work left and the hours it needs at that rate.
 
-use super::run::{StudyError, key_state, point_stages};
+use super::run::{StudyError, key_state, point_stages_in};
 use super::sweep::Sweep;
-use crate::stages::{pack, traverse};
+use crate::stages::{Statuses, pack, traverse};
 use crate::store::Store;
 
 /// One traverse's checkpoints: the grains it steps and the `(wall time s, step)` of each
@@ -134,6 +134,8 @@ impl SweepStatus {
 /// Each point's stages in `store` (`None`: no store yet, everything left), the traverse work
 /// left and the rate of the sweep's checkpointed traverses. Runs nothing.
 pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, StudyError> {
+    // One read of the journal for every point's keys.
+    let journal = store.map(Statuses::read).transpose()?;
     let mut points = Vec::with_capacity(sw.points.len());
     let mut steps_left = 0.0f64;
     let mut progress: Vec<Progress> = Vec::new();
@@ -152,14 +154,14 @@ pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, St
         // that differ only in their analysis share it.
         let shared = !counted
             .insert(serde_json::to_string(&traverse::canonical_scene(&scene)).expect("serialises"));
-        if let Some(store) = store {
-            let keys = point_stages(store, &sw.scene, p)?;
-            stages[0] = key_state(store, &keys.pack.0)?;
+        if let (Some(store), Some(journal)) = (store, &journal) {
+            let keys = point_stages_in(journal, &sw.scene, p)?;
+            stages[0] = key_state(store, journal, &keys.pack.0);
             if let Some((tkey, id)) = &keys.traverse {
-                stages[1] = key_state(store, tkey)?;
+                stages[1] = key_state(store, journal, tkey);
                 run = id.map(|r| r.hex());
                 if !shared {
-                    let checkpoints = crate::stages::status(store, tkey)?.checkpoint_times;
+                    let checkpoints = journal.get(tkey).checkpoint_times;
                     // A traverse stopped part way resumes from its last checkpoint.
                     if stages[1] != "done"
                         && let Some((_, step)) = checkpoints.last()
@@ -173,7 +175,7 @@ pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, St
                 }
             }
             if let Some((akey, id)) = &keys.analyze {
-                stages[2] = key_state(store, akey)?;
+                stages[2] = key_state(store, journal, akey);
                 analysis = id.map(|a| a.hex());
             }
         }

@@ -11,7 +11,7 @@ use super::{self as study, METRICS, PointResult};
 use crate::output::table::{Column, Table};
 use crate::output::{OutputError, figures};
 use crate::scene::SceneError;
-use crate::stages::{StageError, analyze, pack, status, traverse};
+use crate::stages::{StageError, Statuses, analyze, pack, status, traverse};
 use crate::store::{ObjectId, Store, StoreError};
 
 /// Why a study could not be collected or written.
@@ -101,9 +101,18 @@ pub fn point_stages(
     scene_path: &std::path::Path,
     p: &Point,
 ) -> Result<PointStages, StudyError> {
+    point_stages_in(&Statuses::read(store)?, scene_path, p)
+}
+
+/// [`point_stages`] on a journal already folded (for walking many points).
+pub fn point_stages_in(
+    journal: &Statuses,
+    scene_path: &std::path::Path,
+    p: &Point,
+) -> Result<PointStages, StudyError> {
     let scene = crate::scene::load(scene_path, &p.overrides)?;
     let done = |key: &str| -> Result<Option<ObjectId>, StoreError> {
-        match status(store, key)?.finished {
+        match journal.get(key).finished {
             Some(out) => Ok(Some(crate::stages::output_id(&out, "artifact", key)?)),
             None => Ok(None),
         }
@@ -616,21 +625,21 @@ pub fn study_panels(
     Ok(written)
 }
 
-/// The state of one stage key: done, running (its lock is held), failed, interrupted (stopped
-/// by a signal, or killed: a rerun resumes it), or left.
-pub fn key_state(store: &Store, key: &str) -> Result<&'static str, StoreError> {
-    let st = status(store, key)?;
+/// The state of one stage key in the folded `journal`: done, running (its lock in `store` is
+/// held), failed, interrupted (stopped by a signal, or killed: a rerun resumes it), or left.
+pub fn key_state(store: &Store, journal: &Statuses, key: &str) -> &'static str {
+    let st = journal.get(key);
     if st.finished.is_some() {
-        return Ok("done");
+        return "done";
     }
     if store.stage_lock_held(key) {
-        return Ok("running");
+        return "running";
     }
     // The last failure decides: a stage stopped by a signal resumes from its checkpoint.
-    Ok(match st.failures.last() {
+    match st.failures.last() {
         Some(e) if e == crate::stages::INTERRUPTED_BY_SIGNAL => "interrupted",
         Some(_) => "failed",
         None if st.starts > 0 => "interrupted",
         None => "left",
-    })
+    }
 }
