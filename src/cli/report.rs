@@ -90,8 +90,9 @@ pub fn cmd_report(args: ReportArgs) -> Result<(), CliError> {
         let sw = sweep::load(&path)?;
         let mut outcomes = Vec::new();
         let mut missing = Vec::new();
+        let journal = dragnet::stages::Statuses::read(&store)?;
         for (k, p) in sw.points.iter().enumerate() {
-            match run::finished_point(&store, &sw.scene, p)? {
+            match run::finished_point(&journal, &sw.scene, p)? {
                 Some(ids) => outcomes.push(run::Outcome {
                     point: k,
                     result: Ok(ids),

@@ -90,7 +90,11 @@ pub fn status(store: &Store, key: &str) -> Result<StageStatus, StoreError> {
 /// What [`status`] gives for every key of the journal, from one read: for walking many
 /// stages (a sweep's points) without reading the journal once per key.
 #[derive(Debug, Default)]
-pub struct Statuses(BTreeMap<String, StageStatus>);
+pub struct Statuses {
+    by_key: BTreeMap<String, StageStatus>,
+    /// What a key the journal never names has: nothing recorded.
+    none: StageStatus,
+}
 
 impl Statuses {
     /// Reads and folds the whole journal.
@@ -100,12 +104,15 @@ impl Statuses {
             let key = e.event.key().to_string();
             fold(all.entry(key).or_default(), e);
         }
-        Ok(Statuses(all))
+        Ok(Statuses {
+            by_key: all,
+            none: StageStatus::default(),
+        })
     }
 
     /// The status of `key` (that of a key the journal never names: nothing recorded).
-    pub fn get(&self, key: &str) -> StageStatus {
-        self.0.get(key).cloned().unwrap_or_default()
+    pub fn get(&self, key: &str) -> &StageStatus {
+        self.by_key.get(key).unwrap_or(&self.none)
     }
 }
 

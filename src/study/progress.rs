@@ -12,7 +12,7 @@
 //! [`sweep_status`] is what `sweep --status` prints and what a running sweep's progress lines
 //! end with: each point's stages, the work left and the hours it needs at that rate.
 
-use super::run::{StudyError, key_state, point_stages_in};
+use super::run::{StudyError, key_state, point_stages};
 use super::sweep::Sweep;
 use crate::stages::{Statuses, pack, traverse};
 use crate::store::Store;
@@ -110,6 +110,21 @@ impl SweepStatus {
         }
     }
 
+    /// Points done and time left in one phrase, as a running sweep's progress lines end.
+    pub fn standing(&self) -> String {
+        let rate = if self.rate.is_some() {
+            "the rate so far".to_string()
+        } else {
+            format!("an assumed {FALLBACK_NS} ns per particle-step")
+        };
+        format!(
+            "{} of {} points done, traverse work left ≈ {} at {rate}",
+            self.count("done"),
+            self.points.len(),
+            self.time_left()
+        )
+    }
+
     /// Where the rate comes from, in words.
     pub fn basis(&self) -> String {
         match self.rate {
@@ -155,13 +170,13 @@ pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, St
         let shared = !counted
             .insert(serde_json::to_string(&traverse::canonical_scene(&scene)).expect("serialises"));
         if let (Some(store), Some(journal)) = (store, &journal) {
-            let keys = point_stages_in(journal, &sw.scene, p)?;
+            let keys = point_stages(journal, &sw.scene, p)?;
             stages[0] = key_state(store, journal, &keys.pack.0);
             if let Some((tkey, id)) = &keys.traverse {
                 stages[1] = key_state(store, journal, tkey);
                 run = id.map(|r| r.hex());
                 if !shared {
-                    let checkpoints = journal.get(tkey).checkpoint_times;
+                    let checkpoints = journal.get(tkey).checkpoint_times.clone();
                     // A traverse stopped part way resumes from its last checkpoint.
                     if stages[1] != "done"
                         && let Some((_, step)) = checkpoints.last()

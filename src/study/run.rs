@@ -95,25 +95,16 @@ pub struct PointStages {
 }
 
 /// Walks the stage-key chain of point `p` of the sweep whose scene is `scene_path` through
-/// `store`'s journal; runs nothing.
+/// the folded `journal` (read once for all the points a caller walks); runs nothing.
 pub fn point_stages(
-    store: &Store,
-    scene_path: &std::path::Path,
-    p: &Point,
-) -> Result<PointStages, StudyError> {
-    point_stages_in(&Statuses::read(store)?, scene_path, p)
-}
-
-/// [`point_stages`] on a journal already folded (for walking many points).
-pub fn point_stages_in(
     journal: &Statuses,
     scene_path: &std::path::Path,
     p: &Point,
 ) -> Result<PointStages, StudyError> {
     let scene = crate::scene::load(scene_path, &p.overrides)?;
     let done = |key: &str| -> Result<Option<ObjectId>, StoreError> {
-        match journal.get(key).finished {
-            Some(out) => Ok(Some(crate::stages::output_id(&out, "artifact", key)?)),
+        match &journal.get(key).finished {
+            Some(out) => Ok(Some(crate::stages::output_id(out, "artifact", key)?)),
             None => Ok(None),
         }
     };
@@ -138,13 +129,14 @@ pub fn point_stages_in(
     Ok(stages)
 }
 
-/// The ids of point `p` if all three of its stages have finished in `store`; runs nothing.
+/// The ids of point `p` if all three of its stages have finished in the folded `journal`;
+/// runs nothing.
 pub fn finished_point(
-    store: &Store,
+    journal: &Statuses,
     scene_path: &std::path::Path,
     p: &Point,
 ) -> Result<Option<PointIds>, StudyError> {
-    let stages = point_stages(store, scene_path, p)?;
+    let stages = point_stages(journal, scene_path, p)?;
     let (Some((traverse_key, Some(run))), Some((analyze_key, Some(analysis)))) =
         (stages.traverse, stages.analyze)
     else {
@@ -199,22 +191,7 @@ pub fn run_points(
                     // Where the sweep stands, as `sweep --status` would say it (left out if
                     // the journal cannot be read just now).
                     let standing = super::progress::sweep_status(Some(store), sw)
-                        .map(|st| {
-                            format!(
-                                "; {} of {} points done, traverse work left ≈ {} at {}",
-                                st.count("done"),
-                                st.points.len(),
-                                st.time_left(),
-                                if st.rate.is_some() {
-                                    "the rate so far".to_string()
-                                } else {
-                                    format!(
-                                        "an assumed {} ns per particle-step",
-                                        super::progress::FALLBACK_NS
-                                    )
-                                }
-                            )
-                        })
+                        .map(|st| format!("; {}", st.standing()))
                         .unwrap_or_default();
                     progress(&format!(
                         "{} {} ({:.0} s){standing}",
