@@ -192,6 +192,39 @@ fn chain_reach_of_a_constructed_chain() {
     assert_eq!(reach::bearing_component(&f, &labels).len(), 12);
 }
 
+/// The cell's bound on L is the distance to the farthest corner of the box grain centres can
+/// occupy (the cell inset by the smallest radius): no centre inside that box is farther, and
+/// its corner opposite the intruder is exactly that far.
+#[test]
+fn cell_reach_is_the_farthest_corner_of_the_centres_box() {
+    let (half, r) = ([0.05, 0.03], 0.002);
+    let intruder = [0.01, -0.005];
+    let bound = reach::cell_reach(half, intruder, r);
+    // By hand: the corner (−0.048, +0.028), 0.058 m and 0.033 m away along x and y.
+    let expect = (0.058f64 * 0.058 + 0.033 * 0.033).sqrt();
+    assert!((bound - expect).abs() < 1e-15, "{bound} vs {expect}");
+    let (mut farthest, n) = (0.0f64, 40);
+    for a in 0..=n {
+        for b in 0..=n {
+            let x = -(half[0] - r) + 2.0 * (half[0] - r) * a as f64 / n as f64;
+            let y = -(half[1] - r) + 2.0 * (half[1] - r) * b as f64 / n as f64;
+            let d = (x - intruder[0]).hypot(y - intruder[1]);
+            assert!(
+                d <= bound * (1.0 + 1e-15),
+                "({x}, {y}) is {d} m away, past {bound}"
+            );
+            farthest = farthest.max(d);
+        }
+    }
+    assert!(
+        (farthest - bound).abs() < 1e-15,
+        "the grid's corner {farthest} vs {bound}"
+    );
+    // Symmetric in the intruder's quadrant.
+    let mirrored = reach::cell_reach(half, [-intruder[0], -intruder[1]], r);
+    assert_eq!(mirrored.to_bits(), bound.to_bits());
+}
+
 /// An empty disk of radius R_c behind the intruder, bounded by a closed ring of overlapping
 /// grains: the measured cavity is the disk minus the intruder's lens, within 2 %.
 #[test]

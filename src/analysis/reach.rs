@@ -66,6 +66,18 @@ pub fn chain_reach(frame: &Frame, labels: &[Network], to_far_edge: bool) -> f64 
         .fold(0.0, f64::max)
 }
 
+/// The largest L the cell allows an intruder centred at `intruder`: the distance to the
+/// farthest place a grain centre can be, the cell's farthest corner inset by `radius` (the
+/// smallest grain radius) along both axes; `half` is the cell's half-lengths (m). A bearing
+/// component that spans the whole cell has an L close to this; where the window mean of L
+/// meets the window mean of this bound, ⟨L⟩ measures the cell, not the chains
+/// (docs/PHYSICS.md §7.7).
+pub fn cell_reach(half: [f64; 2], intruder: [f64; 2], radius: f64) -> f64 {
+    let dx = intruder[0].abs() + (half[0] - radius);
+    let dy = intruder[1].abs() + (half[1] - radius);
+    dx.hypot(dy)
+}
+
 /// Settings of the cavity measurement.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CavityParams {

@@ -160,6 +160,7 @@ pub fn summary_json(out: &AnalyzeOutcome, dir: &std::path::Path) -> serde_json::
             "dissipative": { "z": a.roi_average[2].z, "rho": a.roi_average[2].rho },
         },
         "reach_over_dg": { "mean": a.reach[0] / d_g, "std": a.reach[1] / d_g },
+        "reach_cell_over_dg": out.cell_reach / d_g,
         "cavity_area": a.cavity_area,
     })
 }
@@ -181,7 +182,7 @@ pub fn summary_text(out: &AnalyzeOutcome, dir: &std::path::Path) -> String {
         "analyze {}: analysis {}\n  stage key {}\n  window t = {:.2}–{:.2} s (the ROI window, \
          or the whole run if it never enters the ROI)\n  ⟨F_D,total⟩ = {:.4} ± {:.4} N (block \
          SE), ⟨F_D,contact⟩ = {:.4} N\n  ROI ⟨Z⟩, ⟨ρ⟩: all {:.3}, {:.3}; bearing {:.3}, {:.3}; \
-         dissipative {:.3}, {:.3} (split: {})\n  ⟨L⟩/d_g = {:.1} ± {:.1}; cavity {:.0} mm² (1 mm \
+         dissipative {:.3}, {:.3} (split: {})\n  ⟨L⟩/d_g = {:.1} ± {:.1} (the cell allows {:.1}); cavity {:.0} mm² (1 mm \
          probe), {:.0} mm² (2 mm); {} chains tracked\n  tables and figures in {}",
         if out.cached { "cached" } else { "done" },
         out.artifact,
@@ -200,6 +201,7 @@ pub fn summary_text(out: &AnalyzeOutcome, dir: &std::path::Path) -> String {
         a.params.split.name(),
         a.reach[0] / out.grain_diameter,
         a.reach[1] / out.grain_diameter,
+        out.cell_reach / out.grain_diameter,
         a.cavity_area[0] * 1e6,
         a.cavity_area[1] * 1e6,
         a.chains.len(),

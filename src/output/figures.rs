@@ -480,12 +480,19 @@ where
         [p.1 - e, p.1 + e]
     }));
     let (px, py) = (0.06 * (x1 - x0), 0.08 * (y1 - y0));
+    // Room above the data for the legend (top right, ≈ 7 % of the plot's height an entry),
+    // so that it covers no point.
+    let legend_room = if series.len() > 1 {
+        0.07 * series.len() as f64 * (y1 - y0)
+    } else {
+        0.0
+    };
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 22))
         .margin(14)
         .x_label_area_size(50)
         .y_label_area_size(80)
-        .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))?;
+        .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py + legend_room))?;
     let plain = |v: &f64| format!("{}", (v * 1e4).round() / 1e4);
     chart
         .configure_mesh()

@@ -42,6 +42,8 @@ pub struct AnalyzeOutcome {
     pub analysis: Analysis,
     /// The mean grain diameter d_g of the run's scene (m), the unit of the chain reach.
     pub grain_diameter: f64,
+    /// ⟨L_cell⟩ (m): the largest ⟨L⟩ the cell allows ([`window_cell_reach`]).
+    pub cell_reach: f64,
 }
 
 /// Runs (or returns cached) the analysis of run `run_id`.
@@ -61,6 +63,7 @@ pub fn run(
                 key,
                 artifact: id,
                 cached: true,
+                cell_reach: window_cell_reach(&analysis, &run.scene),
                 analysis,
                 grain_diameter: run.scene.grains.mean_diameter(),
             });
@@ -75,9 +78,31 @@ pub fn run(
         key,
         artifact,
         cached: false,
+        cell_reach: window_cell_reach(&analysis, &run.scene),
         analysis,
         grain_diameter: run.scene.grains.mean_diameter(),
     })
+}
+
+/// ⟨L_cell⟩ (m): [`reach::cell_reach`] averaged over the frames that ⟨L⟩ averages (the
+/// averaging window), the intruder at each frame's x and its path's y, the centres' box
+/// inset by the smaller grain radius. ⟨L⟩ close to it means the bearing component attached
+/// to the intruder spans the cell, so the cell, not the chains, sets ⟨L⟩ (docs/PHYSICS.md
+/// §7.7). NaN for a scene without a cell or an intruder, or a window without frames.
+pub fn window_cell_reach(a: &Analysis, scene: &crate::scene::Scene) -> f64 {
+    let (Some(cell), Some(intruder)) = (scene.cell, scene.intruder.as_ref()) else {
+        return f64::NAN;
+    };
+    let half = [0.5 * cell.lx, 0.5 * cell.ly];
+    let radius = 0.5 * scene.grains.small_diameter.min(scene.grains.large_diameter);
+    let [t_in, t_out] = a.window;
+    let bounds: Vec<f64> = a
+        .frames
+        .iter()
+        .filter(|f| f.t >= t_in && f.t <= t_out)
+        .map(|f| reach::cell_reach(half, [f.x_intruder, intruder.start[1]], radius))
+        .collect();
+    bounds.iter().sum::<f64>() / bounds.len() as f64
 }
 
 /// The analysis of a run (pure: reads the store, writes nothing).

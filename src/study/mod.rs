@@ -48,6 +48,9 @@ pub struct PointResult {
     pub analysis: String,
     /// Headline values, indexed like [`METRICS`].
     pub values: [f64; METRICS.len()],
+    /// ⟨L_cell⟩/d_g, the largest ⟨L⟩/d_g the cell allows over the averaging window
+    /// (`stages::analyze::window_cell_reach`): geometry, not a result, so not a metric.
+    pub reach_cell_over_dg: f64,
     /// Block-averaged standard errors of ⟨F_D,total⟩ and ⟨F_D,contact⟩ (N).
     pub drag_block_se: [f64; 2],
     /// Grain-steps of the traverse (steps × grains): the cost model.
@@ -174,6 +177,8 @@ pub struct Aggregate {
     pub mean: [f64; METRICS.len()],
     /// Their standard errors (see the module docs); NaN where none is known.
     pub se: [f64; METRICS.len()],
+    /// The seeds' mean ⟨L_cell⟩/d_g ([`PointResult::reach_cell_over_dg`]).
+    pub reach_cell_over_dg: f64,
     /// Mean grain-steps of the traverse.
     pub particle_steps: f64,
     /// Mean wall time of the traverse and of the analysis (s), where every seed recorded one.
@@ -251,6 +256,8 @@ pub fn aggregate(rows: &[PointResult]) -> Vec<Aggregate> {
                 young: first.young,
                 mean,
                 se,
+                reach_cell_over_dg: sel.iter().map(|r| r.reach_cell_over_dg).sum::<f64>()
+                    / sel.len() as f64,
                 particle_steps: sel.iter().map(|r| r.particle_steps).sum::<f64>()
                     / sel.len() as f64,
                 wall_s: [wall(0), wall(1)],
@@ -409,16 +416,34 @@ pub fn checks(aggs: &[Aggregate]) -> Vec<Check> {
         (Some(full), Some(least)) => {
             let (f, l) = (basal[full].1, basal[least].1);
             let (lr, lr_shown) = ratio(l, f, reach, 2);
+            // An end point whose ⟨L⟩ is within 5 % of the cell's bound measures the cell (the
+            // bearing component spans it), so the ratio is not judged.
+            let bounded: Vec<String> = [(1.0, f), (0.001, l)]
+                .iter()
+                .filter(|(_, a)| a.mean[reach] >= 0.95 * a.reach_cell_over_dg)
+                .map(|(x, a)| format!("{x}: the cell allows {:.1}", a.reach_cell_over_dg))
+                .collect();
+            let (note, pass) = if bounded.is_empty() {
+                (String::new(), Some((0.55..=0.85).contains(&lr)))
+            } else {
+                (
+                    format!(
+                        "; not judged: ⟨L⟩ within 5 % of the cell's bound ({})",
+                        bounded.join(", ")
+                    ),
+                    None,
+                )
+            };
             push(
                 24,
                 "⟨L⟩/d_g vs basal factor",
                 "about 30 % lower at 0.1 % than at 100 %",
                 format!(
-                    "{}; L(0.1 %)/L(100 %) = {lr_shown}",
+                    "{}; L(0.1 %)/L(100 %) = {lr_shown}{note}",
                     list(&basal, reach, 1.0, "")
                 ),
                 "ratio between 0.55 and 0.85",
-                Some((0.55..=0.85).contains(&lr)),
+                pass,
             );
             let (fr, fr_shown) = ratio(f, l, fd, 1);
             push(
@@ -589,6 +614,7 @@ mod tests {
             run: String::new(),
             analysis: String::new(),
             values,
+            reach_cell_over_dg: 68.9,
             drag_block_se: [0.01, 0.01],
             particle_steps: 1.0 / x,
             wall_s: [Some(2.0 / x), None],
@@ -671,6 +697,24 @@ mod tests {
         assert_eq!(get(24).pass, Some(false)); // L unchanged: ratio 1
         assert_eq!(get(7).pass, Some(false)); // 0.2 vs 0.4: ±33 % of the mean
         assert_eq!(get(9).pass, None); // no φ group
+        // ⟨L⟩ at 100 % within 5 % of the cell's bound (66 against 68.9): the cell sets it, so
+        // row 24 is shown but not judged; at 65 (5.7 % below) it is judged.
+        let reach = metric("reach_over_dg");
+        for (l_full, judged) in [(66.0, false), (65.0, true)] {
+            let mut full = row("basal", "basal.scale", 1.0, 1, 0.2);
+            full.values[reach] = l_full;
+            let mut least = row("basal", "basal.scale", 0.001, 1, 0.02);
+            least.values[reach] = 0.7 * l_full;
+            let c = checks(&aggregate(&[full, least]));
+            let r24 = c.iter().find(|c| c.target == 24).expect("listed");
+            assert_eq!(r24.pass.is_some(), judged, "{}", r24.ours);
+            assert_eq!(
+                r24.ours.contains("1: the cell allows 68.9"),
+                !judged,
+                "{}",
+                r24.ours
+            );
+        }
         // Two seeds a point: every mean and ratio carries its seed standard error. Seeds
         // {0.20, 0.22} and {0.020, 0.022}: SEs 0.01 and 0.001 (4.8 % each), so the ratio is
         // 10 ± 10·√2·0.0476 = 10.0 ± 0.7.

@@ -286,7 +286,13 @@ pub fn write_run_report(
             ],
             vec![
                 "⟨L⟩/d_g".into(),
-                format!("{:.1} ± {:.1}", a.reach[0] / d_g, a.reach[1] / d_g),
+                format!(
+                    "{:.1} ± {:.1} (the cell allows {:.1}: the intruder's distance to its \
+                     farthest corner)",
+                    a.reach[0] / d_g,
+                    a.reach[1] / d_g,
+                    crate::stages::analyze::window_cell_reach(a, sc) / d_g
+                ),
             ],
             vec![
                 "cavity".into(),

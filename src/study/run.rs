@@ -270,6 +270,7 @@ pub fn results(
             run: ids.run.hex(),
             analysis: ids.analysis.hex(),
             values,
+            reach_cell_over_dg: crate::stages::analyze::window_cell_reach(&a, &scene) / d_g,
             drag_block_se: [a.drag_total.block_se, a.drag_contact.block_se],
             particle_steps: run.steps as f64 * grains,
             stability: study::Stability::of(&run.series),
@@ -337,6 +338,12 @@ pub fn write_study(
         t.push(metric.name, metric.doc, col(&|r| r.values[m]));
     }
     t.push(
+        "reach_cell_over_dg",
+        "<L_cell>/d_g: the intruder's distance to the cell's farthest corner over the \
+         averaging window, the largest <L>/d_g the cell allows",
+        col(&|r| r.reach_cell_over_dg),
+    )
+    .push(
         "fd_total_block_se",
         "block-averaged standard error of fd_total (N)",
         col(&|r| r.drag_block_se[0]),
@@ -407,6 +414,11 @@ pub fn write_study(
             acol(&|a| a.se[m]),
         );
     }
+    at.push(
+        "reach_cell_over_dg",
+        "<L_cell>/d_g, the largest <L>/d_g the cell allows (seed mean)",
+        acol(&|a| a.reach_cell_over_dg),
+    );
     at.write_csv(&dir.join("aggregate.csv")).map_err(io)?;
     study_figures(&aggs, dir)?;
     let checks = study::checks(&aggs);
@@ -471,7 +483,17 @@ pub fn study_figures(aggs: &[study::Aggregate], dir: &std::path::Path) -> Result
             &dir.join(format!("{g}-reach")),
             &format!("⟨L⟩/d_g against {key}"),
             (&key, "⟨L⟩/d_g"),
-            &[series(reach, "bearing chains from the intruder", 1.0)],
+            &[
+                series(reach, "bearing chains from the intruder", 1.0),
+                figures::ErrorSeries {
+                    joined: true,
+                    label: "the cell's bound (the intruder's farthest corner)".into(),
+                    points: pts
+                        .iter()
+                        .map(|(x, a)| (*x, a.reach_cell_over_dg, f64::NAN))
+                        .collect(),
+                },
+            ],
             log_x,
             &[],
         )?;
