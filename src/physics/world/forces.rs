@@ -127,8 +127,9 @@ fn add_second(s: &mut ContactSum, out: &PairOut) {
     s.dissipation += 0.0;
 }
 
-/// One work item of the pair pass: the range's sums started at the grains' applied forces
-/// and the cross pairs from earlier ranges; then its pairs in spans of up to `SPAN`, two
+/// One work item of the pair pass: the range's sums (which arrive at +0.0, zeroed by the
+/// last per-grain pass) started at the grains' applied forces and the cross pairs from
+/// earlier ranges; then its pairs in spans of up to `SPAN`, two
 /// sweeps each: which pairs touch (their kernel inputs staged; the range's own cross pairs were
 /// evaluated before), then those through the kernel, four at a time (every lane gives the
 /// scalar kernel's bits, so batching changes nothing), each into the sums as it comes.
@@ -205,20 +206,22 @@ fn pair_range_in<L: Lanes>(
         dt,
     };
     let g0 = range.grain_lo;
-    let mut incoming = cross_in[range.cross_in_lo..].iter().peekable();
-    for (o, s) in sums.iter_mut().enumerate() {
-        // `applied` is normalised to +0.0 when zero (see `stages::build::applied_forces`).
-        *s = ContactSum {
-            force: applied.get(g0 + o).copied().unwrap_or([0.0; 2]),
-            ..ContactSum::default()
-        };
-        while let Some(&&(g, c)) = incoming.peek() {
-            if g as usize != g0 + o {
-                break;
-            }
-            add_second(s, &cross_out[c as usize]);
-            incoming.next();
+    // The sums arrive at +0.0: the per-grain pass zeroes each grain's after reading them
+    // (`BlockJob::finish_loop`), while their lines are in its core's nearest cache, so this
+    // pass does not write every grain's 40 bytes before adding to them. A grain's applied force
+    // (`applied`, normalised to +0.0 when zero, see `stages::build::applied_forces`) is its
+    // sum's start, then the cross pairs it is the second grain of, in partner order.
+    debug_assert!(sums.iter().all(|s| *s == ContactSum::default()));
+    if !applied.is_empty() {
+        for (s, f) in sums.iter_mut().zip(&applied[g0..]) {
+            s.force = *f;
         }
+    }
+    for &(g, c) in &cross_in[range.cross_in_lo..] {
+        let Some(s) = sums.get_mut((g as usize).wrapping_sub(g0)) else {
+            break;
+        };
+        add_second(s, &cross_out[c as usize]);
     }
     // The span's touching pairs to evaluate (positions in the range's slices), staged, and
     // the positions of its touching cross pairs (evaluated before the ranges, their outputs in

@@ -84,7 +84,7 @@ impl<'a> BlockShare<'a> {
                 .zip(self.ps.chunks(REDUCE_CHUNK))
                 .zip(self.ss.chunks_mut(REDUCE_CHUNK))
                 .zip(self.rx.chunks(REDUCE_CHUNK))
-                .zip(self.cs.chunks(REDUCE_CHUNK))
+                .zip(self.cs.chunks_mut(REDUCE_CHUNK))
                 .zip(self.partials.iter_mut());
             for (((((ks, ps), ss), rx), cs), out) in blocks {
                 let n = ks.len();
@@ -396,8 +396,9 @@ struct BlockJob<'p, 'b> {
     ss: &'b mut [bool],
     rx: &'b [[f64; 2]],
     bo: &'b mut [BasalOutcome],
-    /// The grains' contact sums (grain pairs, intruder, walls).
-    cs: &'b [ContactSum],
+    /// The grains' contact sums (grain pairs, intruder, walls), zeroed once read (the pair
+    /// pass of the next step adds to them from +0.0).
+    cs: &'b mut [ContactSum],
     /// Where the grains' ledger terms and squared displacements go one by one instead of into
     /// the block's sums: a block's part after its first thread's (`World::step_passes`),
     /// which the caller adds to that thread's partial in grain order.
@@ -459,7 +460,7 @@ impl BlockJob<'_, '_> {
         let terms = terms.unwrap_or_default();
         for (g, ((((k, c), p), s), (out, r))) in ks
             .iter_mut()
-            .zip(cs)
+            .zip(cs.iter_mut())
             .zip(ps)
             .zip(ss.iter_mut())
             .zip(bo.iter().zip(rx))
@@ -479,6 +480,7 @@ impl BlockJob<'_, '_> {
                 sum[1] += basal;
                 sum[3] = sum[3].max(disp2);
             }
+            *c = ContactSum::default();
         }
         sum
     }
@@ -494,7 +496,7 @@ impl WithLanes for BlockJob<'_, '_> {
     /// own: 5 % of the step (D29).
     #[inline(always)]
     fn run<L: Lanes>(self, isa: L::Isa) -> [f64; 4] {
-        let (pass, ks, ps, cs) = (self.pass, &*self.ks, self.ps, self.cs);
+        let (pass, ks, ps, cs) = (self.pass, &*self.ks, self.ps, &*self.cs);
         let bo = &mut *self.bo;
         match &pass.basal {
             Some(
