@@ -177,7 +177,9 @@ struct StepScratch {
     /// Per [`REDUCE_CHUNK`] block of grains: its energy-ledger sums (contact dissipation,
     /// basal loss, history work) and, on a fused step, its largest squared displacement.
     partials: Vec<[f64; 4]>,
-    /// Per grain, its contact sums, added to by the pair pass.
+    /// Per grain, its contact sums, added to by the pair pass and read by the per-grain
+    /// pass, which leaves them at +0.0 for the next step's pair pass (D30): between steps
+    /// every entry is `ContactSum::default()`.
     contact_sums: Vec<ContactSum>,
     /// The pair pass's work items, fixed at each list build ([`Split`]).
     ranges: Vec<PairRange>,
