@@ -192,6 +192,36 @@ fn chain_reach_of_a_constructed_chain() {
     assert_eq!(reach::bearing_component(&f, &labels).len(), 12);
 }
 
+/// The walls' push and the intruder's, by their signs: a chain from the intruder to the wall
+/// ahead hands the wall the intruder's whole push (+x on the wall); a grain pressed against
+/// the wall behind loads it along −x; grain pairs count for neither.
+#[test]
+fn pushes_on_the_walls_and_from_the_intruder() {
+    use dragnet::analysis::walls::pushes;
+    let mk = |i: u32, partner: Body, n: [f64; 2], f: f64| FrameContact {
+        i,
+        partner,
+        n,
+        force: [f * n[0], f * n[1]],
+    };
+    // The intruder pushes grain 0 along +x with 0.7 N (n from the intruder to the grain),
+    // grain 0 pushes grain 1, and the right wall (1) pushes grain 1 back along −x.
+    let x = vec![[0.0, 0.0], [2.0 * R, 0.0]];
+    let chain = vec![
+        mk(0, Body::Intruder, [1.0, 0.0], 0.7),
+        mk(1, Body::Grain(0), [1.0, 0.0], 0.7),
+        mk(1, Body::Wall(1), [-1.0, 0.0], 0.7),
+    ];
+    let p = pushes(&frame(x.clone(), chain.clone()));
+    assert_eq!((p.intruder, p.walls), (0.7, 0.7));
+    // Without the wall contact (the basal friction holds grain 1), the walls take nothing.
+    let p = pushes(&frame(x.clone(), chain[..2].to_vec()));
+    assert_eq!((p.intruder, p.walls), (0.7, 0.0));
+    // The left wall (0) pressed by a grain: its load is along −x.
+    let p = pushes(&frame(x, vec![mk(0, Body::Wall(0), [1.0, 0.0], 0.2)]));
+    assert_eq!((p.intruder, p.walls), (0.0, -0.2));
+}
+
 /// The cell's bound on L is the distance to the farthest corner of the box grain centres can
 /// occupy (the cell inset by the smallest radius): no centre inside that box is farther, and
 /// its corner opposite the intruder is exactly that far.

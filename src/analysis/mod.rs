@@ -7,6 +7,7 @@ pub mod drag;
 pub mod fabric;
 pub mod reach;
 pub mod tracking;
+pub mod walls;
 
 use crate::physics::world::{Partner, World};
 use fabric::{Body, Frame, FrameContact};

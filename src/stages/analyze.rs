@@ -105,6 +105,32 @@ pub fn window_cell_reach(a: &Analysis, scene: &crate::scene::Scene) -> f64 {
     bounds.iter().sum::<f64>() / bounds.len() as f64
 }
 
+/// The walls' share of the intruder's push over the averaging window: the mean of the walls'
+/// net x-load over the mean contact drag ([`crate::analysis::walls::pushes`]), from every
+/// `every`-th stored state of the window re-evaluated as the run computed it. About 0 where
+/// the grains' basal friction holds the intruder's load, about 1 where a network spanning the
+/// cell hands it to the walls. NaN for a scene without walls or a window without states.
+pub fn walls_share(store: &Store, run: &Run, every: usize) -> Result<f64, StoreError> {
+    if !run.scene.cell.is_some_and(|c| c.walls) {
+        return Ok(f64::NAN);
+    }
+    let [t_in, t_out] = averaging_window(run);
+    let (mut walls, mut intruder) = (0.0, 0.0);
+    for snap in run
+        .snapshots
+        .iter()
+        .filter(|s| s.t >= t_in && s.t <= t_out)
+        .step_by(every.max(1))
+    {
+        let mut world = traverse::world_at(store, run, snap)?;
+        world.evaluate_forces();
+        let p = crate::analysis::walls::pushes(&frame_of(&world));
+        walls += p.walls;
+        intruder += p.intruder;
+    }
+    Ok(walls / intruder)
+}
+
 /// The analysis of a run (pure: reads the store, writes nothing).
 pub fn analyze(
     store: &Store,

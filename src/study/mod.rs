@@ -51,6 +51,9 @@ pub struct PointResult {
     /// ⟨L_cell⟩/d_g, the largest ⟨L⟩/d_g the cell allows over the averaging window
     /// (`stages::analyze::window_cell_reach`): geometry, not a result, so not a metric.
     pub reach_cell_over_dg: f64,
+    /// The walls' share of the intruder's push over the averaging window
+    /// (`stages::analyze::walls_share`, every [`WALLS_SHARE_EVERY`]-th stored state).
+    pub walls_share: f64,
     /// Block-averaged standard errors of ⟨F_D,total⟩ and ⟨F_D,contact⟩ (N).
     pub drag_block_se: [f64; 2],
     /// Grain-steps of the traverse (steps × grains): the cost model.
@@ -92,6 +95,10 @@ impl Stability {
         }
     }
 }
+
+/// Every how many stored states of the averaging window the walls' share is taken (60 of a
+/// paper traverse's ≈ 600): 0.5 s a run.
+pub const WALLS_SHARE_EVERY: usize = 10;
 
 /// One headline quantity.
 #[derive(Debug, Clone, Copy)]
@@ -179,6 +186,8 @@ pub struct Aggregate {
     pub se: [f64; METRICS.len()],
     /// The seeds' mean ⟨L_cell⟩/d_g ([`PointResult::reach_cell_over_dg`]).
     pub reach_cell_over_dg: f64,
+    /// The seeds' mean walls' share ([`PointResult::walls_share`]).
+    pub walls_share: f64,
     /// Mean grain-steps of the traverse.
     pub particle_steps: f64,
     /// Mean wall time of the traverse and of the analysis (s), where every seed recorded one.
@@ -258,6 +267,7 @@ pub fn aggregate(rows: &[PointResult]) -> Vec<Aggregate> {
                 se,
                 reach_cell_over_dg: sel.iter().map(|r| r.reach_cell_over_dg).sum::<f64>()
                     / sel.len() as f64,
+                walls_share: sel.iter().map(|r| r.walls_share).sum::<f64>() / sel.len() as f64,
                 particle_steps: sel.iter().map(|r| r.particle_steps).sum::<f64>()
                     / sel.len() as f64,
                 wall_s: [wall(0), wall(1)],
@@ -615,6 +625,7 @@ mod tests {
             analysis: String::new(),
             values,
             reach_cell_over_dg: 68.9,
+            walls_share: 0.0,
             drag_block_se: [0.01, 0.01],
             particle_steps: 1.0 / x,
             wall_s: [Some(2.0 / x), None],

@@ -295,6 +295,15 @@ pub fn write_run_report(
                 ),
             ],
             vec![
+                "walls' share of the push".into(),
+                format!(
+                    "{:.2} of the contact drag (the walls' net load along the motion, every \
+                     {}th stored state of the window)",
+                    crate::stages::analyze::walls_share(store, run, super::WALLS_SHARE_EVERY)?,
+                    super::WALLS_SHARE_EVERY
+                ),
+            ],
+            vec![
                 "cavity".into(),
                 format!(
                     "{:.0} mm² (1 mm probe), {:.0} mm² (2 mm probe)",

@@ -271,6 +271,11 @@ pub fn results(
             analysis: ids.analysis.hex(),
             values,
             reach_cell_over_dg: crate::stages::analyze::window_cell_reach(&a, &scene) / d_g,
+            walls_share: crate::stages::analyze::walls_share(
+                store,
+                &run,
+                study::WALLS_SHARE_EVERY,
+            )?,
             drag_block_se: [a.drag_total.block_se, a.drag_contact.block_se],
             particle_steps: run.steps as f64 * grains,
             stability: study::Stability::of(&run.series),
@@ -342,6 +347,11 @@ pub fn write_study(
         "<L_cell>/d_g: the intruder's distance to the cell's farthest corner over the \
          averaging window, the largest <L>/d_g the cell allows",
         col(&|r| r.reach_cell_over_dg),
+    )
+    .push(
+        "walls_share",
+        "the walls' net load along the motion over the contact drag, averaging window",
+        col(&|r| r.walls_share),
     )
     .push(
         "fd_total_block_se",
@@ -418,6 +428,11 @@ pub fn write_study(
         "reach_cell_over_dg",
         "<L_cell>/d_g, the largest <L>/d_g the cell allows (seed mean)",
         acol(&|a| a.reach_cell_over_dg),
+    )
+    .push(
+        "walls_share",
+        "the walls' share of the intruder's push (seed mean)",
+        acol(&|a| a.walls_share),
     );
     at.write_csv(&dir.join("aggregate.csv")).map_err(io)?;
     study_figures(&aggs, dir)?;
