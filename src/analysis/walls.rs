@@ -1,4 +1,4 @@
-//! How much of the intruder's push the lateral walls take (docs/PHYSICS.md §7.7): the paper's
+//! How much of the intruder's push the walls take (docs/PHYSICS.md §7.7): the paper's
 //! bearing network "percolates forces from the intruder toward the walls"; where it does, the
 //! walls, not the grains' basal friction, hold the intruder's load, and the drag is the
 //! packing's confinement (data/validation/README.md, "session 25": none of it up to φ = 0.77,
@@ -8,7 +8,8 @@ use super::fabric::{Body, Frame};
 
 /// The x-forces of one frame (the intruder is driven along +x): what the intruder's contacts
 /// push the grains with, and what the grains' wall contacts push the walls with, summed over
-/// the four walls (the wall ahead takes +x, the wall behind −x), in N.
+/// the four walls (the wall ahead takes +x, the wall behind −x, the two others their
+/// friction along the motion), in N.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pushes {
     /// Σ F_x on the grains from the intruder: the contact drag.

@@ -96,13 +96,15 @@ pub fn window_cell_reach(a: &Analysis, scene: &crate::scene::Scene) -> f64 {
     let half = [0.5 * cell.lx, 0.5 * cell.ly];
     let radius = 0.5 * scene.grains.small_diameter.min(scene.grains.large_diameter);
     let [t_in, t_out] = a.window;
-    let bounds: Vec<f64> = a
+    let (sum, frames) = a
         .frames
         .iter()
         .filter(|f| f.t >= t_in && f.t <= t_out)
-        .map(|f| reach::cell_reach(half, [f.x_intruder, intruder.start[1]], radius))
-        .collect();
-    bounds.iter().sum::<f64>() / bounds.len() as f64
+        .fold((0.0, 0usize), |(sum, k), f| {
+            let bound = reach::cell_reach(half, [f.x_intruder, intruder.start[1]], radius);
+            (sum + bound, k + 1)
+        });
+    sum / frames as f64
 }
 
 /// The walls' share of the intruder's push over the averaging window: the mean of the walls'
@@ -116,15 +118,23 @@ pub fn walls_share(store: &Store, run: &Run, every: usize) -> Result<f64, StoreE
     }
     let [t_in, t_out] = averaging_window(run);
     let (mut walls, mut intruder) = (0.0, 0.0);
+    // One world, built at the first state and restored to each of the others.
+    let mut world: Option<crate::physics::world::World> = None;
     for snap in run
         .snapshots
         .iter()
         .filter(|s| s.t >= t_in && s.t <= t_out)
         .step_by(every.max(1))
     {
-        let mut world = traverse::world_at(store, run, snap)?;
+        let world = match &mut world {
+            Some(w) => {
+                w.restore(&traverse::load_state(store, snap)?);
+                w
+            }
+            None => world.insert(traverse::world_at(store, run, snap)?),
+        };
         world.evaluate_forces();
-        let p = crate::analysis::walls::pushes(&frame_of(&world));
+        let p = crate::analysis::walls::pushes(&frame_of(world));
         walls += p.walls;
         intruder += p.intruder;
     }

@@ -218,7 +218,7 @@ fn pair_range_in<L: Lanes>(
         }
     }
     for &(g, c) in &cross_in[range.cross_in_lo..] {
-        let Some(s) = sums.get_mut((g as usize).wrapping_sub(g0)) else {
+        let Some(s) = (g as usize).checked_sub(g0).and_then(|o| sums.get_mut(o)) else {
             break;
         };
         add_second(s, &cross_out[c as usize]);
