@@ -297,6 +297,45 @@ fn two_sweeps_on_one_store_share_the_work() {
         std::fs::read(dir.join("out0/study.csv")).unwrap(),
         std::fs::read(dir.join("out1/study.csv")).unwrap()
     );
+    walls_take_what_the_base_cannot(&std::fs::read_to_string(dir.join("out0/study.csv")).unwrap());
+}
+
+/// The walls' share of `study.csv` against the grains' momentum balance: over the averaging
+/// window the intruder's mean push equals the walls' mean load plus the basal friction on the
+/// grains plus the grains' mean rate of momentum change. The base can hold at most
+/// μ_s · scale · g · M, M the grains' mass (φ · L_x L_y · ρ · h, the tiny scene's 80 × 80 mm
+/// cell and the paper's polyurethane, ρ = 1280 kg/m³, h = 3.2 mm, μ_s = 0.7), so
+/// |share − 1| ≤ μ_s scale g M / ⟨F_contact⟩ + 5 % (the momentum change and the sampling of
+/// every 10th state). On the tiny scene's 2 φ × 2 basal points this pins the share within
+/// 6–11 % of 1 where the drag is large (φ = 0.80), so a lost wall, a sign or a ratio upside
+/// down fails it.
+fn walls_take_what_the_base_cannot(csv: &str) {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (phi, scale, fc, share) = (
+        col("phi"),
+        col("basal_scale"),
+        col("fd_contact"),
+        col("walls_share"),
+    );
+    let mut tight = 0;
+    for line in lines {
+        let f: Vec<f64> = line
+            .split(',')
+            .map(|v| v.parse().unwrap_or(f64::NAN))
+            .collect();
+        let mass = f[phi] * 0.080 * 0.080 * 1280.0 * 0.0032;
+        let base = 0.7 * f[scale] * 9.81 * mass;
+        let bound = base / f[fc] + 0.05;
+        assert!(
+            (f[share] - 1.0).abs() <= bound,
+            "walls' share {} outside 1 ± {bound:.3}: {line}",
+            f[share]
+        );
+        tight += usize::from(bound < 0.15);
+    }
+    assert_eq!(tight, 2, "the two φ = 0.80 points bound the share closely");
 }
 
 /// A sweep file in `dir` over the tiny scene with the given groups (TOML).
