@@ -284,3 +284,68 @@ impl ThreadPass<'_> {
         zero_work
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pair pass adds to contact sums that it expects at +0.0 (it does not write them
+    /// first): the per-grain pass must leave every grain's sums zeroed after each step, on
+    /// both kinds of step and on 1 and 2 threads. A release build skips the pair pass's
+    /// `debug_assert`, so this is the invariant's check where the tests run.
+    #[test]
+    fn every_step_leaves_the_contact_sums_zeroed() {
+        let mut text = String::from(
+            "[cell]\nlx = 0.2\nly = 0.2\n[intruder]\npresent = false\n\
+             [integration]\ndt = 1.0e-5\n",
+        );
+        // A lattice of 2 208 touching grains (the step goes parallel from 2 048), spinning.
+        for a in 0..48 {
+            for b in 0..46 {
+                let x = -0.0917 + 0.0039 * a as f64;
+                let y = -0.0878 + 0.0039 * b as f64;
+                let omega = if (a + b) % 2 == 0 { 5.0 } else { -3.0 };
+                text += &format!(
+                    "[[grains.list]]\nx = {x}\ny = {y}\nvx = 0.01\nomega = {omega}\n\
+                     diameter = 0.004\n"
+                );
+            }
+        }
+        let scene = crate::scene::from_str(&text, "test", std::path::Path::new("."), &[]).unwrap();
+        let (bodies, kin) = crate::stages::build::listed_bodies(&scene).unwrap();
+        let walls = crate::stages::build::cell_half_widths(&scene).map(WallMotion::fixed);
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut w = crate::stages::build::world(
+                    &scene,
+                    &bodies,
+                    kin.clone(),
+                    scene.integration.dt,
+                    crate::stages::build::LawOptions::traverse(&scene),
+                    None,
+                    walls,
+                );
+                for n in 0..200 {
+                    if n % 2 == 0 {
+                        w.step();
+                    } else {
+                        w.step_observed(&mut |_| {});
+                    }
+                    let touching = w.lists.pairs.iter().filter(|p| p.touching).count();
+                    assert!(touching > 0, "the lattice's grains must touch");
+                    assert!(
+                        w.scratch
+                            .contact_sums
+                            .iter()
+                            .all(|s| *s == ContactSum::default()),
+                        "step {n} on {threads} thread(s) left a grain's contact sums non-zero"
+                    );
+                }
+            });
+        }
+    }
+}
