@@ -153,7 +153,7 @@ struct ContactLists {
     spare_bodies: Vec<BodyContact>,
 }
 
-/// The Verlet list's bookkeeping: the positions at the last build and the largest
+/// The Verlet list's bookkeeping: the positions at the last build and a bound on the grains'
 /// displacement since, which decide the next rebuild, and the rebuild's own buffers.
 #[derive(Debug, Clone, Default)]
 struct VerletBook {
@@ -163,11 +163,15 @@ struct VerletBook {
     radii: Vec<f64>,
     /// Grain positions at the last build.
     ref_x: Vec<[f64; 2]>,
+    /// 10⁻⁹ of the skin, added to the displacement bound at each drift.
+    skin_margin: f64,
     ref_intruder: [f64; 2],
     ref_walls: [f64; 2],
     list_valid: bool,
-    /// Largest squared displacement since the last list build, measured by the drift.
-    max_disp2: f64,
+    /// A bound on every grain's displacement since the last list build (m): the sum over the
+    /// drifts of Δt times the fastest grain's speed, reset to the exact largest displacement
+    /// whenever it passes half the skin ([`World::needs_rebuild`]).
+    disp_bound: f64,
 }
 
 /// The buffers of the force passes, rewritten within each step, and the pair pass's work
@@ -175,7 +179,7 @@ struct VerletBook {
 #[derive(Debug, Clone, Default)]
 struct StepScratch {
     /// Per [`REDUCE_CHUNK`] block of grains: its energy-ledger sums (contact dissipation,
-    /// basal loss, history work) and, on a fused step, its largest squared displacement.
+    /// basal loss, history work) and, on a fused step, its largest squared drift speed.
     partials: Vec<[f64; 4]>,
     /// Per grain, its contact sums, added to by the pair pass and read by the per-grain
     /// pass, which leaves them at +0.0 for the next step's pair pass (D30): between steps
@@ -195,7 +199,7 @@ struct StepScratch {
     /// The blocks of [`REDUCE_CHUNK`] grains that run on from one share into later ones, in
     /// order, each with the end of its first share's grains.
     straddles: Vec<(usize, usize)>,
-    /// Per grain, its ledger terms and squared displacement, where a thread that continues
+    /// Per grain, its ledger terms and squared drift speed, where a thread that continues
     /// a straddling block leaves them (only those grains' entries are read).
     terms: Vec<[f64; 4]>,
     /// The team size the shares are for.
@@ -356,9 +360,9 @@ impl World {
         self.outputs_kept = observed;
     }
 
-    /// First half-kick and drift; also measures the largest displacement since the last
-    /// Verlet-list build (a max, exact in any order, so the parallel reduction is
-    /// deterministic; it only decides when to rebuild anyway).
+    /// First half-kick and drift; also adds the fastest grain's drift to the displacement
+    /// bound since the last Verlet-list build (a max, exact in any order, so the parallel
+    /// reduction is deterministic; it only decides when to rebuild anyway).
     fn kick_drift(&mut self) {
         let dt = self.dt;
         let half = 0.5 * dt;
@@ -367,42 +371,40 @@ impl World {
             self.kin.len(),
             "drift before the first list build"
         );
-        /// One thread's grains, and their largest squared displacement.
+        /// One thread's grains, and their largest squared drift speed.
         struct Share<'a> {
             kin: &'a mut [Kin],
             props: &'a [GrainProps],
-            ref_x: &'a [[f64; 2]],
-            max_disp2: f64,
+            max_speed2: f64,
         }
         let n = self.kin.len();
         let threads = self.team_size();
         let mut shares: [Option<Share>; MAX_TEAM] = std::array::from_fn(|_| None);
-        let (mut kin, mut props, mut ref_x) =
-            (&mut self.kin[..], &self.props[..], &self.verlet.ref_x[..]);
+        let (mut kin, mut props) = (&mut self.kin[..], &self.props[..]);
         with_team(threads, |team| {
             for (t, share) in shares[..threads].iter_mut().enumerate() {
                 let len = (t + 1) * n / threads - t * n / threads;
                 *share = Some(Share {
                     kin: front(&mut kin, len),
                     props: front_of(&mut props, len),
-                    ref_x: front_of(&mut ref_x, len),
-                    max_disp2: 0.0,
+                    max_speed2: 0.0,
                 });
             }
             team.each(&mut shares[..threads], |_, share| {
                 if let Some(s) = share {
-                    s.max_disp2 = s
+                    s.max_speed2 = s
                         .kin
                         .iter_mut()
                         .zip(s.props)
-                        .zip(s.ref_x)
-                        .fold(0.0, |m, ((k, p), r)| {
-                            m.max(kick_drift_grain(k, p, *r, half, dt))
-                        });
+                        .fold(0.0, |m, (k, p)| m.max(kick_drift_grain(k, p, half, dt)));
                 }
             });
         });
-        self.verlet.max_disp2 = shares.iter().flatten().fold(0.0, |m, s| m.max(s.max_disp2));
+        let max_speed2 = shares
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, s| m.max(s.max_speed2));
+        self.verlet.add_drift(dt, max_speed2);
     }
 }
 
@@ -439,23 +441,24 @@ fn with_team<R>(threads: usize, f: impl FnOnce(&Team) -> R) -> R {
     })
 }
 
-/// The first half-kick and drift of one grain; returns its squared displacement from `r`, its
-/// position at the last list build. One function for the separate pass and the fused one, so
-/// that both do the same operations.
+/// The first half-kick and drift of one grain; returns its squared drift speed (the drift
+/// moves it by Δt times that speed, [`VerletBook::add_drift`]). One function for the separate
+/// pass and the fused one, so that both do the same operations.
 #[inline(always)]
-pub(super) fn kick_drift_grain(
-    k: &mut Kin,
-    p: &GrainProps,
-    r: [f64; 2],
-    half: f64,
-    dt: f64,
-) -> f64 {
+pub(super) fn kick_drift_grain(k: &mut Kin, p: &GrainProps, half: f64, dt: f64) -> f64 {
     k.v[0] += half * k.f[0] * p.inv_mass;
     k.v[1] += half * k.f[1] * p.inv_mass;
     k.omega += half * k.torque * p.inv_inertia;
     k.x[0] += dt * k.v[0];
     k.x[1] += dt * k.v[1];
-    let dx = k.x[0] - r[0];
-    let dy = k.x[1] - r[1];
-    dx * dx + dy * dy
+    k.v[0] * k.v[0] + k.v[1] * k.v[1]
+}
+
+impl VerletBook {
+    /// Adds a drift whose fastest grain moved at `max_speed2.sqrt()` to the displacement
+    /// bound: Δt |v|, widened by 10⁻⁹ of itself and 10⁻⁹ of the skin per drift for the
+    /// positions' rounding (at most half an ulp of a coordinate per drift, 10⁻¹⁴ m at 100 m).
+    pub(super) fn add_drift(&mut self, dt: f64, max_speed2: f64) {
+        self.disp_bound += dt * max_speed2.sqrt() * (1.0 + 1e-9) + self.skin_margin;
+    }
 }

@@ -7,8 +7,31 @@ use super::history::carry;
 use super::*;
 
 impl World {
-    pub(super) fn needs_rebuild(&self) -> bool {
-        let d_grain = self.verlet.max_disp2.sqrt();
+    /// Whether some grain, the intruder or a wall may have moved far enough since the last
+    /// build for a pair outside the list to touch. The grains' displacement is first taken
+    /// as its bound (`VerletBook::disp_bound`, no pass over the grains); only where the bound
+    /// decides a rebuild is it replaced by the exact largest displacement from the build's
+    /// positions, which then decides. Either way the list holds every pair that can touch
+    /// before the next check, so the step's bits do not depend on it (D9).
+    pub(super) fn needs_rebuild(&mut self) -> bool {
+        if self.moved_beyond_skin(self.verlet.disp_bound) {
+            let exact = self
+                .kin
+                .iter()
+                .zip(&self.verlet.ref_x)
+                .fold(0.0f64, |m, (k, r)| {
+                    let (dx, dy) = (k.x[0] - r[0], k.x[1] - r[1]);
+                    m.max(dx * dx + dy * dy)
+                })
+                .sqrt();
+            self.verlet.disp_bound = exact;
+            return self.moved_beyond_skin(exact);
+        }
+        false
+    }
+
+    /// [`Self::needs_rebuild`] for a largest grain displacement `d_grain` (m).
+    fn moved_beyond_skin(&self, d_grain: f64) -> bool {
         if 2.0 * d_grain > self.skin || d_grain.is_nan() {
             return true;
         }
@@ -97,7 +120,8 @@ impl World {
 
         self.verlet.ref_x.clear();
         self.verlet.ref_x.extend(self.kin.iter().map(|k| k.x));
-        self.verlet.max_disp2 = 0.0;
+        self.verlet.disp_bound = 0.0;
+        self.verlet.skin_margin = 1e-9 * self.skin;
         self.verlet.list_valid = true;
     }
 

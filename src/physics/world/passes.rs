@@ -153,7 +153,6 @@ impl World {
                 ks: &mut self.kin,
                 ps: &self.props,
                 ss: &mut self.stuck,
-                rx: &self.verlet.ref_x,
                 cs: &mut self.scratch.contact_sums,
                 partials: &mut self.scratch.partials,
             };
@@ -289,46 +288,83 @@ impl ThreadPass<'_> {
 mod tests {
     use super::*;
 
+    /// A lattice of 2 208 polyurethane grains 3.9 mm apart, 4 mm across (so touching; the
+    /// step goes parallel from 2 048), with Coulomb-stick basal friction, between fixed walls
+    /// 0.1 m from the centre, no intruder, Δt = 10 µs, skin 0.1 mm; grain (a, b) moves and
+    /// spins as `motion(a, b)` says ([v_x, v_y], ω).
+    fn lattice(motion: impl Fn(usize, usize) -> ([f64; 2], f64)) -> World {
+        use crate::physics::basal::{BasalGrain, BasalVariant};
+        use crate::physics::contact::{Elastic, PairLaw};
+        let grain = Elastic {
+            young: 4.14e6,
+            poisson: 0.49,
+        };
+        let glass = Elastic {
+            young: 7.0e10,
+            poisson: 0.2,
+        };
+        let (radius, mass) = (2e-3, 1280.0 * std::f64::consts::PI * 4e-6 * 3.2e-3);
+        let props = GrainProps {
+            radius,
+            mass,
+            inv_mass: 1.0 / mass,
+            inv_inertia: 2.0 / (mass * radius * radius),
+            basal: BasalGrain {
+                static_force: 0.7 * mass * 9.81,
+                dynamic_force: 0.4 * mass * 9.81,
+            },
+        };
+        let mut kin = Vec::new();
+        for a in 0..48 {
+            for b in 0..46 {
+                let (v, omega) = motion(a, b);
+                kin.push(Kin {
+                    x: [-0.0917 + 0.0039 * a as f64, -0.0878 + 0.0039 * b as f64],
+                    v,
+                    omega,
+                    f: [0.0; 2],
+                    torque: 0.0,
+                });
+            }
+        }
+        let laws = Laws {
+            grain_grain: PairLaw::new(grain, grain, 0.3, 1.2, false),
+            grain_intruder: PairLaw::new(grain, glass, 0.3, 0.5, false),
+            grain_wall: PairLaw::new(grain, glass, 0.3, 0.5, false),
+            basal: Some(BasalLaw {
+                variant: BasalVariant::CoulombStick,
+                v_threshold: 5e-4,
+                scale: 1.0,
+                intruder_force: 0.0,
+            }),
+            viscous: 0.0,
+        };
+        let mut w = World::new(vec![props; kin.len()], kin, laws, 1e-5, 1e-4);
+        w.walls = Some(WallMotion::fixed([0.1, 0.1]));
+        w
+    }
+
+    /// `f` on a pool of `threads` threads.
+    fn on_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(f)
+    }
+
     /// The pair pass adds to contact sums that it expects at +0.0 (it does not write them
     /// first): the per-grain pass must leave every grain's sums zeroed after each step, on
     /// both kinds of step and on 1 and 2 threads. A release build skips the pair pass's
     /// `debug_assert`, so this is the invariant's check where the tests run.
     #[test]
     fn every_step_leaves_the_contact_sums_zeroed() {
-        let mut text = String::from(
-            "[cell]\nlx = 0.2\nly = 0.2\n[intruder]\npresent = false\n\
-             [integration]\ndt = 1.0e-5\n",
-        );
-        // A lattice of 2 208 touching grains (the step goes parallel from 2 048), spinning.
-        for a in 0..48 {
-            for b in 0..46 {
-                let x = -0.0917 + 0.0039 * a as f64;
-                let y = -0.0878 + 0.0039 * b as f64;
-                let omega = if (a + b) % 2 == 0 { 5.0 } else { -3.0 };
-                text += &format!(
-                    "[[grains.list]]\nx = {x}\ny = {y}\nvx = 0.01\nomega = {omega}\n\
-                     diameter = 0.004\n"
-                );
-            }
-        }
-        let scene = crate::scene::from_str(&text, "test", std::path::Path::new("."), &[]).unwrap();
-        let (bodies, kin) = crate::stages::build::listed_bodies(&scene).unwrap();
-        let walls = crate::stages::build::cell_half_widths(&scene).map(WallMotion::fixed);
         for threads in [1, 2] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| {
-                let mut w = crate::stages::build::world(
-                    &scene,
-                    &bodies,
-                    kin.clone(),
-                    scene.integration.dt,
-                    crate::stages::build::LawOptions::traverse(&scene),
-                    None,
-                    walls,
-                );
+            on_threads(threads, || {
+                let mut w = lattice(|a, b| {
+                    let omega = if (a + b) % 2 == 0 { 5.0 } else { -3.0 };
+                    ([0.01, 0.0], omega)
+                });
                 for n in 0..200 {
                     if n % 2 == 0 {
                         w.step();
@@ -345,6 +381,65 @@ mod tests {
                         "step {n} on {threads} thread(s) left a grain's contact sums non-zero"
                     );
                 }
+            });
+        }
+    }
+
+    /// The list is rebuilt at exactly the steps where the exact rule (some grain moved more
+    /// than half the skin from its position at the last build) asks for it, although the step
+    /// measures only a bound on the displacement (`VerletBook::disp_bound`), which must stay
+    /// above every grain's displacement. Grains of random speeds up to 0.4 m/s, so that the
+    /// bound, the fastest grain's path, runs well ahead of most grains' displacement; both
+    /// kinds of step, 1 and 2 threads.
+    #[test]
+    fn the_list_is_rebuilt_where_the_exact_displacement_asks() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let motion: Vec<([f64; 2], f64)> = (0..48 * 46)
+            .map(|_| ([0.8 * uniform(), 0.8 * uniform()], 50.0 * uniform()))
+            .collect();
+        for threads in [1, 2] {
+            on_threads(threads, || {
+                let mut w = lattice(|a, b| motion[a * 46 + b]);
+                w.step();
+                let mut rebuilds = 0;
+                for n in 0..1500 {
+                    let exact = w
+                        .kin
+                        .iter()
+                        .zip(&w.verlet.ref_x)
+                        .map(|(k, r)| {
+                            let (dx, dy) = (k.x[0] - r[0], k.x[1] - r[1]);
+                            dx * dx + dy * dy
+                        })
+                        .fold(0.0f64, f64::max)
+                        .sqrt();
+                    assert!(
+                        exact <= w.verlet.disp_bound,
+                        "step {n}: a grain moved {exact} m, beyond the bound {}",
+                        w.verlet.disp_bound
+                    );
+                    let before = w.rebuilds;
+                    if n % 3 == 0 {
+                        w.step_observed(&mut |_| {});
+                    } else {
+                        w.step();
+                    }
+                    let rebuilt = w.rebuilds - before;
+                    assert_eq!(
+                        rebuilt,
+                        u64::from(2.0 * exact > w.skin),
+                        "step {n}: largest displacement {exact} m against the skin {} m",
+                        w.skin
+                    );
+                    rebuilds += rebuilt;
+                }
+                assert!(rebuilds > 5, "{rebuilds} rebuilds: the grains must move");
             });
         }
     }

@@ -10,18 +10,18 @@ use crate::physics::lanes::{Lanes, WithLanes, with_best_lanes};
 impl World {
     /// The step's energy ledger from the blocks' partial sums (contact dissipation, basal
     /// loss, history work), combined in block order (the same bits on any thread count), and
-    /// on a fused step (`drift`) the largest displacement since the list was built.
+    /// on a fused step (`drift`) the fastest drift added to the displacement bound.
     pub(super) fn finish_ledger(&mut self, drift: bool) {
         let mut total = [0.0; 3];
-        let mut disp2 = 0.0f64;
+        let mut speed2 = 0.0f64;
         for p in &self.scratch.partials {
             for a in 0..3 {
                 total[a] += p[a];
             }
-            disp2 = disp2.max(p[3]);
+            speed2 = speed2.max(p[3]);
         }
         if drift {
-            self.verlet.max_disp2 = disp2;
+            self.verlet.add_drift(self.dt, speed2);
         }
         self.step_energy.contact_dissipation = total[0];
         self.step_energy.basal_dissipation = total[1];
@@ -37,7 +37,6 @@ pub(super) struct BlockShare<'a> {
     pub(super) ks: &'a mut [Kin],
     pub(super) ps: &'a [GrainProps],
     pub(super) ss: &'a mut [bool],
-    pub(super) rx: &'a [[f64; 2]],
     pub(super) cs: &'a mut [ContactSum],
     pub(super) partials: &'a mut [[f64; 4]],
 }
@@ -48,7 +47,6 @@ impl<'a> BlockShare<'a> {
         let (ks, ks_rest) = self.ks.split_at_mut(grains);
         let (ps, ps_rest) = self.ps.split_at(grains);
         let (ss, ss_rest) = self.ss.split_at_mut(grains);
-        let (rx, rx_rest) = self.rx.split_at(grains);
         let (cs, cs_rest) = self.cs.split_at_mut(grains);
         let (partials, partials_rest) = self.partials.split_at_mut(blocks);
         (
@@ -56,7 +54,6 @@ impl<'a> BlockShare<'a> {
                 ks,
                 ps,
                 ss,
-                rx,
                 cs,
                 partials,
             },
@@ -64,7 +61,6 @@ impl<'a> BlockShare<'a> {
                 ks: ks_rest,
                 ps: ps_rest,
                 ss: ss_rest,
-                rx: rx_rest,
                 cs: cs_rest,
                 partials: partials_rest,
             },
@@ -74,7 +70,7 @@ impl<'a> BlockShare<'a> {
     /// The grains block by block (one per partial) in order, each through [`BlockJob`] in the
     /// CPU's best lanes: the post-force modifiers (viscous drag, basal friction, §4.2), if
     /// `kick` the second half-kick, if `drift` the next step's first half-kick and drift; its
-    /// ledger terms summed in grain order and its largest displacement into its partial.
+    /// ledger terms summed in grain order and its largest squared drift speed into its partial.
     pub(super) fn run(self, pass: &PerGrain) {
         BLOCK_OUTCOMES.with_borrow_mut(|outcomes| {
             outcomes.resize(REDUCE_CHUNK, BasalOutcome::default());
@@ -83,17 +79,15 @@ impl<'a> BlockShare<'a> {
                 .chunks_mut(REDUCE_CHUNK)
                 .zip(self.ps.chunks(REDUCE_CHUNK))
                 .zip(self.ss.chunks_mut(REDUCE_CHUNK))
-                .zip(self.rx.chunks(REDUCE_CHUNK))
                 .zip(self.cs.chunks_mut(REDUCE_CHUNK))
                 .zip(self.partials.iter_mut());
-            for (((((ks, ps), ss), rx), cs), out) in blocks {
+            for ((((ks, ps), ss), cs), out) in blocks {
                 let n = ks.len();
                 *out = with_best_lanes(BlockJob {
                     pass,
                     ks,
                     ps,
                     ss,
-                    rx,
                     bo: &mut outcomes[..n],
                     cs,
                     terms: None,
@@ -103,7 +97,7 @@ impl<'a> BlockShare<'a> {
     }
 
     /// [`Self::run`] for grains that continue a block another thread began (at most one
-    /// block's worth, one [`BlockJob`]): each grain's ledger terms and squared displacement
+    /// block's worth, one [`BlockJob`]): each grain's ledger terms and squared drift speed
     /// into `terms` instead of a partial.
     pub(super) fn record(self, pass: &PerGrain, terms: &mut [[f64; 4]]) {
         let n = self.ks.len();
@@ -115,7 +109,6 @@ impl<'a> BlockShare<'a> {
                 ks: self.ks,
                 ps: self.ps,
                 ss: self.ss,
-                rx: self.rx,
                 bo: &mut outcomes[..n],
                 cs: self.cs,
                 terms: Some(terms),
@@ -394,12 +387,11 @@ struct BlockJob<'p, 'b> {
     ks: &'b mut [Kin],
     ps: &'b [GrainProps],
     ss: &'b mut [bool],
-    rx: &'b [[f64; 2]],
     bo: &'b mut [BasalOutcome],
     /// The grains' contact sums (grain pairs, intruder, walls), zeroed once read (the pair
     /// pass of the next step adds to them from +0.0).
     cs: &'b mut [ContactSum],
-    /// Where the grains' ledger terms and squared displacements go one by one instead of into
+    /// Where the grains' ledger terms and squared drift speeds go one by one instead of into
     /// the block's sums: a block's part after its first thread's (`World::step_passes`),
     /// which the caller adds to that thread's partial in grain order.
     terms: Option<&'b mut [[f64; 4]]>,
@@ -408,7 +400,7 @@ struct BlockJob<'p, 'b> {
 impl BlockJob<'_, '_> {
     /// Sweep 2 with the drift over the block, once sweep 1 has left each grain's outcome in
     /// `bo`: its ledger terms summed in grain order (each sum on its own, so the sweeps add in
-    /// the order one loop did), and the largest displacement; the pass's flags as constants.
+    /// the order one loop did), and the largest squared drift speed; the pass's flags as constants.
     #[inline(always)]
     fn finish_all(self) -> [f64; 4] {
         let pass = self.pass;
@@ -451,24 +443,23 @@ impl BlockJob<'_, '_> {
             ks,
             ps,
             ss,
-            rx,
             bo,
             cs,
             terms,
         } = self;
         let mut sum = [0.0; 4];
         let terms = terms.unwrap_or_default();
-        for (g, ((((k, c), p), s), (out, r))) in ks
+        for (g, ((((k, c), p), s), out)) in ks
             .iter_mut()
             .zip(cs.iter_mut())
             .zip(ps)
             .zip(ss.iter_mut())
-            .zip(bo.iter().zip(rx))
+            .zip(bo.iter())
             .enumerate()
         {
             let basal = pass.finish::<VISCOUS, BASAL, KICK>(k, c, p, s, out);
             let disp2 = if DRIFT {
-                super::kick_drift_grain(k, p, *r, pass.half, pass.dt)
+                super::kick_drift_grain(k, p, pass.half, pass.dt)
             } else {
                 0.0
             };
