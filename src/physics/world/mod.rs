@@ -93,7 +93,9 @@ pub struct World {
     /// the pair pass then starts each grain's sums at zero without reading a record for it.
     /// Either empty or one entry per grain.
     pub applied: Vec<[f64; 2]>,
-    /// Per-grain kinematics.
+    /// Per-grain kinematics. Positions moved other than by the step need
+    /// [`World::invalidate_neighbours`] (or [`World::remap_positions`], which does its own
+    /// accounting): the Verlet list's trigger sees only the step's drifts.
     pub kin: Vec<Kin>,
     /// Basal stuck flags.
     pub stuck: Vec<bool>,
@@ -456,9 +458,15 @@ pub(super) fn kick_drift_grain(k: &mut Kin, p: &GrainProps, half: f64, dt: f64) 
 
 impl VerletBook {
     /// Adds a drift whose fastest grain moved at `max_speed2.sqrt()` to the displacement
-    /// bound: Δt |v|, widened by 10⁻⁹ of itself and 10⁻⁹ of the skin per drift for the
-    /// positions' rounding (at most half an ulp of a coordinate per drift, 10⁻¹⁴ m at 100 m).
+    /// bound ([`Self::add_move`] of Δt |v|).
     pub(super) fn add_drift(&mut self, dt: f64, max_speed2: f64) {
-        self.disp_bound += dt * max_speed2.sqrt() * (1.0 + 1e-9) + self.skin_margin;
+        self.add_move(dt * max_speed2.sqrt());
+    }
+
+    /// Adds a move of every grain by at most `d` (m) to the displacement bound, widened by
+    /// 10⁻⁹ of itself and 10⁻⁹ of the skin for the positions' rounding (at most half an ulp
+    /// of a coordinate per move, 10⁻¹⁴ m at 100 m).
+    pub(super) fn add_move(&mut self, d: f64) {
+        self.disp_bound += d * (1.0 + 1e-9) + self.skin_margin;
     }
 }

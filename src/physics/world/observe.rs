@@ -7,13 +7,19 @@ use super::*;
 
 impl World {
     /// Rescales every grain position by `s` per axis about the origin (the affine
-    /// compression of `pack`, D20). Velocities are kept; the Verlet list sees the move as a
-    /// displacement like any other.
+    /// compression of `pack`, D20). Velocities are kept; the largest move is added to the
+    /// Verlet list's displacement bound, so the list sees it as a displacement like any
+    /// other (the bound sees only drifts and this).
     pub fn remap_positions(&mut self, s: [f64; 2]) {
+        let mut moved2 = 0.0f64;
         for k in &mut self.kin {
+            let old = k.x;
             k.x[0] *= s[0];
             k.x[1] *= s[1];
+            let (dx, dy) = (k.x[0] - old[0], k.x[1] - old[1]);
+            moved2 = moved2.max(dx * dx + dy * dy);
         }
+        self.verlet.add_move(moved2.sqrt());
     }
 
     /// The complete dynamic state (a checkpoint's payload).

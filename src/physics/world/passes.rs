@@ -389,8 +389,10 @@ mod tests {
     /// than half the skin from its position at the last build) asks for it, although the step
     /// measures only a bound on the displacement (`VerletBook::disp_bound`), which must stay
     /// above every grain's displacement. Grains of random speeds up to 0.4 m/s, so that the
-    /// bound, the fastest grain's path, runs well ahead of most grains' displacement; both
-    /// kinds of step, 1 and 2 threads.
+    /// bound, the fastest grain's path, runs well ahead of most grains' displacement; every
+    /// other step the positions are also remapped towards the centre by 10⁻⁴ (the affine
+    /// compression's move, [`World::remap_positions`], up to 9 µm a grain); both kinds of
+    /// step, 1 and 2 threads.
     #[test]
     fn the_list_is_rebuilt_where_the_exact_displacement_asks() {
         let mut seed = 0x2545_f491_4f6c_dd1du64;
@@ -409,6 +411,9 @@ mod tests {
                 w.step();
                 let mut rebuilds = 0;
                 for n in 0..1500 {
+                    if n % 2 == 1 {
+                        w.remap_positions([1.0 - 1e-4, 1.0 - 1e-4]);
+                    }
                     let exact = w
                         .kin
                         .iter()
