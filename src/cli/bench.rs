@@ -210,6 +210,7 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
                 blocks,
                 z,
                 rebuilds,
+                trigger_checks,
                 final_state: hash,
                 ..
             } = timing;
@@ -226,7 +227,7 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
             progress_line(
                 "bench",
                 &format!(
-                    "scale {scale}, {n} grains, {threads} thread(s): {mean:.1} ± {se:.1} ns/particle-step (fastest {fastest:.1}), {:.0} steps/s, Z = {z:.2}, {rebuilds} rebuilds, state {}",
+                    "scale {scale}, {n} grains, {threads} thread(s): {mean:.1} ± {se:.1} ns/particle-step (fastest {fastest:.1}), {:.0} steps/s, Z = {z:.2}, {rebuilds} rebuilds ({trigger_checks} checks), state {}",
                     1e9 / (mean * n as f64),
                     &hash.hex()[..12]
                 ),
@@ -235,7 +236,7 @@ pub fn cmd_bench(args: BenchArgs) -> Result<(), CliError> {
             rows.push(serde_json::json!({
                 "scale": scale, "grains": n, "threads": threads, "ns_per_particle_step": mean,
                 "ns_se": se, "ns_fastest": fastest, "blocks": ns.len(),
-                "steps_per_s": 1e9 / (mean * n as f64), "z": z, "rebuilds": rebuilds,
+                "steps_per_s": 1e9 / (mean * n as f64), "z": z, "rebuilds": rebuilds, "trigger_checks": trigger_checks,
                 "final_state": hash.hex(),
             }));
         }

@@ -17,6 +17,9 @@ pub struct StepTiming {
     pub z: f64,
     /// Verlet-list rebuilds during the timed blocks.
     pub rebuilds: u64,
+    /// Exact displacement checks of the list's trigger during the timed blocks (each one a
+    /// pass over the grains; [`crate::physics::world::World::trigger_checks`]).
+    pub trigger_checks: u64,
     /// Listed pairs at the end.
     pub listed_pairs: usize,
     /// Touching grain–grain pairs at the end.
@@ -45,7 +48,7 @@ pub fn time_world(mut w: World, warmup: u64, repeat: u32, steps: u64) -> StepTim
     for _ in 0..warmup {
         w.step();
     }
-    let r0 = w.rebuilds;
+    let (r0, c0) = (w.rebuilds, w.trigger_checks);
     let mut blocks = Vec::with_capacity(repeat as usize);
     for _ in 0..repeat {
         let t = std::time::Instant::now();
@@ -60,6 +63,7 @@ pub fn time_world(mut w: World, warmup: u64, repeat: u32, steps: u64) -> StepTim
         blocks,
         z: (2 * gg + gi + gw) as f64 / n as f64,
         rebuilds: w.rebuilds - r0,
+        trigger_checks: w.trigger_checks - c0,
         listed_pairs: w.listed_pairs(),
         touching: gg,
         final_state: ObjectId::of(&state),

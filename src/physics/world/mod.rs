@@ -130,6 +130,9 @@ pub struct World {
     outputs_kept: bool,
     /// Neighbour-list rebuilds so far (a performance counter, not state).
     pub rebuilds: u64,
+    /// Exact displacement checks so far, made when the displacement bound passed half the
+    /// skin (`World::needs_rebuild`; a performance counter, not state).
+    pub trigger_checks: u64,
 }
 
 /// The listed contacts of a world: the Verlet list of grain pairs, the grains near the
@@ -234,6 +237,7 @@ impl World {
             started: false,
             outputs_kept: true,
             rebuilds: 0,
+            trigger_checks: 0,
         }
     }
 

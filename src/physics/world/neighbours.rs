@@ -15,6 +15,7 @@ impl World {
     /// before the next check, so the step's bits do not depend on it (D9).
     pub(super) fn needs_rebuild(&mut self) -> bool {
         if self.moved_beyond_skin(self.verlet.disp_bound) {
+            self.trigger_checks += 1;
             let exact = self
                 .kin
                 .iter()
