@@ -395,15 +395,12 @@ mod tests {
     /// step, 1 and 2 threads.
     #[test]
     fn the_list_is_rebuilt_where_the_exact_displacement_asks() {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut uniform = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::rng::Rng::new(26);
         let motion: Vec<([f64; 2], f64)> = (0..48 * 46)
-            .map(|_| ([0.8 * uniform(), 0.8 * uniform()], 50.0 * uniform()))
+            .map(|_| {
+                let v = [rng.range(-0.4, 0.4), rng.range(-0.4, 0.4)];
+                (v, rng.range(-25.0, 25.0))
+            })
             .collect();
         for threads in [1, 2] {
             on_threads(threads, || {
