@@ -303,13 +303,16 @@ fn two_sweeps_on_one_store_share_the_work() {
 /// The walls' share of `study.csv` against the grains' momentum balance: over the averaging
 /// window the intruder's mean push equals the walls' mean load plus the basal friction on the
 /// grains plus the grains' mean rate of momentum change. The base can hold at most
-/// μ_s · scale · g · M, M the grains' mass (φ · L_x L_y · ρ · h, the tiny scene's 80 × 80 mm
-/// cell and the paper's polyurethane, ρ = 1280 kg/m³, h = 3.2 mm, μ_s = 0.7), so
-/// |share − 1| ≤ μ_s scale g M / ⟨F_contact⟩ + 5 % (the momentum change and the sampling of
-/// every 10th state). On the tiny scene's 2 φ × 2 basal points this pins the share within
-/// 6–11 % of 1 where the drag is large (φ = 0.80), so a lost wall, a sign or a ratio upside
-/// down fails it.
+/// μ_s · scale · g · M, M the grains' mass (φ · L_x L_y · ρ · h, read from the tiny scene the
+/// sweep runs), so |share − 1| ≤ μ_s scale g M / ⟨F_contact⟩ + 5 % (the momentum change and
+/// the sampling of every 10th state). On the tiny scene's 2 φ × 2 basal points this pins the
+/// share within 6–11 % of 1 where the drag is large (φ = 0.80), so a lost wall, a sign or a
+/// ratio upside down fails it.
 fn walls_take_what_the_base_cannot(csv: &str) {
+    let text = std::fs::read_to_string(util::root().join("data/scenes/tiny.toml")).unwrap();
+    let sc = util::scene(&text);
+    let cell = sc.cell.expect("the tiny scene has a cell");
+    let mass_per_phi = cell.lx * cell.ly * sc.grain_material.density * sc.grains.thickness;
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
@@ -325,8 +328,8 @@ fn walls_take_what_the_base_cannot(csv: &str) {
             .split(',')
             .map(|v| v.parse().unwrap_or(f64::NAN))
             .collect();
-        let mass = f[phi] * 0.080 * 0.080 * 1280.0 * 0.0032;
-        let base = 0.7 * f[scale] * 9.81 * mass;
+        let mass = f[phi] * mass_per_phi;
+        let base = sc.basal.mu_static * f[scale] * sc.basal.gravity * mass;
         let bound = base / f[fc] + 0.05;
         assert!(
             (f[share] - 1.0).abs() <= bound,

@@ -250,6 +250,9 @@ pub fn aggregate(rows: &[PointResult]) -> Vec<Aggregate> {
                     se[m] = first.drag_block_se[m];
                 }
             }
+            let seed_mean = |f: fn(&PointResult) -> f64| {
+                sel.iter().map(|r| f(r)).sum::<f64>() / sel.len() as f64
+            };
             let wall = |k: usize| -> Option<f64> {
                 let w: Option<Vec<f64>> = sel.iter().map(|r| r.wall_s[k]).collect();
                 w.map(|w| w.iter().sum::<f64>() / w.len() as f64)
@@ -265,11 +268,9 @@ pub fn aggregate(rows: &[PointResult]) -> Vec<Aggregate> {
                 young: first.young,
                 mean,
                 se,
-                reach_cell_over_dg: sel.iter().map(|r| r.reach_cell_over_dg).sum::<f64>()
-                    / sel.len() as f64,
-                walls_share: sel.iter().map(|r| r.walls_share).sum::<f64>() / sel.len() as f64,
-                particle_steps: sel.iter().map(|r| r.particle_steps).sum::<f64>()
-                    / sel.len() as f64,
+                reach_cell_over_dg: seed_mean(|r| r.reach_cell_over_dg),
+                walls_share: seed_mean(|r| r.walls_share),
+                particle_steps: seed_mean(|r| r.particle_steps),
                 wall_s: [wall(0), wall(1)],
             }
         })

@@ -294,19 +294,19 @@ pub fn write_run_report(
                     crate::stages::analyze::window_cell_reach(a, sc) / d_g
                 ),
             ],
-            vec!["walls' share of the push".into(), {
-                let share =
-                    crate::stages::analyze::walls_share(store, run, super::WALLS_SHARE_EVERY)?;
+            vec![
+                "walls' share of the push".into(),
                 if sc.cell.is_some_and(|c| c.walls) {
                     format!(
-                        "{share:.2} of the contact drag (the walls' net load along the motion, \
-                         every {}th stored state of the window)",
+                        "{:.2} of the contact drag (the walls' net load along the motion, every \
+                         {}th stored state of the window)",
+                        crate::stages::analyze::walls_share(store, run, super::WALLS_SHARE_EVERY)?,
                         super::WALLS_SHARE_EVERY
                     )
                 } else {
                     "no walls (the scene has none)".into()
-                }
-            }],
+                },
+            ],
             vec![
                 "cavity".into(),
                 format!(

@@ -168,8 +168,6 @@ struct VerletBook {
     radii: Vec<f64>,
     /// Grain positions at the last build.
     ref_x: Vec<[f64; 2]>,
-    /// 10⁻⁹ of the skin, added to the displacement bound at each drift.
-    skin_margin: f64,
     ref_intruder: [f64; 2],
     ref_walls: [f64; 2],
     list_valid: bool,
@@ -410,7 +408,7 @@ impl World {
             .iter()
             .flatten()
             .fold(0.0f64, |m, s| m.max(s.max_speed2));
-        self.verlet.add_drift(dt, max_speed2);
+        self.verlet.add_drift(dt, max_speed2, self.skin);
     }
 }
 
@@ -463,14 +461,14 @@ pub(super) fn kick_drift_grain(k: &mut Kin, p: &GrainProps, half: f64, dt: f64) 
 impl VerletBook {
     /// Adds a drift whose fastest grain moved at `max_speed2.sqrt()` to the displacement
     /// bound ([`Self::add_move`] of Δt |v|).
-    pub(super) fn add_drift(&mut self, dt: f64, max_speed2: f64) {
-        self.add_move(dt * max_speed2.sqrt());
+    pub(super) fn add_drift(&mut self, dt: f64, max_speed2: f64, skin: f64) {
+        self.add_move(dt * max_speed2.sqrt(), skin);
     }
 
     /// Adds a move of every grain by at most `d` (m) to the displacement bound, widened by
-    /// 10⁻⁹ of itself and 10⁻⁹ of the skin for the positions' rounding (at most half an ulp
+    /// 10⁻⁹ of itself and 10⁻⁹ of the `skin` for the positions' rounding (at most half an ulp
     /// of a coordinate per move, 10⁻¹⁴ m at 100 m).
-    pub(super) fn add_move(&mut self, d: f64) {
-        self.disp_bound += d * (1.0 + 1e-9) + self.skin_margin;
+    pub(super) fn add_move(&mut self, d: f64, skin: f64) {
+        self.disp_bound += d * (1.0 + 1e-9) + 1e-9 * skin;
     }
 }

@@ -122,7 +122,6 @@ impl World {
         self.verlet.ref_x.clear();
         self.verlet.ref_x.extend(self.kin.iter().map(|k| k.x));
         self.verlet.disp_bound = 0.0;
-        self.verlet.skin_margin = 1e-9 * self.skin;
         self.verlet.list_valid = true;
     }
 

@@ -19,7 +19,7 @@ impl World {
             let (dx, dy) = (k.x[0] - old[0], k.x[1] - old[1]);
             moved2 = moved2.max(dx * dx + dy * dy);
         }
-        self.verlet.add_move(moved2.sqrt());
+        self.verlet.add_move(moved2.sqrt(), self.skin);
     }
 
     /// The complete dynamic state (a checkpoint's payload).

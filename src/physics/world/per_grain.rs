@@ -21,7 +21,7 @@ impl World {
             speed2 = speed2.max(p[3]);
         }
         if drift {
-            self.verlet.add_drift(self.dt, speed2);
+            self.verlet.add_drift(self.dt, speed2, self.skin);
         }
         self.step_energy.contact_dissipation = total[0];
         self.step_energy.basal_dissipation = total[1];
