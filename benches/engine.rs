@@ -8,6 +8,7 @@ use std::path::Path;
 use criterion::{Criterion, criterion_group, criterion_main};
 use dragnet::physics::contact::{
     ContactInput, ContactLanes, Elastic, PairLaw, hertz_mindlin, hertz_mindlin_x4,
+    hertz_mindlin_x4_rooted,
 };
 use dragnet::physics::lanes::{self, WithLanes};
 use dragnet::physics::neighbor::CellList;
@@ -125,6 +126,61 @@ fn kernel(c: &mut Criterion) {
             })
         })
     });
+    // What the energy ledger costs the kernel: its dissipation and history work summed with
+    // the forces (as the pair pass uses them), against the kernel without them.
+    let mut springs = vec![[[0.0f64; 2]; 4]; groups.len()];
+    c.bench_function(&format!("{best}, ledger terms used"), |b| {
+        b.iter(|| {
+            lanes::with_best_lanes(LedgerSweep::<true> {
+                law: &law,
+                groups: black_box(&groups),
+                springs: &mut springs,
+            })
+        })
+    });
+    let mut springs = vec![[[0.0f64; 2]; 4]; groups.len()];
+    c.bench_function(&format!("{best}, no ledger"), |b| {
+        b.iter(|| {
+            lanes::with_best_lanes(LedgerSweep::<false> {
+                law: &law,
+                groups: black_box(&groups),
+                springs: &mut springs,
+            })
+        })
+    });
+}
+
+/// [`LanesSweep`] through the kernel with its ledger terms (`LEDGER`) or without, summing them
+/// with the forces' x lanes so that a booked ledger is not optimised away.
+struct LedgerSweep<'a, const LEDGER: bool> {
+    law: &'a PairLaw,
+    groups: &'a [[ContactInput; 4]],
+    springs: &'a mut [[[f64; 2]; 4]],
+}
+
+impl<const LEDGER: bool> lanes::WithLanes for LedgerSweep<'_, LEDGER> {
+    type Output = f64;
+    #[inline(always)]
+    fn run<L: lanes::Lanes>(self, isa: L::Isa) -> f64 {
+        let mut f = L::splat(isa, 0.0);
+        for (g, xi) in self.groups.iter().zip(self.springs.iter_mut()) {
+            let c = ContactLanes::<L>::from_inputs_in(isa, [&g[0], &g[1], &g[2], &g[3]]);
+            let mut xi4 = [
+                L::from_array(isa, [xi[0][0], xi[1][0], xi[2][0], xi[3][0]]),
+                L::from_array(isa, [xi[0][1], xi[1][1], xi[2][1], xi[3][1]]),
+            ];
+            let root = c.sqrt_r_eff * c.delta.sqrt();
+            let roots = [root, root.sqrt()];
+            let (force, _, dissipation, history_work) =
+                hertz_mindlin_x4_rooted::<L, LEDGER>(self.law, &c, roots, &mut xi4, 3.2e-6);
+            f = f + force[0] + dissipation + history_work;
+            let (a, b) = (xi4[0].to_array(), xi4[1].to_array());
+            for l in 0..4 {
+                xi[l] = [a[l], b[l]];
+            }
+        }
+        f.to_array().iter().sum()
+    }
 }
 
 /// Groups of four contacts laid into lanes and through the four-lane kernel, their springs

@@ -365,6 +365,66 @@ fn energy_budget_closes_with(sets: &[&str]) {
     assert!(last.dissipated_contacts > 0.0 && last.dissipated_basal > 0.0);
 }
 
+/// A traverse without its energy ledger (`integration.energy_ledger = false`) is the same
+/// computation: the same packing, final state, drag summary and every series column outside
+/// the ledger bit for bit, under a key of its own; its ledger columns are NaN, so no budget can
+/// be read off them, and the run says it booked none. The ledger only reads the dynamics.
+#[test]
+fn a_run_without_its_energy_ledger_moves_no_bit_of_the_dynamics() {
+    let dir = util::temp_dir("tr-no-ledger");
+    let store = dir.join("s");
+    let short = "traverse.distance=0.012";
+    let booked = util::run_scene(&store, std::path::Path::new(&tiny()), &[short]);
+    let unbooked = util::run_scene(
+        &store,
+        std::path::Path::new(&tiny()),
+        &[short, "integration.energy_ledger=false"],
+    );
+    assert_eq!(booked["pack"]["artifact"], unbooked["pack"]["artifact"]);
+    assert_ne!(booked["traverse"]["key"], unbooked["traverse"]["key"]);
+    assert_ne!(
+        booked["traverse"]["artifact"],
+        unbooked["traverse"]["artifact"]
+    );
+    let a = load_run(&store, booked["traverse"]["artifact"].as_str().unwrap());
+    let b = load_run(&store, unbooked["traverse"]["artifact"].as_str().unwrap());
+    assert_eq!(a.final_state, b.final_state);
+    assert_eq!(a.summary, b.summary);
+    assert_eq!(a.series.len(), b.series.len());
+    assert!(a.energy_booked() && !b.energy_booked());
+    let bits = |r: &dragnet::artifact::SeriesRow| {
+        let v = [
+            r.t,
+            r.x_intruder,
+            r.fc_x,
+            r.fc_y,
+            r.ft,
+            r.fc_mean,
+            r.ft_mean,
+            r.stuck_fraction,
+            r.kinetic_energy,
+            r.rotational_energy,
+            r.max_overlap,
+            r.elastic_energy,
+            r.work_intruder,
+        ];
+        (r.step, r.contacts, r.intruder_contacts, v.map(f64::to_bits))
+    };
+    for (ra, rb) in a.series.iter().zip(&b.series) {
+        assert_eq!(bits(ra), bits(rb), "t = {}", ra.t);
+        for x in [
+            rb.dissipated_contacts,
+            rb.dissipated_basal,
+            rb.history_work,
+            rb.energy_residual,
+        ] {
+            assert!(x.is_nan(), "t = {}: a ledger column of {x}", rb.t);
+        }
+        assert!(ra.dissipated_contacts.is_finite() && ra.energy_residual.is_finite());
+    }
+    assert!(a.series.last().unwrap().dissipated_contacts > 0.0);
+}
+
 /// A Δt far above the stability estimate (allowed by the documented override) is caught with
 /// an error that says what happened, what to change and which checkpoint is good; a run with
 /// a smaller Δt then continues from that checkpoint and finishes.

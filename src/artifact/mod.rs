@@ -23,6 +23,7 @@ pub use delta::StateDelta;
 pub use packing::{Bodies, PackCheckpoint, PackReport, Packing, kind};
 pub use run::{
     Continuation, DragStats, Run, RunSummary, SeriesRow, SnapshotRef, TraverseCheckpoint,
+    energy_booked,
 };
 
 pub use crate::physics::world::DynState;

@@ -174,7 +174,21 @@ pub struct Run {
     pub summary: RunSummary,
 }
 
+/// Whether a series booked the energy ledger (`integration.energy_ledger`): its ledger columns
+/// are numbers, not NaN. An empty series counts as booked.
+pub fn energy_booked(series: &[SeriesRow]) -> bool {
+    series
+        .first()
+        .is_none_or(|r| !r.dissipated_contacts.is_nan())
+}
+
 impl Run {
+    /// Whether the run booked its energy ledger ([`energy_booked`]); a stored scene always
+    /// reads `integration.energy_ledger = true`, since the switch is not in its bytes.
+    pub fn energy_booked(&self) -> bool {
+        energy_booked(&self.series)
+    }
+
     /// The stored state closest to time `t` (s), or `None` if the run stored none.
     pub fn snapshot_near(&self, t: f64) -> Option<&SnapshotRef> {
         self.snapshots

@@ -113,9 +113,10 @@ fn stored_world(
         snap.step
     );
     let mut world = traverse::world_at(store, &run_obj, snap)?;
-    // The skin is performance only (D9), so it is not part of the stored run: time the one
-    // this scene asks for.
+    // The skin and the ledger's switch are not part of the stored run (D9, D32): time the
+    // ones this scene asks for.
     world.skin = scene.integration.skin;
+    world.energy_ledger = scene.integration.energy_ledger;
     world.invalidate_neighbours();
     Ok((label, world))
 }

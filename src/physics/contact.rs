@@ -165,6 +165,20 @@ pub struct ContactOutput {
 /// place. `dt` is the time step used to integrate the history.
 #[inline(always)]
 pub fn hertz_mindlin(law: &PairLaw, c: &ContactInput, xi: &mut [f64; 2], dt: f64) -> ContactOutput {
+    hertz_mindlin_booked::<true>(law, c, xi, dt)
+}
+
+/// [`hertz_mindlin`], with its energy-ledger terms (`dissipation`, `history_work`) computed
+/// only if `LEDGER`, else +0.0. The force, the spring and the sliding flag are the same
+/// operations either way, so the same bits: the ledger only reads the dynamics (DECISIONS.md
+/// D32). Without it the compiler drops the terms' arithmetic, a division among it.
+#[inline(always)]
+pub fn hertz_mindlin_booked<const LEDGER: bool>(
+    law: &PairLaw,
+    c: &ContactInput,
+    xi: &mut [f64; 2],
+    dt: f64,
+) -> ContactOutput {
     let [nx, ny] = c.n;
     // √(R* δ), shared by every stiffness; (R* δ)^¼ enters the damping through √S.
     let root = c.sqrt_r_eff * c.delta.sqrt();
@@ -223,6 +237,11 @@ pub fn hertz_mindlin(law: &PairLaw, c: &ContactInput, xi: &mut [f64; 2], dt: f64
     }
     xi[0] = sx;
     xi[1] = sy;
+    let (dissipation, history_work) = if LEDGER {
+        (dissipation, history_work)
+    } else {
+        (0.0, 0.0)
+    };
     ContactOutput {
         force: [f_n * nx + ftx, f_n * ny + fty],
         f_n,
@@ -288,15 +307,17 @@ pub fn hertz_mindlin_x4<L: Lanes>(
 ) -> ([L; 2], L, L, L) {
     let root = c.sqrt_r_eff * c.delta.sqrt();
     let quarter = root.sqrt();
-    hertz_mindlin_x4_rooted(law, c, [root, quarter], xi, dt)
+    hertz_mindlin_x4_rooted::<L, true>(law, c, [root, quarter], xi, dt)
 }
 
 /// [`hertz_mindlin_x4`] with its chain of roots already taken: `roots` = [√R*·√δ, (√R*·√δ)^½],
 /// computed as that function computes them. The pair pass takes a span's roots in a sweep of
 /// their own, so that the batches' chains of three square roots overlap instead of each
-/// batch waiting on its own (D33).
+/// batch waiting on its own (D33). The energy-ledger terms (dissipation, history work) are
+/// computed only if `LEDGER`, else +0.0, as in [`hertz_mindlin_booked`]: the force and the
+/// springs are the same bits either way.
 #[inline(always)]
-pub fn hertz_mindlin_x4_rooted<L: Lanes>(
+pub fn hertz_mindlin_x4_rooted<L: Lanes, const LEDGER: bool>(
     law: &PairLaw,
     c: &ContactLanes<L>,
     roots: [L; 2],
@@ -376,6 +397,11 @@ pub fn hertz_mindlin_x4_rooted<L: Lanes>(
     }
     xi[0] = sx;
     xi[1] = sy;
+    let (dissipation, history_work) = if LEDGER {
+        (dissipation, history_work)
+    } else {
+        (zero, zero)
+    };
     (
         [f_n * nx + ftx, f_n * ny + fty],
         nx * fty - ny * ftx,

@@ -312,9 +312,22 @@ pub struct Integration {
     pub skin: f64,
     /// Accept a Δt above the stability estimate (the run then watches for instability).
     pub allow_unstable_dt: bool,
+    /// Whether a traverse books its energy ledger (contact dissipation, history work, basal
+    /// loss; D11), which closes its energy budget and watches it for a blow-up. Off, the run's
+    /// dynamics, drag and states are the same bits, its ledger columns NaN, the step ≈ 10 %
+    /// cheaper (DECISIONS.md D32). Not serialised: it never changes a scene's bytes, so a
+    /// stored scene reads as `true`; the traverse's stage key names it when it is off, and a
+    /// run's own series says whether it was booked ([`crate::artifact::Run::energy_booked`]).
+    #[serde(skip, default = "Integration::ledger_default")]
+    pub energy_ledger: bool,
 }
 
 impl Integration {
+    /// The energy ledger is on unless a scene turns it off.
+    fn ledger_default() -> bool {
+        true
+    }
+
     /// The default Verlet skin (m): 0.1 mm, 4–12 % faster than 0.3 mm on the default packing
     /// with the four-lane kernel, the extra rebuilds included (DECISIONS.md D9).
     pub const DEFAULT_SKIN: f64 = 1e-4;

@@ -229,6 +229,8 @@ pub struct RawIntegration {
     pub skin: Option<f64>,
     /// Allow a dt above the stability estimate.
     pub allow_unstable_dt: Option<bool>,
+    /// Book the energy ledger (a traverse's budget); default true.
+    pub energy_ledger: Option<bool>,
     /// Largest number of grains accepted (a resource bound, not part of the scene).
     pub max_grains: Option<f64>,
     /// Largest number of steps of one stage accepted (likewise).

@@ -552,6 +552,7 @@ pub fn resolve(raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
             ri.skin.unwrap_or(Integration::DEFAULT_SKIN),
         )?,
         allow_unstable_dt: ri.allow_unstable_dt.unwrap_or(false),
+        energy_ledger: ri.energy_ledger.unwrap_or(true),
     };
     // Resource bounds: checked here, before any allocation that scales with the scene, and
     // kept out of the resolved scene (they change no result, so no artefact id).

@@ -159,6 +159,7 @@ pub fn world(
         scene.integration.skin,
     );
     w.applied = applied_forces(bodies);
+    w.energy_ledger = scene.integration.energy_ledger;
     if let (Some(spec), Some(motion)) = (scene.intruder, intruder) {
         w.intruder = Some(IntruderBody {
             radius: 0.5 * spec.diameter,

@@ -170,6 +170,8 @@ pub fn run(
             (bodies, walls, w, None)
         }
     };
+    // A packing stores no energy flow, so its steps book none (the same bits, D32).
+    world.energy_ledger = false;
     if relax_start.is_some() {
         world.laws = relax_laws(scene);
     }

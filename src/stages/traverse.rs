@@ -31,11 +31,14 @@ pub const ROI_FRACTION: f64 = 0.4;
 /// basal loss of a zeroed grain books the work its contacts did during its last drift).
 pub const TRAVERSE_ALGORITHM: u32 = 4;
 
-/// The scene as it enters a traverse key and artefact: performance-only knobs normalised.
+/// The scene as it enters a traverse key and artefact: performance-only knobs normalised, and
+/// the energy ledger's switch at its default, as a stored scene reads (the key marks it
+/// apart, [`stage_params`]).
 pub fn canonical_scene(scene: &Scene) -> Scene {
     let mut s = scene.clone();
     s.integration.skin = 0.0;
     s.integration.allow_unstable_dt = false;
+    s.integration.energy_ledger = true;
     s
 }
 
@@ -274,8 +277,24 @@ fn adopt_prefix(
 
 /// The stage key of the traverse of `scene` from packing `packing_id` (not a continuation).
 pub fn key(scene: &Scene, packing_id: ObjectId) -> String {
-    let params = canonical_params(&(TRAVERSE_ALGORITHM, &canonical_scene(scene)));
-    stage_key("traverse", &params, &[packing_id])
+    stage_key("traverse", &stage_params(scene, None), &[packing_id])
+}
+
+/// The traverse stage's parameters: the algorithm, the canonical scene and, for a
+/// continuation, its start time; then, only for a scene that turns the energy ledger off, a
+/// marker. The switch is not in the scene's bytes (`Integration::energy_ledger`), and a run
+/// without its ledger is another artefact (NaN ledger columns), so it needs a key of its own;
+/// every other key stays as it was.
+fn stage_params(scene: &Scene, t0: Option<f64>) -> serde_json::Value {
+    let mut params = vec![
+        canonical_params(&TRAVERSE_ALGORITHM),
+        canonical_params(&canonical_scene(scene)),
+    ];
+    params.extend(t0.map(|t0| canonical_params(&t0)));
+    if !scene.integration.energy_ledger {
+        params.push(canonical_params(&"no energy ledger"));
+    }
+    serde_json::Value::Array(params)
 }
 
 /// Runs a traverse from `packing_id`, or, with `continued`, from another run's state.
@@ -286,16 +305,10 @@ pub fn run_from(
     continued: Option<Continuation>,
     progress: Progress<'_>,
 ) -> Result<TraverseOutcome, StageError> {
-    let canon = canonical_scene(scene);
     let t0 = continued.map_or(0.0, |c| c.t0);
     let mut inputs = vec![packing_id];
-    let params = match continued {
-        None => canonical_params(&(TRAVERSE_ALGORITHM, &canon)),
-        Some(c) => {
-            inputs.push(c.state);
-            canonical_params(&(TRAVERSE_ALGORITHM, &canon, c.t0))
-        }
-    };
+    inputs.extend(continued.map(|c| c.state));
+    let params = stage_params(scene, continued.map(|c| c.t0));
     let key = stage_key("traverse", &params, &inputs);
     let running = match begin(store, "traverse", &params, &inputs)? {
         Begin::Cached(outputs) => {
@@ -366,6 +379,9 @@ pub fn run_from(
     let mut pending: Vec<SeriesRow> = Vec::new();
     let overlap_limit = 0.5 * scene.grains.small_diameter;
     let mut last_ft = 0.0;
+    let ledger = world.energy_ledger;
+    // A ledger column of the series: NaN for a run without the ledger.
+    let booked = |x: f64| if ledger { x } else { f64::NAN };
 
     while world.step < cad.total {
         let mut bad: Option<String> = None;
@@ -373,13 +389,13 @@ pub fn run_from(
         // (`World::step_light`); a series row also needs the grains' full-step state.
         if !world.step.is_multiple_of(cad.series) {
             world.step_light(&mut |v| {
-                account(&mut stats, v, roi, basal_intruder, v_dir);
+                account(&mut stats, v, roi, basal_intruder, v_dir, ledger);
             });
         } else {
             world.step_observed(&mut |w: &World| {
                 let n = w.step;
                 let (fc, fb_x, ft_mag, fc_mag, xi) =
-                    account(&mut stats, &w.view(), roi, basal_intruder, v_dir);
+                    account(&mut stats, &w.view(), roi, basal_intruder, v_dir, ledger);
                 let (gg, gi, gw) = w.contact_counts();
                 let (ke, kr) = w.kinetic_energy();
                 let elastic = w.elastic_energy();
@@ -407,13 +423,15 @@ pub fn run_from(
                     max_overlap: w.max_overlap(),
                     elastic_energy: elastic,
                     work_intruder: stats.work,
-                    dissipated_contacts: stats.dissipated_contacts,
-                    dissipated_basal: stats.dissipated_basal,
-                    history_work: stats.history_work,
-                    energy_residual: stats.work + stats.history_work
-                        - stats.dissipated_contacts
-                        - stats.dissipated_basal
-                        - (ke + kr + elastic - stats.energy0),
+                    dissipated_contacts: booked(stats.dissipated_contacts),
+                    dissipated_basal: booked(stats.dissipated_basal),
+                    history_work: booked(stats.history_work),
+                    energy_residual: booked(
+                        stats.work + stats.history_work
+                            - stats.dissipated_contacts
+                            - stats.dissipated_basal
+                            - (ke + kr + elastic - stats.energy0),
+                    ),
                 };
                 stats.interval_steps = 0;
                 stats.interval_fc = 0.0;
@@ -430,6 +448,8 @@ pub fn run_from(
                         t0 + w.time()
                     ));
                 } else if row.work_intruder > 1e-9
+                    // (Without the ledger the residual is NaN and this test never fires; the
+                    // finiteness and overlap tests above still watch the run.)
                     && -row.energy_residual > (0.5 * row.work_intruder).max(0.01 * stats.energy0)
                 {
                     // The grains hold more energy than the intruder and the history model gave
@@ -544,6 +564,7 @@ fn account(
     roi: [f64; 2],
     basal_intruder: f64,
     v_dir: f64,
+    ledger: bool,
 ) -> ([f64; 2], f64, f64, f64, [f64; 2]) {
     let fc = v.intruder_force;
     let fb_x = -basal_intruder * v_dir;
@@ -568,9 +589,12 @@ fn account(
     stats.interval_ft += ft_mag;
     let e = v.energy;
     stats.work += e.boundary_work;
-    stats.dissipated_contacts += e.contact_dissipation;
-    stats.dissipated_basal += e.basal_dissipation;
-    stats.history_work += e.history_work;
+    // Without the ledger its terms are NaN and its sums stay at zero (the series shows NaN).
+    if ledger {
+        stats.dissipated_contacts += e.contact_dissipation;
+        stats.dissipated_basal += e.basal_dissipation;
+        stats.history_work += e.history_work;
+    }
     (fc, fb_x, ft_mag, fc_mag, xi)
 }
 

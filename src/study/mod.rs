@@ -79,17 +79,22 @@ pub struct Stability {
 }
 
 impl Stability {
-    /// From a run's series.
+    /// From a run's series; the residuals are NaN for a run without its energy ledger.
     pub fn of(series: &[crate::artifact::SeriesRow]) -> Stability {
         let w_end = series.last().map_or(0.0, |r| r.work_intruder);
         let rel = |r: &crate::artifact::SeriesRow| r.energy_residual / r.work_intruder;
+        let booked = crate::artifact::energy_booked(series);
         Stability {
             residual_end: series.last().map_or(f64::NAN, rel),
-            residual_max: series
-                .iter()
-                .filter(|r| r.work_intruder >= 0.05 * w_end && r.work_intruder > 0.0)
-                .map(|r| rel(r).abs())
-                .fold(0.0, f64::max),
+            residual_max: if booked {
+                series
+                    .iter()
+                    .filter(|r| r.work_intruder >= 0.05 * w_end && r.work_intruder > 0.0)
+                    .map(|r| rel(r).abs())
+                    .fold(0.0, f64::max)
+            } else {
+                f64::NAN
+            },
             max_overlap: series.iter().map(|r| r.max_overlap).fold(0.0, f64::max),
             work: w_end,
         }

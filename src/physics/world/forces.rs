@@ -3,7 +3,7 @@
 
 use super::*;
 use crate::physics::contact::{
-    ContactInput, ContactLanes, PairLaw, hertz_mindlin, hertz_mindlin_x4_rooted,
+    ContactInput, ContactLanes, PairLaw, hertz_mindlin_booked, hertz_mindlin_x4_rooted,
 };
 use crate::physics::lanes::{Lanes, WithLanes, with_best_lanes};
 
@@ -35,15 +35,29 @@ pub(super) struct CrossPairs<'a> {
     pub(super) pairs: &'a mut [Pair],
     pub(super) outs: &'a mut [PairOut],
     pub(super) cross_out: &'a mut [PairOut],
+    /// [`World::energy_ledger`].
+    pub(super) ledger: bool,
 }
 
 impl WithLanes for &mut CrossPairs<'_> {
     type Output = ();
     #[inline(always)]
     fn run<L: Lanes>(self, isa: L::Isa) {
+        if self.ledger {
+            self.run_booked::<L, true>(isa)
+        } else {
+            self.run_booked::<L, false>(isa)
+        }
+    }
+}
+
+impl CrossPairs<'_> {
+    /// The cross pairs in lanes `L`, their ledger terms computed only if `LEDGER`.
+    #[inline(always)]
+    fn run_booked<L: Lanes, const LEDGER: bool>(&mut self, isa: L::Isa) {
         let c = self;
         let grains = Grains { kin: c.kin, g0: 0 };
-        let kernel = Kernel::<L> {
+        let kernel = Kernel::<L, LEDGER> {
             isa,
             law: c.law,
             grains,
@@ -82,6 +96,8 @@ pub(super) struct Shared<'a> {
     pub(super) dt: f64,
     /// Whether the outputs of the pairs within a range are stored (see `step_passes`).
     pub(super) keep_outputs: bool,
+    /// [`World::energy_ledger`].
+    pub(super) ledger: bool,
 }
 
 /// The separation [dx, dy, r²] of a listed pair if it touches; else `None`, clearing the
@@ -159,15 +175,21 @@ pub(super) fn pair_range(
         type Output = ();
         #[inline(always)]
         fn run<L: Lanes>(self, isa: L::Isa) {
-            pair_range_in::<L>(
-                isa,
-                self.shared,
-                self.grains,
-                self.range,
-                self.pairs,
-                self.outs,
-                self.sums,
-            )
+            // Two direct calls, not a function pointer: a pointer would call the item
+            // outside the lanes' region, its vector operations each a call (20× slower).
+            let Item {
+                shared,
+                grains,
+                range,
+                pairs,
+                outs,
+                sums,
+            } = self;
+            if shared.ledger {
+                pair_range_in::<L, true>(isa, shared, grains, range, pairs, outs, sums)
+            } else {
+                pair_range_in::<L, false>(isa, shared, grains, range, pairs, outs, sums)
+            }
         }
     }
     with_best_lanes(Item {
@@ -180,9 +202,9 @@ pub(super) fn pair_range(
     })
 }
 
-/// [`pair_range`] in lanes `L`.
+/// [`pair_range`] in lanes `L`, the ledger terms computed only if `LEDGER`.
 #[inline(always)]
-fn pair_range_in<L: Lanes>(
+fn pair_range_in<L: Lanes, const LEDGER: bool>(
     isa: L::Isa,
     shared: &Shared<'_>,
     grains: Grains<'_>,
@@ -198,8 +220,9 @@ fn pair_range_in<L: Lanes>(
         cross_in,
         dt,
         keep_outputs,
+        ledger: _,
     } = shared;
-    let kernel = Kernel::<L> {
+    let kernel = Kernel::<L, LEDGER> {
         isa,
         law,
         grains,
@@ -268,7 +291,13 @@ fn pair_range_in<L: Lanes>(
 
 /// One touching pair through the scalar kernel; `sep` = [dx, dy, r²].
 #[inline(always)]
-fn eval_one(law: &PairLaw, grains: Grains<'_>, p: &mut Pair, sep: [f64; 3], dt: f64) -> PairOut {
+fn eval_one<const LEDGER: bool>(
+    law: &PairLaw,
+    grains: Grains<'_>,
+    p: &mut Pair,
+    sep: [f64; 3],
+    dt: f64,
+) -> PairOut {
     let a = grains.at(p.i);
     let b = grains.at(p.j);
     let [dx, dy, r2] = sep;
@@ -286,7 +315,7 @@ fn eval_one(law: &PairLaw, grains: Grains<'_>, p: &mut Pair, sep: [f64; 3], dt: 
         v_rel: [a.v[0] - b.v[0], a.v[1] - b.v[1]],
         spin: c_i * a.omega + c_j * b.omega,
     };
-    let out = hertz_mindlin(law, &input, &mut p.xi, dt);
+    let out = hertz_mindlin_booked::<LEDGER>(law, &input, &mut p.xi, dt);
     p.touching = true;
     PairOut {
         force: out.force,
@@ -297,9 +326,9 @@ fn eval_one(law: &PairLaw, grains: Grains<'_>, p: &mut Pair, sep: [f64; 3], dt: 
 }
 
 /// What the four-lane kernel's calls read: the lanes' instruction set, the law, the grains'
-/// kinematics and Δt.
+/// kinematics and Δt; `LEDGER`: whether it computes the energy-ledger terms.
 #[derive(Clone, Copy)]
-struct Kernel<'a, L: Lanes> {
+struct Kernel<'a, L: Lanes, const LEDGER: bool> {
     isa: L::Isa,
     law: &'a PairLaw,
     grains: Grains<'a>,
@@ -425,8 +454,8 @@ fn add_row<L: Lanes>(isa: L::Isa, s: &mut ContactSum, row: L) {
 /// through the scalar kernel, each into `sink` as it comes (not read back from `outs`), in
 /// staging order; the outputs are stored in `outs` if `keep`.
 #[inline(always)]
-fn eval_stage<L: Lanes>(
-    k: Kernel<'_, L>,
+fn eval_stage<L: Lanes, const LEDGER: bool>(
+    k: Kernel<'_, L, LEDGER>,
     stage: &mut Stage,
     pairs: &mut [Pair],
     outs: &mut [PairOut],
@@ -441,7 +470,7 @@ fn eval_stage<L: Lanes>(
     for q in full..stage.len {
         let p = stage.pair[q];
         let sep = [stage.rows[0][q], stage.rows[1][q], stage.rows[2][q]];
-        let out = eval_one(k.law, k.grains, &mut pairs[p], sep, k.dt);
+        let out = eval_one::<LEDGER>(k.law, k.grains, &mut pairs[p], sep, k.dt);
         if keep {
             outs[p] = out;
         }
@@ -482,8 +511,8 @@ fn take_roots(stage: &mut Stage, full: usize) {
 /// lane by lane: the springs updated, the outputs stored if `keep`, and handed to `sink` as
 /// one row per pair (the lanes transposed).
 #[inline(always)]
-fn eval_x4<L: Lanes>(
-    k: Kernel<'_, L>,
+fn eval_x4<L: Lanes, const LEDGER: bool>(
+    k: Kernel<'_, L, LEDGER>,
     stage: &Stage,
     q: usize,
     pairs: &mut [Pair],
@@ -545,7 +574,7 @@ fn eval_x4<L: Lanes>(
     };
     let mut xi = [xi_x, xi_y];
     let (force, n_cross_ft, dissipation, history_work) =
-        hertz_mindlin_x4_rooted(law, &lanes, [v(3), v(4)], &mut xi, dt);
+        hertz_mindlin_x4_rooted::<L, LEDGER>(law, &lanes, [v(3), v(4)], &mut xi, dt);
     let (torque_i, torque_j) = (-c_i * n_cross_ft, -c_j * n_cross_ft);
     let h = history_work.to_array();
     let x0 = xi[0].to_array();

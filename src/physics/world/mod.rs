@@ -113,8 +113,14 @@ pub struct World {
     pub step: u64,
     /// Contact force on the intruder at the last step (N): −Σ F_ij over its contacts.
     pub intruder_force: [f64; 2],
-    /// The energy ledger of the last step.
+    /// The energy ledger of the last step (its dissipation and history terms NaN without
+    /// [`World::energy_ledger`]).
     pub step_energy: StepEnergy,
+    /// Whether the step books its energy ledger: the contacts' dissipation and history work
+    /// and the basal loss (D11). Off, the dynamics are the same bits (the ledger only reads
+    /// them) and the step ≈ 10 % cheaper; the step's dissipation and history terms are then
+    /// NaN, so no budget can be closed by mistake on them (DECISIONS.md D32). On by default.
+    pub energy_ledger: bool,
     /// The contact lists with their tangential histories (state a checkpoint keeps, through
     /// [`World::dyn_state`]) and the outputs of their last evaluation.
     lists: ContactLists,
@@ -228,6 +234,7 @@ impl World {
             step: 0,
             intruder_force: [0.0; 2],
             step_energy: StepEnergy::default(),
+            energy_ledger: true,
             lists: ContactLists::default(),
             verlet: VerletBook::default(),
             scratch: StepScratch::default(),

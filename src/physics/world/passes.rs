@@ -92,6 +92,7 @@ impl World {
                         pairs: p,
                         outs: o,
                         cross_out: c,
+                        ledger: self.energy_ledger,
                     },
                     bodies: if last {
                         bodies.take().zip(intruder.take())
@@ -121,6 +122,7 @@ impl World {
             drift,
             basal: self.laws.basal,
             viscous: self.laws.viscous,
+            ledger: self.energy_ledger,
         };
         assert_eq!(
             self.verlet.ref_x.len(),
@@ -134,6 +136,7 @@ impl World {
             cross_in: &self.scratch.cross_in,
             dt,
             keep_outputs,
+            ledger: self.energy_ledger,
         };
         let wall_state = self.wall_state();
         let walls = wall_state.map(|w| WallPass {
@@ -381,6 +384,62 @@ mod tests {
                         "step {n} on {threads} thread(s) left a grain's contact sums non-zero"
                     );
                 }
+            });
+        }
+    }
+
+    /// The energy ledger only reads the dynamics: a world stepped without it
+    /// ([`World::energy_ledger`] off) holds the same grains and springs bit for bit as one
+    /// stepped with it, on both kinds of step and on 1 and 2 threads, with basal friction and
+    /// viscous drag (the two losses the per-grain pass books); its ledger terms are NaN.
+    #[test]
+    fn the_ledger_reads_the_dynamics_and_never_writes_them() {
+        let bits = |w: &World| {
+            let grains: Vec<[u64; 5]> = w
+                .kin
+                .iter()
+                .map(|k| [k.x[0], k.x[1], k.v[0], k.v[1], k.omega].map(f64::to_bits))
+                .collect();
+            let springs: Vec<[u64; 2]> = w
+                .lists
+                .pairs
+                .iter()
+                .map(|p| p.xi.map(f64::to_bits))
+                .collect();
+            (grains, springs, w.stuck.clone())
+        };
+        for threads in [1, 2] {
+            on_threads(threads, || {
+                let start = |ledger| {
+                    let mut w = lattice(|a, b| {
+                        let v = [0.03 * ((a % 3) as f64 - 1.0), 0.02 * ((b % 2) as f64)];
+                        (v, if (a + b) % 2 == 0 { 5.0 } else { -3.0 })
+                    });
+                    w.laws.viscous = 2.0;
+                    w.energy_ledger = ledger;
+                    w
+                };
+                let (mut booked, mut unbooked) = (start(true), start(false));
+                let mut dissipated = 0.0;
+                for n in 0..300 {
+                    for w in [&mut booked, &mut unbooked] {
+                        if n % 3 == 0 {
+                            w.step_observed(&mut |_| {});
+                        } else {
+                            w.step();
+                        }
+                    }
+                    assert!(
+                        bits(&booked) == bits(&unbooked),
+                        "step {n}, {threads} thread(s)"
+                    );
+                    let (e, f) = (booked.step_energy, unbooked.step_energy);
+                    assert!(e.contact_dissipation.is_finite() && e.basal_dissipation.is_finite());
+                    assert!(f.contact_dissipation.is_nan() && f.basal_dissipation.is_nan());
+                    assert!(f.history_work.is_nan());
+                    dissipated += e.contact_dissipation;
+                }
+                assert!(dissipated > 0.0, "the lattice's contacts must dissipate");
             });
         }
     }

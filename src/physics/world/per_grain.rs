@@ -9,8 +9,9 @@ use crate::physics::lanes::{Lanes, WithLanes, with_best_lanes};
 
 impl World {
     /// The step's energy ledger from the blocks' partial sums (contact dissipation, basal
-    /// loss, history work), combined in block order (the same bits on any thread count), and
-    /// on a fused step (`drift`) the fastest drift added to the displacement bound.
+    /// loss, history work), combined in block order (the same bits on any thread count), or
+    /// NaN without the ledger ([`World::energy_ledger`]); and on a fused step (`drift`) the
+    /// fastest drift added to the displacement bound.
     pub(super) fn finish_ledger(&mut self, drift: bool) {
         let mut total = [0.0; 3];
         let mut speed2 = 0.0f64;
@@ -22,6 +23,11 @@ impl World {
         }
         if drift {
             self.verlet.add_drift(self.dt, speed2, self.skin);
+        }
+        if !self.energy_ledger {
+            // The bodies' contacts still book theirs (a few hundred scalar evaluations), so
+            // the sums hold only part of the ledger: none is reported.
+            total = [f64::NAN; 3];
         }
         self.step_energy.contact_dissipation = total[0];
         self.step_energy.basal_dissipation = total[1];
@@ -136,6 +142,8 @@ pub(super) struct PerGrain {
     pub(super) drift: bool,
     pub(super) basal: Option<BasalLaw>,
     pub(super) viscous: f64,
+    /// [`World::energy_ledger`]: whether sweep 2 computes each grain's basal and viscous loss.
+    pub(super) ledger: bool,
 }
 
 impl PerGrain {
@@ -282,7 +290,8 @@ impl PerGrain {
 
     /// Sweep 2: the post-force modifiers on the contact resultant `cs` (the basal rule's
     /// outcome from sweep 1), the second half-kick; returns the grain's basal and viscous
-    /// loss for the ledger.
+    /// loss for the ledger (+0.0 without the ledger, whose terms the compiler then drops: they
+    /// only read the dynamics).
     ///
     /// `VISCOUS`, `BASAL` and `KICK` are the pass's `viscous > 0`, `basal.is_some()` and
     /// `kick`, as constants, so that a sweep tests none of them per grain.
@@ -337,10 +346,13 @@ impl PerGrain {
         // work the contacts did on the grain during its last drift, which the base
         // dissipates. Without this term the budget lost 17 % of the intruder's work at
         // V0 = 0.1 mm/s, where grains stick and unstick all the time (issue: trade).
-        let mut basal_loss = zeroed - (f_loss[0] * v_mid[0] + f_loss[1] * v_mid[1]) * dt;
-        if let Some(u) = zeroed_drift {
-            let f_contact = [f[0] - f_loss[0], f[1] - f_loss[1]];
-            basal_loss += (f_contact[0] * u[0] + f_contact[1] * u[1]) * dt;
+        let mut basal_loss = 0.0;
+        if self.ledger {
+            basal_loss = zeroed - (f_loss[0] * v_mid[0] + f_loss[1] * v_mid[1]) * dt;
+            if let Some(u) = zeroed_drift {
+                let f_contact = [f[0] - f_loss[0], f[1] - f_loss[1]];
+                basal_loss += (f_contact[0] * u[0] + f_contact[1] * u[1]) * dt;
+            }
         }
         if KICK {
             k.v[0] += half * k.f[0] * p.inv_mass;
@@ -606,6 +618,7 @@ mod tests {
                 drift: true,
                 basal: Some(law),
                 viscous,
+                ledger: true,
             };
             let job = || Sweep1 {
                 pass: &pass,
