@@ -314,7 +314,7 @@ pub struct Integration {
     pub allow_unstable_dt: bool,
     /// Whether a traverse books its energy ledger (contact dissipation, history work, basal
     /// loss; D11), which closes its energy budget and watches it for a blow-up. Off, the run's
-    /// dynamics, drag and states are the same bits, its ledger columns NaN, the step ≈ 10 %
+    /// dynamics, drag and states are the same bits, its ledger columns NaN, the step 5–10 %
     /// cheaper (DECISIONS.md D32). Not serialised: it never changes a scene's bytes, so a
     /// stored scene reads as `true`; the traverse's stage key names it when it is off, and a
     /// run's own series says whether it was booked ([`crate::artifact::Run::energy_booked`]).

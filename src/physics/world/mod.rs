@@ -118,7 +118,7 @@ pub struct World {
     pub step_energy: StepEnergy,
     /// Whether the step books its energy ledger: the contacts' dissipation and history work
     /// and the basal loss (D11). Off, the dynamics are the same bits (the ledger only reads
-    /// them) and the step ≈ 10 % cheaper; the step's dissipation and history terms are then
+    /// them) and the step 5–10 % cheaper; the step's dissipation and history terms are then
     /// NaN, so no budget can be closed by mistake on them (DECISIONS.md D32). On by default.
     pub energy_ledger: bool,
     /// The contact lists with their tangential histories (state a checkpoint keeps, through
