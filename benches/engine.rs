@@ -91,7 +91,7 @@ fn kernel(c: &mut Criterion) {
     let mut springs = vec![[[0.0f64; 2]; 4]; groups.len()];
     c.bench_function("hertz_mindlin_x4 laid into lanes × 2048, portable", |b| {
         b.iter(|| {
-            LanesSweep {
+            LanesSweep::<true> {
                 law: &law,
                 groups: black_box(&groups),
                 springs: &mut springs,
@@ -105,7 +105,7 @@ fn kernel(c: &mut Criterion) {
     );
     c.bench_function(&best, |b| {
         b.iter(|| {
-            lanes::with_best_lanes(LanesSweep {
+            lanes::with_best_lanes(LanesSweep::<true> {
                 law: &law,
                 groups: black_box(&groups),
                 springs: &mut springs,
@@ -119,29 +119,19 @@ fn kernel(c: &mut Criterion) {
     let mut springs = vec![[[0.0f64; 2]; 4]; groups.len()];
     c.bench_function(&format!("{best}, frictionless"), |b| {
         b.iter(|| {
-            lanes::with_best_lanes(LanesSweep {
+            lanes::with_best_lanes(LanesSweep::<true> {
                 law: &frictionless,
                 groups: black_box(&groups),
                 springs: &mut springs,
             })
         })
     });
-    // What the energy ledger costs the kernel: its dissipation and history work summed with
-    // the forces (as the pair pass uses them), against the kernel without them.
-    let mut springs = vec![[[0.0f64; 2]; 4]; groups.len()];
-    c.bench_function(&format!("{best}, ledger terms used"), |b| {
-        b.iter(|| {
-            lanes::with_best_lanes(LedgerSweep::<true> {
-                law: &law,
-                groups: black_box(&groups),
-                springs: &mut springs,
-            })
-        })
-    });
+    // The kernel without its energy-ledger terms (`integration.energy_ledger = false`, D32),
+    // against the same contacts with them above.
     let mut springs = vec![[[0.0f64; 2]; 4]; groups.len()];
     c.bench_function(&format!("{best}, no ledger"), |b| {
         b.iter(|| {
-            lanes::with_best_lanes(LedgerSweep::<false> {
+            lanes::with_best_lanes(LanesSweep::<false> {
                 law: &law,
                 groups: black_box(&groups),
                 springs: &mut springs,
@@ -150,15 +140,17 @@ fn kernel(c: &mut Criterion) {
     });
 }
 
-/// [`LanesSweep`] through the kernel with its ledger terms (`LEDGER`) or without, summing them
-/// with the forces' x lanes so that a booked ledger is not optimised away.
-struct LedgerSweep<'a, const LEDGER: bool> {
+/// Groups of four contacts laid into lanes and through the four-lane kernel, their springs
+/// kept; returns the sum of the forces' x lanes and, with `LEDGER`, of the energy-ledger terms
+/// (as the pair pass uses them; before session 27 only the forces were summed, which let the
+/// compiler drop the ledger's arithmetic), so that nothing is optimised away.
+struct LanesSweep<'a, const LEDGER: bool> {
     law: &'a PairLaw,
     groups: &'a [[ContactInput; 4]],
     springs: &'a mut [[[f64; 2]; 4]],
 }
 
-impl<const LEDGER: bool> lanes::WithLanes for LedgerSweep<'_, LEDGER> {
+impl<const LEDGER: bool> lanes::WithLanes for LanesSweep<'_, LEDGER> {
     type Output = f64;
     #[inline(always)]
     fn run<L: lanes::Lanes>(self, isa: L::Isa) -> f64 {
@@ -174,35 +166,6 @@ impl<const LEDGER: bool> lanes::WithLanes for LedgerSweep<'_, LEDGER> {
             let (force, _, dissipation, history_work) =
                 hertz_mindlin_x4_rooted::<L, LEDGER>(self.law, &c, roots, &mut xi4, 3.2e-6);
             f = f + force[0] + dissipation + history_work;
-            let (a, b) = (xi4[0].to_array(), xi4[1].to_array());
-            for l in 0..4 {
-                xi[l] = [a[l], b[l]];
-            }
-        }
-        f.to_array().iter().sum()
-    }
-}
-
-/// Groups of four contacts laid into lanes and through the four-lane kernel, their springs
-/// kept; returns the sum of the forces' x lanes (so that nothing is optimised away).
-struct LanesSweep<'a> {
-    law: &'a PairLaw,
-    groups: &'a [[ContactInput; 4]],
-    springs: &'a mut [[[f64; 2]; 4]],
-}
-
-impl lanes::WithLanes for LanesSweep<'_> {
-    type Output = f64;
-    #[inline(always)]
-    fn run<L: lanes::Lanes>(self, isa: L::Isa) -> f64 {
-        let mut f = L::splat(isa, 0.0);
-        for (g, xi) in self.groups.iter().zip(self.springs.iter_mut()) {
-            let c = ContactLanes::<L>::from_inputs_in(isa, [&g[0], &g[1], &g[2], &g[3]]);
-            let mut xi4 = [
-                L::from_array(isa, [xi[0][0], xi[1][0], xi[2][0], xi[3][0]]),
-                L::from_array(isa, [xi[0][1], xi[1][1], xi[2][1], xi[3][1]]),
-            ];
-            f = f + hertz_mindlin_x4(self.law, &c, &mut xi4, 3.2e-6).0[0];
             let (a, b) = (xi4[0].to_array(), xi4[1].to_array());
             for l in 0..4 {
                 xi[l] = [a[l], b[l]];
