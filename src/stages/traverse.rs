@@ -33,7 +33,7 @@ pub const TRAVERSE_ALGORITHM: u32 = 4;
 
 /// The scene as it enters a traverse key and artefact: performance-only knobs normalised, and
 /// the energy ledger's switch at its default, as a stored scene reads (the key marks it
-/// apart, [`stage_params`]).
+/// apart, `stage_params`).
 pub fn canonical_scene(scene: &Scene) -> Scene {
     let mut s = scene.clone();
     s.integration.skin = 0.0;
