@@ -398,6 +398,8 @@ fn a_run_without_its_energy_ledger_moves_no_bit_of_the_dynamics() {
             r.x_intruder,
             r.fc_x,
             r.fc_y,
+            r.fc,
+            r.fb_x,
             r.ft,
             r.fc_mean,
             r.ft_mean,
@@ -408,7 +410,8 @@ fn a_run_without_its_energy_ledger_moves_no_bit_of_the_dynamics() {
             r.elastic_energy,
             r.work_intruder,
         ];
-        (r.step, r.contacts, r.intruder_contacts, v.map(f64::to_bits))
+        let counts = (r.contacts, r.intruder_contacts, r.wall_contacts);
+        (r.step, counts, v.map(f64::to_bits))
     };
     for (ra, rb) in a.series.iter().zip(&b.series) {
         assert_eq!(bits(ra), bits(rb), "t = {}", ra.t);
@@ -423,6 +426,14 @@ fn a_run_without_its_energy_ledger_moves_no_bit_of_the_dynamics() {
         assert!(ra.dissipated_contacts.is_finite() && ra.energy_residual.is_finite());
     }
     assert!(a.series.last().unwrap().dissipated_contacts > 0.0);
+    // The study's stability columns say "not booked" rather than a residual of zero.
+    let (sa, sb) = (
+        dragnet::study::Stability::of(&a.series),
+        dragnet::study::Stability::of(&b.series),
+    );
+    assert!(sa.residual_max.is_finite() && sa.residual_end.is_finite());
+    assert!(sb.residual_max.is_nan() && sb.residual_end.is_nan());
+    assert_eq!(sa.max_overlap.to_bits(), sb.max_overlap.to_bits());
 }
 
 /// A Δt far above the stability estimate (allowed by the documented override) is caught with
