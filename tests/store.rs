@@ -622,3 +622,127 @@ fn gc_removes_orphans_and_stray_files_only() {
     let v = util::run(&["verify", "--store", s], &[]);
     util::assert_ok(&v);
 }
+
+/// Every file of a store with its bytes, to show that a command left it untouched.
+fn store_files(root: &std::path::Path) -> Vec<(std::path::PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut dirs = vec![root.to_path_buf()];
+    while let Some(d) = dirs.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                dirs.push(p);
+            } else {
+                out.push((p.clone(), std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// `import` merges another store's finished stages: afterwards the merged store has the
+/// source's run cached (a rerun simulates nothing and names the same artefact), passes
+/// `verify`, and its journal carries the source's events with their times; the source is not
+/// touched; a second import copies nothing; a damaged source is refused (exit 3) leaving the
+/// destination byte for byte as it was; a store cannot import itself (exit 2); and the
+/// merged store keeps its imported stages once the source is deleted (hard links or copies).
+#[test]
+fn import_merges_another_stores_finished_stages() {
+    let dir = util::temp_dir("import");
+    let (here, there) = (dir.join("here"), dir.join("there"));
+    let tiny = util::root().join("data/scenes/tiny.toml");
+    let short = "traverse.distance=0.004";
+    util::run_scene(&here, &tiny, &[short]);
+    util::run_scene(&there, &tiny, &[short]);
+    let theirs = util::run_scene(&there, &tiny, &[short, "seed=2"]);
+    let (h, t) = (here.to_str().unwrap(), there.to_str().unwrap());
+    let source_before = store_files(&there);
+
+    let here_before = store_files(&here);
+    let dry = util::run(&["import", t, "--dry-run", "--json", "--store", h], &[]);
+    util::assert_ok(&dry);
+    let dry = util::json(&dry);
+    assert_eq!(dry["stages"].as_array().unwrap().len(), 3, "{dry}");
+    assert!(dry["copied"].as_u64().unwrap() > 0, "{dry}");
+    assert_eq!(store_files(&here), here_before, "a dry run wrote");
+
+    let out = util::run(&["import", t, "--json", "--store", h], &[]);
+    util::assert_ok(&out);
+    let report = util::json(&out);
+    let stages: Vec<&str> = report["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["stage"].as_str().unwrap())
+        .collect();
+    assert_eq!(stages, vec!["pack", "traverse", "analyze"], "{report}");
+    assert_eq!(report["already"], 3, "{report}");
+    assert_eq!(report["copied"], dry["copied"], "{report} {dry}");
+    assert_eq!(
+        store_files(&there),
+        source_before,
+        "import wrote into its source"
+    );
+    util::assert_ok(&util::run(&["verify", "--store", h], &[]));
+
+    // The source's events, in its order and with its times, at the end of this journal.
+    let tail = |root: &std::path::Path, key: &str| -> Vec<(f64, String)> {
+        Store::open(root)
+            .unwrap()
+            .journal()
+            .read()
+            .unwrap()
+            .into_iter()
+            .filter(|e| e.event.key() == key)
+            .map(|e| (e.time, serde_json::to_string(&e.event).unwrap()))
+            .collect()
+    };
+    let key = theirs["traverse"]["key"].as_str().unwrap();
+    assert!(!tail(&there, key).is_empty());
+    assert_eq!(tail(&here, key), tail(&there, key));
+
+    let again = util::run_scene(&here, &tiny, &[short, "seed=2"]);
+    assert_eq!(again["pack"]["cached"], true, "{again}");
+    assert_eq!(again["traverse"]["cached"], true, "{again}");
+    assert_eq!(
+        again["traverse"]["artifact"],
+        theirs["traverse"]["artifact"]
+    );
+
+    let twice = util::run(&["import", t, "--json", "--store", h], &[]);
+    util::assert_ok(&twice);
+    let twice = util::json(&twice);
+    assert_eq!(
+        (twice["copied"].as_u64(), twice["events"].as_u64()),
+        (Some(0), Some(0))
+    );
+
+    // A damaged source: refused before anything is written here.
+    let other = dir.join("other");
+    util::run_scene(&other, &tiny, &[short, "seed=3"]);
+    let run3 = Store::open(&other).unwrap();
+    let victim = run3.list_objects().unwrap()[0];
+    let file = object_file(&other, &victim);
+    let mut bytes = std::fs::read(&file).unwrap();
+    let last = bytes.len() - 1;
+    bytes[last] ^= 1;
+    std::fs::write(&file, bytes).unwrap();
+    let before = store_files(&here);
+    let bad = util::run(&["import", other.to_str().unwrap(), "--store", h], &[]);
+    assert_eq!(bad.status.code(), Some(3), "{bad:?}");
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains(&victim.hex()),
+        "{bad:?}"
+    );
+    assert_eq!(store_files(&here), before, "a refused import wrote here");
+
+    let same = util::run(&["import", h, "--store", h], &[]);
+    assert_eq!(same.status.code(), Some(2), "{same:?}");
+
+    // Linked or copied, the objects are this store's own: the source can go.
+    std::fs::remove_dir_all(&there).unwrap();
+    util::assert_ok(&util::run(&["verify", "--store", h], &[]));
+    let last = util::run_scene(&here, &tiny, &[short, "seed=2"]);
+    assert_eq!(last["traverse"]["cached"], true, "{last}");
+}

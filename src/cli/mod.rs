@@ -5,6 +5,7 @@ mod analyze;
 mod bench;
 mod du;
 mod gc;
+mod import;
 mod pack;
 mod report;
 mod store_cmds;
@@ -38,7 +39,8 @@ use dragnet::study::run::StudyError;
                   dragnet export STATE_ID --format csv\n  \
                   dragnet run data/scenes/two-grains.toml\n  \
                   dragnet sweep pipeline/paper.toml --plan\n  \
-                  dragnet verify; dragnet du RUN_ID; dragnet gc --dry-run"
+                  dragnet verify; dragnet du RUN_ID; dragnet gc --dry-run\n  \
+                  dragnet import OTHER_STORE         (its finished stages: merge a sweep run elsewhere)"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -107,6 +109,8 @@ enum Command {
     Du(du::DuArgs),
     /// Remove orphan objects and stray temporary files (`--dry-run` lists them).
     Gc(gc::GcArgs),
+    /// Copy another store's finished stages into this one (to merge the stores of a sweep).
+    Import(import::ImportArgs),
 }
 
 /// Errors of the command line, sorted by exit code.
@@ -226,6 +230,7 @@ pub fn main() -> ExitCode {
         Command::Bench(a) => bench::cmd_bench(a),
         Command::Du(a) => du::cmd_du(a),
         Command::Gc(a) => gc::cmd_gc(a),
+        Command::Import(a) => import::cmd_import(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

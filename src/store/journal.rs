@@ -172,6 +172,16 @@ impl Journal {
 
     /// Appends one event under the journal lock, fsynced.
     pub fn append(&self, event: Event) -> Result<()> {
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_secs_f64())
+            .unwrap_or(0.0);
+        self.append_entries([(now, event)])
+    }
+
+    /// Appends events with the times they carry (an import keeps the source's), chained
+    /// after the last line, in one write under the journal lock, fsynced once.
+    pub fn append_entries(&self, events: impl IntoIterator<Item = (f64, Event)>) -> Result<()> {
         let lock = OpenOptions::new()
             .create(true)
             .truncate(false)
@@ -186,20 +196,18 @@ impl Journal {
             .write(true)
             .open(&self.path)
             .map_err(io_err("open", &self.path))?;
-        let (prev, end) = self.tail(&mut f)?;
+        let (mut prev, end) = self.tail(&mut f)?;
         f.seek(SeekFrom::Start(end))
             .map_err(io_err("seek", &self.path))?;
-        let entry = JournalEntry {
-            prev,
-            time: std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map(|d| d.as_secs_f64())
-                .unwrap_or(0.0),
-            event,
-        };
-        let mut line = serde_json::to_vec(&entry).expect("events serialise");
-        line.push(b'\n');
-        f.write_all(&line)
+        let mut lines = Vec::new();
+        for (time, event) in events {
+            let entry = JournalEntry { prev, time, event };
+            let line = serde_json::to_vec(&entry).expect("events serialise");
+            prev = line_hash(&line);
+            lines.extend_from_slice(&line);
+            lines.push(b'\n');
+        }
+        f.write_all(&lines)
             .map_err(io_err("append to", &self.path))?;
         f.sync_data().map_err(io_err("fsync", &self.path))?;
         drop(lock);

@@ -17,6 +17,7 @@
 pub mod codec;
 pub mod filter;
 pub mod gc;
+pub mod import;
 pub mod journal;
 
 use std::fmt;
@@ -30,6 +31,7 @@ use serde::de::DeserializeOwned;
 use sha2::{Digest, Sha256};
 
 pub use gc::{GcError, GcReport};
+pub use import::{ImportError, ImportReport};
 pub use journal::{Event, Journal, JournalEntry};
 
 /// Version of the object and journal formats, part of every object's hashed bytes and of
@@ -402,6 +404,32 @@ impl Store {
         Ok(())
     }
 
+    /// Puts a hard link to the object file `from` (another store's) at `path`, through
+    /// `tmp/` and a rename like [`Store::write_atomic`]; false (nothing done) where the file
+    /// systems differ or links are refused, for the caller to copy instead.
+    pub(crate) fn link_atomic(&self, path: &Path, from: &Path) -> bool {
+        let Some(dir) = path.parent() else {
+            return false;
+        };
+        let tmp = self.root.join("tmp").join(format!(
+            "{}.{}.{}",
+            path.file_name().and_then(|s| s.to_str()).unwrap_or("obj"),
+            std::process::id(),
+            unique_suffix()
+        ));
+        if fs::create_dir_all(dir).is_err() || fs::hard_link(from, &tmp).is_err() {
+            return false;
+        }
+        if fs::rename(&tmp, path).is_err() {
+            let _ = fs::remove_file(&tmp);
+            return false;
+        }
+        if let Ok(d) = File::open(dir) {
+            let _ = d.sync_all();
+        }
+        true
+    }
+
     /// Reads an object's kind and value bytes (without the canonical prefix), verifying the
     /// hash.
     pub fn read_raw(&self, id: &ObjectId) -> Result<(String, Vec<u8>)> {
@@ -416,6 +444,12 @@ impl Store {
             }
             Err(e) => return Err(io_err("read", &path)(e)),
         };
+        self.decode_file(id, &data)
+    }
+
+    /// Decodes the bytes of object `id`'s file (as [`Store::read_raw`] reads them), verifying
+    /// the header, the frame and the hash: the kind and the value bytes.
+    fn decode_file(&self, id: &ObjectId, data: &[u8]) -> Result<(String, Vec<u8>)> {
         let corrupt = |reason: String| StoreError::Corrupt {
             id: id.hex(),
             reason,
