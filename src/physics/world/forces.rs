@@ -162,37 +162,7 @@ pub(super) fn pair_range(
     outs: &mut [PairOut],
     sums: &mut [ContactSum],
 ) {
-    /// One work item's arguments, for the lane dispatch.
-    struct Item<'s, 'a> {
-        shared: &'s Shared<'a>,
-        grains: Grains<'s>,
-        range: &'s PairRange,
-        pairs: &'s mut [Pair],
-        outs: &'s mut [PairOut],
-        sums: &'s mut [ContactSum],
-    }
-    impl WithLanes for Item<'_, '_> {
-        type Output = ();
-        #[inline(always)]
-        fn run<L: Lanes>(self, isa: L::Isa) {
-            // Two direct calls, not a function pointer: a pointer would call the item
-            // outside the lanes' region, its vector operations each a call (20× slower).
-            let Item {
-                shared,
-                grains,
-                range,
-                pairs,
-                outs,
-                sums,
-            } = self;
-            if shared.ledger {
-                pair_range_in::<L, true>(isa, shared, grains, range, pairs, outs, sums)
-            } else {
-                pair_range_in::<L, false>(isa, shared, grains, range, pairs, outs, sums)
-            }
-        }
-    }
-    with_best_lanes(Item {
+    with_best_lanes(RangeItem {
         shared,
         grains,
         range,
@@ -202,17 +172,41 @@ pub(super) fn pair_range(
     })
 }
 
+/// One work item's arguments ([`pair_range`]'s), for the lane dispatch.
+struct RangeItem<'s, 'a> {
+    shared: &'s Shared<'a>,
+    grains: Grains<'s>,
+    range: &'s PairRange,
+    pairs: &'s mut [Pair],
+    outs: &'s mut [PairOut],
+    sums: &'s mut [ContactSum],
+}
+
+impl WithLanes for RangeItem<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<L: Lanes>(self, isa: L::Isa) {
+        // Two direct calls, not a function pointer: a pointer would call the item outside
+        // the lanes' region, its vector operations each a call (20× slower).
+        if self.shared.ledger {
+            pair_range_in::<L, true>(isa, self)
+        } else {
+            pair_range_in::<L, false>(isa, self)
+        }
+    }
+}
+
 /// [`pair_range`] in lanes `L`, the ledger terms computed only if `LEDGER`.
 #[inline(always)]
-fn pair_range_in<L: Lanes, const LEDGER: bool>(
-    isa: L::Isa,
-    shared: &Shared<'_>,
-    grains: Grains<'_>,
-    range: &PairRange,
-    pairs: &mut [Pair],
-    outs: &mut [PairOut],
-    sums: &mut [ContactSum],
-) {
+fn pair_range_in<L: Lanes, const LEDGER: bool>(isa: L::Isa, item: RangeItem<'_, '_>) {
+    let RangeItem {
+        shared,
+        grains,
+        range,
+        pairs,
+        outs,
+        sums,
+    } = item;
     let &Shared {
         law,
         applied,
