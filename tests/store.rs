@@ -746,3 +746,45 @@ fn import_merges_another_stores_finished_stages() {
     let last = util::run_scene(&here, &tiny, &[short, "seed=2"]);
     assert_eq!(last["traverse"]["cached"], true, "{last}");
 }
+
+/// `verify` on a store that a stage is writing to reports no missing object: the writer makes
+/// each object durable before it journals it, and `verify` reads the journal before it lists
+/// the objects (read the other way round, every object journaled during the re-hashing was
+/// reported missing, and `verify` of a store with a sweep running exited 3).
+#[test]
+fn verify_of_a_store_in_use_reports_no_missing_object() {
+    let dir = util::temp_dir("verify-busy");
+    let root = dir.join("s");
+    util::run_tiny(&root);
+    let done = std::sync::atomic::AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        scope.spawn(|| {
+            let store = Store::open(&root).unwrap();
+            for step in 0..400u64 {
+                let id = store.put("note", &format!("state {step}")).unwrap();
+                store
+                    .journal()
+                    .append(Event::Checkpoint {
+                        key: "busy".into(),
+                        label: "snapshot".into(),
+                        step,
+                        t: step as f64,
+                        object: id.hex(),
+                    })
+                    .unwrap();
+            }
+            done.store(true, std::sync::atomic::Ordering::SeqCst);
+        });
+        let store = Store::open(&root).unwrap();
+        let mut checks = 0;
+        while !done.load(std::sync::atomic::Ordering::SeqCst) || checks == 0 {
+            let r = store.verify().unwrap();
+            assert!(
+                r.missing.is_empty(),
+                "check {checks}: missing {:?}",
+                r.missing
+            );
+            checks += 1;
+        }
+    });
+}

@@ -678,8 +678,14 @@ impl Store {
 
     /// Re-hashes every object, checks the journal's hash chain and lists the objects that no
     /// journal event names (see [`Store::verify_with`] for the ones nothing names).
+    ///
+    /// The journal is read before the objects are listed: a stage running meanwhile makes
+    /// its objects durable before it journals them, so every object the journal named then
+    /// is on disk by the listing, and a store in use is never reported as missing objects
+    /// (read the other way round, the objects a sweep journaled during the re-hashing were).
     pub fn verify(&self) -> Result<VerifyReport> {
         let mut report = VerifyReport::default();
+        let read = self.journal().read_checked();
         let ids = self.list_objects()?;
         report.objects = ids.len();
         for id in &ids {
@@ -687,7 +693,6 @@ impl Store {
                 report.corrupt.push((id.hex(), e.to_string()));
             }
         }
-        let read = self.journal().read_checked();
         report.journal_lines = read.entries.len();
         report.journal_notes = read.notes;
         report.journal_errors = read.errors;
