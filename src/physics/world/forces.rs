@@ -154,32 +154,19 @@ fn add_second(s: &mut ContactSum, out: &PairOut) {
 ///
 /// The item runs in the CPU's best lanes ([`with_best_lanes`]: one AVX register where the
 /// CPU has x86-64-v3, else two SSE2 halves), the same bits either way.
-pub(super) fn pair_range(
-    shared: &Shared<'_>,
-    grains: Grains<'_>,
-    range: &PairRange,
-    pairs: &mut [Pair],
-    outs: &mut [PairOut],
-    sums: &mut [ContactSum],
-) {
-    with_best_lanes(RangeItem {
-        shared,
-        grains,
-        range,
-        pairs,
-        outs,
-        sums,
-    })
+pub(super) fn pair_range(item: RangeItem<'_, '_>) {
+    with_best_lanes(item)
 }
 
-/// One work item's arguments ([`pair_range`]'s), for the lane dispatch.
-struct RangeItem<'s, 'a> {
-    shared: &'s Shared<'a>,
-    grains: Grains<'s>,
-    range: &'s PairRange,
-    pairs: &'s mut [Pair],
-    outs: &'s mut [PairOut],
-    sums: &'s mut [ContactSum],
+/// One work item of the pair pass ([`pair_range`]): what every range reads, the grains, the
+/// range, and its parts of the pair list, of the outputs and of the sums.
+pub(super) struct RangeItem<'s, 'a> {
+    pub(super) shared: &'s Shared<'a>,
+    pub(super) grains: Grains<'s>,
+    pub(super) range: &'s PairRange,
+    pub(super) pairs: &'s mut [Pair],
+    pub(super) outs: &'s mut [PairOut],
+    pub(super) sums: &'s mut [ContactSum],
 }
 
 impl WithLanes for RangeItem<'_, '_> {

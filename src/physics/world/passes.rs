@@ -3,7 +3,7 @@
 //! work in `per_grain.rs`.
 
 use super::bodies::{IntruderPass, WallPass, add_body_contacts, add_wall_work};
-use super::forces::{CrossPairs, Grains, Shared, pair_range};
+use super::forces::{CrossPairs, Grains, RangeItem, Shared, pair_range};
 use super::per_grain::{BlockShare, PerGrain};
 use super::*;
 use crate::physics::lanes::with_best_lanes;
@@ -274,7 +274,14 @@ impl ThreadPass<'_> {
                 let len = range.pair_hi - range.pair_lo;
                 let (p, o) = (front(&mut pairs, len), front(&mut outs, len));
                 let s = front(&mut sums, range.grain_hi - range.grain_lo);
-                pair_range(shared, own, range, p, o, s);
+                pair_range(RangeItem {
+                    shared,
+                    grains: own,
+                    range,
+                    pairs: p,
+                    outs: o,
+                    sums: s,
+                });
             }
         }
         add_body_contacts(grains.cs, grain_lo, intruder, walls);
