@@ -375,12 +375,7 @@ impl Store {
     pub fn write_atomic(&self, path: &Path, bytes: &[u8]) -> Result<()> {
         let dir = path.parent().expect("object paths have a parent");
         fs::create_dir_all(dir).map_err(io_err("create directory", dir))?;
-        let tmp = self.root.join("tmp").join(format!(
-            "{}.{}.{}",
-            path.file_name().and_then(|s| s.to_str()).unwrap_or("obj"),
-            std::process::id(),
-            unique_suffix()
-        ));
+        let tmp = self.tmp_path(path);
         {
             let mut f = File::create(&tmp).map_err(io_err("create", &tmp))?;
             let written = match injected_write_fault() {
@@ -404,6 +399,17 @@ impl Store {
         Ok(())
     }
 
+    /// A fresh name in `tmp/` for a file on its way to `path`: `name.PID.suffix`, the pid
+    /// telling [`Store::sweep_tmp`] whether its writer still runs.
+    fn tmp_path(&self, path: &Path) -> PathBuf {
+        self.root.join("tmp").join(format!(
+            "{}.{}.{}",
+            path.file_name().and_then(|s| s.to_str()).unwrap_or("obj"),
+            std::process::id(),
+            unique_suffix()
+        ))
+    }
+
     /// Puts a hard link to the object file `from` (another store's) at `path`, through
     /// `tmp/` and a rename like [`Store::write_atomic`]; false (nothing done) where the file
     /// systems differ or links are refused, for the caller to copy instead.
@@ -411,12 +417,7 @@ impl Store {
         let Some(dir) = path.parent() else {
             return false;
         };
-        let tmp = self.root.join("tmp").join(format!(
-            "{}.{}.{}",
-            path.file_name().and_then(|s| s.to_str()).unwrap_or("obj"),
-            std::process::id(),
-            unique_suffix()
-        ));
+        let tmp = self.tmp_path(path);
         if fs::create_dir_all(dir).is_err() || fs::hard_link(from, &tmp).is_err() {
             return false;
         }
