@@ -17,7 +17,7 @@ use std::collections::BTreeSet;
 use std::fs;
 
 use super::journal::JournalEntry;
-use super::{Event, ObjectId, Store, StoreError, io_err};
+use super::{Event, ObjectId, Store, StoreError, walk_references};
 
 /// What an import found, and copied unless it was a dry run.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -134,44 +134,38 @@ impl Store {
         // store untouched. Files are read one at a time, not held (a store of gigabytes).
         let read_source =
             |id: &ObjectId| -> std::result::Result<(Vec<u8>, String, Vec<u8>), ImportError> {
-                let path = source.object_path(id);
-                let data = fs::read(&path).map_err(|e| {
-                    if e.kind() == std::io::ErrorKind::NotFound {
+                let data = source.read_file(id).map_err(|e| match e {
+                    StoreError::NotFound { .. } => {
                         damaged(format!("object {id} is named but missing"))
-                    } else {
-                        ImportError::Store(io_err("read", &path)(e))
                     }
+                    e => ImportError::Store(e),
                 })?;
                 let (kind, body) = source
                     .decode_file(id, &data)
                     .map_err(|e| damaged(e.to_string()))?;
                 Ok((data, kind, body))
             };
-        let mut seen: BTreeSet<ObjectId> = entries.iter().flat_map(|e| e.event.objects()).collect();
-        let mut queue: Vec<ObjectId> = seen.iter().copied().collect();
+        let roots: BTreeSet<ObjectId> = entries.iter().flat_map(|e| e.event.objects()).collect();
         let mut copy = Vec::new();
-        while let Some(id) = queue.pop() {
-            let (data, kind, body) = read_source(&id)?;
-            for r in references(&kind, &body) {
-                if seen.insert(r) {
-                    queue.push(r);
-                }
-            }
-            if self.read_raw(&id).is_ok() {
+        walk_references(roots, |id| {
+            let (data, kind, body) = read_source(id)?;
+            if self.read_raw(id).is_ok() {
                 report.present += 1;
             } else {
                 report.copied += 1;
                 report.bytes += data.len() as u64;
-                copy.push(id);
+                copy.push(*id);
             }
-        }
+            Ok::<_, ImportError>(references(&kind, &body))
+        })?;
         if !dry_run {
-            // Read and checked again: what is written is what was just verified.
             for id in &copy {
-                let (data, ..) = read_source(id)?;
+                // A link shares the file just verified (object files are never modified); a
+                // copy writes bytes read and checked again.
                 if self.link_atomic(&self.object_path(id), &source.object_path(id)) {
                     report.linked += 1;
                 } else {
+                    let (data, ..) = read_source(id)?;
                     self.write_atomic(&self.object_path(id), &data)?;
                 }
             }

@@ -434,18 +434,23 @@ impl Store {
     /// Reads an object's kind and value bytes (without the canonical prefix), verifying the
     /// hash.
     pub fn read_raw(&self, id: &ObjectId) -> Result<(String, Vec<u8>)> {
+        self.decode_file(id, &self.read_file(id)?)
+    }
+
+    /// The bytes of object `id`'s file as stored (not yet checked; [`Store::decode_file`]
+    /// checks them).
+    fn read_file(&self, id: &ObjectId) -> Result<Vec<u8>> {
         let path = self.object_path(id);
-        let data = match fs::read(&path) {
-            Ok(d) => d,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                return Err(StoreError::NotFound {
+        fs::read(&path).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::NotFound {
+                StoreError::NotFound {
                     id: id.hex(),
                     root: self.root.clone(),
-                });
+                }
+            } else {
+                io_err("read", &path)(e)
             }
-            Err(e) => return Err(io_err("read", &path)(e)),
-        };
-        self.decode_file(id, &data)
+        })
     }
 
     /// Decodes the bytes of object `id`'s file (as [`Store::read_raw`] reads them), verifying
@@ -638,28 +643,22 @@ impl Store {
             .iter()
             .flat_map(|e| e.event.objects())
             .collect();
-        let mut reached = journal.clone();
-        let mut queue: Vec<ObjectId> = journal.iter().copied().collect();
         let mut lost = std::collections::BTreeSet::new();
-        while let Some(id) = queue.pop() {
-            let (kind, bytes) = match self.read_raw(&id) {
-                Ok(r) => r,
+        let reached = walk_references(journal.clone(), |id| {
+            Ok::<_, std::convert::Infallible>(match self.read_raw(id) {
+                Ok((kind, bytes)) => references(&kind, &bytes),
                 // A part that a reached object names and that is gone (a corrupt one is
                 // already listed as corrupt).
                 Err(StoreError::NotFound { .. }) => {
-                    if !journal.contains(&id) {
+                    if !journal.contains(id) {
                         lost.insert(id.hex());
                     }
-                    continue;
+                    Vec::new()
                 }
-                Err(_) => continue,
-            };
-            for r in references(&kind, &bytes) {
-                if reached.insert(r) {
-                    queue.push(r);
-                }
-            }
-        }
+                Err(_) => Vec::new(),
+            })
+        })
+        .unwrap_or_else(|never| match never {});
         let mut orphans = Vec::new();
         for hex in &report.orphans {
             let Ok(id) = hex.parse::<ObjectId>() else {
@@ -708,6 +707,25 @@ impl Store {
         report.missing = named.difference(&on_disk).map(|i| i.hex()).collect();
         Ok(report)
     }
+}
+
+/// Every object reachable from `roots`, each visited once: `visit` gives the ids an object
+/// names (for [`Store::verify_with`] and `import`, which read and check it on the way); the
+/// first error it returns ends the walk.
+pub(crate) fn walk_references<E>(
+    roots: std::collections::BTreeSet<ObjectId>,
+    mut visit: impl FnMut(&ObjectId) -> std::result::Result<Vec<ObjectId>, E>,
+) -> std::result::Result<std::collections::BTreeSet<ObjectId>, E> {
+    let mut queue: Vec<ObjectId> = roots.iter().copied().collect();
+    let mut reached = roots;
+    while let Some(id) = queue.pop() {
+        for r in visit(&id)? {
+            if reached.insert(r) {
+                queue.push(r);
+            }
+        }
+    }
+    Ok(reached)
 }
 
 /// Fault injection for the tests of failed writes: with `DRAGNET_FAIL_WRITE=N` in the
