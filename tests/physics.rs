@@ -744,6 +744,8 @@ proptest! {
             .map(|&(delta, angle, vx, vy, spin, x0, x1, zero_spring)| {
                 // Some springs exactly zero: the sliding branch's |F_t| = 0 case.
                 let xi = if zero_spring < 0.2 { [0.0; 2] } else { [x0, x1] };
+                // Some overlaps exactly zero (a listed pair at r = r_i + r_j after rounding).
+                let delta = if zero_spring > 0.9 { 0.0 } else { delta };
                 (
                     ContactInput {
                         n: [angle.cos(), angle.sin()],
@@ -783,6 +785,41 @@ proptest! {
             }
         }
     }
+}
+
+/// A listed pair can touch with δ = 0 exactly: r² just below (r_i + r_j)², whose root rounds
+/// to r_i + r_j (seen in the study's V0 = 0.5 mm/s seed-1 traverse at t = 165.88 s, pair
+/// 7712–7713). Then k_t = 0 and the history work's k_t/δ is 0/0: its term must be 0, not NaN,
+/// or the energy ledger's sum stays NaN for the rest of the run. Scalar and lanes alike.
+#[test]
+fn a_contact_at_zero_overlap_does_no_history_work() {
+    use dragnet::physics::lanes::{WithLanes, with_best_lanes};
+    let grain = Elastic {
+        young: 4.14e6,
+        poisson: 0.5,
+    };
+    let law = PairLaw::new(grain, grain, 0.3, 0.5, false);
+    let dt = 1.28e-5;
+    let input = ContactInput {
+        n: [0.6, 0.8],
+        delta: 0.0,
+        sqrt_r_eff: (0.00111f64).sqrt(),
+        sqrt_m_eff: (2.6e-5f64).sqrt(),
+        v_rel: [-1e-4, 2e-4],
+        spin: 1e-3,
+    };
+    let spring = [3e-7, -2e-7];
+    let mut xi = spring;
+    let out = hertz_mindlin(&law, &input, &mut xi, dt);
+    assert_eq!(out.history_work, 0.0, "scalar history work at δ = 0");
+    assert!(out.dissipation.is_finite() && out.force.iter().all(|f| *f == 0.0));
+    let lanes = with_best_lanes(KernelInLanes {
+        law,
+        inputs: [input; 4],
+        xi: [spring; 4],
+        dt,
+    });
+    assert_eq!(lanes[4], [0.0; 4], "lanes' history work at δ = 0");
 }
 
 /// Walls that move inward do work on the grains they push: each step's boundary work is

@@ -208,8 +208,15 @@ pub fn hertz_mindlin_booked<const LEDGER: bool>(
     let sn = sx * nx + sy * ny;
     sx -= sn * nx;
     sy -= sn * ny;
-    // k_t ∝ √δ: Δk_t = k_t Δδ/(2δ) with Δδ = −v_n Δt.
-    let history_work = -0.25 * k_t * v_n * dt / c.delta * xi2_old - 0.5 * k_t * sn * sn;
+    // k_t ∝ √δ: Δk_t = k_t Δδ/(2δ) with Δδ = −v_n Δt. A listed pair whose r² lies just
+    // below (r_i + r_j)² can have r = r_i + r_j after the square root's rounding: δ = 0,
+    // k_t = 0, and k_t/δ is 0/0. Its spring holds no energy then, so its term is 0 (seen
+    // once in 1.9×10⁷ steps of the paper's packing; the NaN stuck in the ledger's sum).
+    let history_work = if c.delta > 0.0 {
+        -0.25 * k_t * v_n * dt / c.delta * xi2_old - 0.5 * k_t * sn * sn
+    } else {
+        0.0
+    };
     // 3. elastic trial force, 4./5. Coulomb cap or damped stick.
     let mut ftx = -k_t * sx;
     let mut fty = -k_t * sy;
@@ -352,8 +359,11 @@ pub fn hertz_mindlin_x4_rooted<L: Lanes, const LEDGER: bool>(
     let sn = sx * nx + sy * ny;
     sx -= sn * nx;
     sy -= sn * ny;
-    let history_work =
-        splat(-0.25) * k_t * v_n * dt4 / c.delta * xi2_old - splat(0.5) * k_t * sn * sn;
+    // δ = 0 after the root's rounding gives 0 ([`hertz_mindlin_booked`]).
+    let history_work = c.delta.gt(zero).select(
+        splat(-0.25) * k_t * v_n * dt4 / c.delta * xi2_old - splat(0.5) * k_t * sn * sn,
+        zero,
+    );
     let mut ftx = -k_t * sx;
     let mut fty = -k_t * sy;
     let cap = splat(law.friction) * f_n.abs();
