@@ -793,7 +793,7 @@ proptest! {
 /// or the energy ledger's sum stays NaN for the rest of the run. Scalar and lanes alike.
 #[test]
 fn a_contact_at_zero_overlap_does_no_history_work() {
-    use dragnet::physics::lanes::{WithLanes, with_best_lanes};
+    use dragnet::physics::lanes::with_best_lanes;
     let grain = Elastic {
         young: 4.14e6,
         poisson: 0.5,
