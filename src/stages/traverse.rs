@@ -28,8 +28,9 @@ pub const ROI_FRACTION: f64 = 0.4;
 
 /// Version of the traverse algorithm, part of the stage key: bump it with any change that
 /// changes a run's bytes (2: energy budget columns in the series; 3: `Run::continued`; 4: the
-/// basal loss of a zeroed grain books the work its contacts did during its last drift).
-pub const TRAVERSE_ALGORITHM: u32 = 4;
+/// basal loss of a zeroed grain books the work its contacts did during its last drift; 5: a
+/// contact at δ = 0 books no history work, where 0/0 had made the ledger NaN).
+pub const TRAVERSE_ALGORITHM: u32 = 5;
 
 /// The scene as it enters a traverse key and artefact: performance-only knobs normalised, and
 /// the energy ledger's switch at its default, as a stored scene reads (the key marks it
