@@ -211,7 +211,8 @@ pub fn hertz_mindlin_booked<const LEDGER: bool>(
     // k_t ∝ √δ: Δk_t = k_t Δδ/(2δ) with Δδ = −v_n Δt. A listed pair whose r² lies just
     // below (r_i + r_j)² can have r = r_i + r_j after the square root's rounding: δ = 0,
     // k_t = 0, and k_t/δ is 0/0. Its spring holds no energy then, so its term is 0 (seen
-    // once in 1.9×10⁷ steps of the paper's packing; the NaN stuck in the ledger's sum).
+    // once in the study's 43 traverses; the NaN stuck in the ledger's sum, DECISIONS.md
+    // D32). δ < 0 cannot come out: r² < fl((r_i + r_j)²) keeps the root ≤ r_i + r_j.
     let history_work = if c.delta > 0.0 {
         -0.25 * k_t * v_n * dt / c.delta * xi2_old - 0.5 * k_t * sn * sn
     } else {
