@@ -97,6 +97,50 @@ fn unstable(
     Ok(err)
 }
 
+/// The energy watch on one series row of a run with the ledger on: `Some(what)` when the
+/// ledger has gone non-finite (the watch could no longer fire: a NaN compares false, which is
+/// how a δ = 0 contact's 0/0 once disabled it silently, D32) or when the grains hold more
+/// energy than the intruder and the history model gave them, by half the work or more: what
+/// an integration blow-up looks like. A residual of the other sign, or a few percent, is
+/// bookkeeping (the literal basal rule, for one, zeroes velocities the contact law has used).
+/// The excess must also pass 1 % of the energy the packing held at the start (`energy0`): the
+/// booking error on dissipating that energy is first order in Δt, and in a nearly quasi-static
+/// run (V0 = 0.1 mm/s, W ≈ 10⁻⁹ J after a second) it alone passed half the work, a false alarm
+/// (data/validation). A blow-up multiplies the stored energy and passes both at once. Without
+/// the ledger the columns are NaN by design and only the state's finiteness and overlap are
+/// watched.
+fn energy_alarm(row: &SeriesRow, energy0: f64, ledger: bool) -> Option<String> {
+    if !ledger {
+        return None;
+    }
+    let (n, t) = (row.step, row.t);
+    let columns = [
+        ("work_intruder", row.work_intruder),
+        ("dissipated_contacts", row.dissipated_contacts),
+        ("dissipated_basal", row.dissipated_basal),
+        ("history_work", row.history_work),
+        ("energy_residual", row.energy_residual),
+    ];
+    if let Some((name, x)) = columns.iter().find(|(_, x)| !x.is_finite()) {
+        return Some(format!(
+            "the energy ledger's {name} is {x} at step {n} (t = {t:.5} s) while the state is \
+             finite: the energy watch cannot run. This is a bookkeeping fault to report; \
+             `--set integration.energy_ledger=false` steps the same dynamics without the \
+             ledger (a run of its own key)"
+        ));
+    }
+    if row.work_intruder > 1e-9
+        && -row.energy_residual > (0.5 * row.work_intruder).max(0.01 * energy0)
+    {
+        return Some(format!(
+            "energy from nowhere at step {n} (t = {t:.5} s): the grains gained {:.3e} J more \
+             than the {:.3e} J of work done on them",
+            -row.energy_residual, row.work_intruder
+        ));
+    }
+    None
+}
+
 /// Progress report: (step, total steps, intruder x, latest |F_D,total|).
 pub type Progress<'a> = &'a mut dyn FnMut(u64, u64, f64, f64);
 
@@ -450,27 +494,8 @@ pub fn run_from(
                         row.max_overlap,
                         t0 + w.time()
                     ));
-                } else if row.work_intruder > 1e-9
-                    // (Without the ledger the residual is NaN and this test never fires; the
-                    // finiteness and overlap tests above still watch the run.)
-                    && -row.energy_residual > (0.5 * row.work_intruder).max(0.01 * stats.energy0)
-                {
-                    // The grains hold more energy than the intruder and the history model gave
-                    // them, by half the work or more: what an integration blow-up looks like.
-                    // (A residual of the other sign, or a few percent, is bookkeeping: the
-                    // literal basal rule, for one, zeroes velocities the contact law has used.)
-                    // The excess must also pass 1 % of the energy the packing held at the
-                    // start: the booking error on dissipating that energy is first order in
-                    // Δt, and in a nearly quasi-static run (V0 = 0.1 mm/s, W ≈ 10⁻⁹ J after a
-                    // second) it alone passed half the work, a false alarm (data/validation).
-                    // A blow-up multiplies the stored energy and passes both at once.
-                    bad = Some(format!(
-                        "energy from nowhere at step {n} (t = {:.5} s): the grains gained \
-                         {:.3e} J more than the {:.3e} J of work done on them",
-                        t0 + w.time(),
-                        -row.energy_residual,
-                        row.work_intruder
-                    ));
+                } else if let Some(what) = energy_alarm(&row, stats.energy0, ledger) {
+                    bad = Some(what);
                 }
                 last_ft = ft_mag;
                 pending.push(row);
@@ -704,5 +729,55 @@ pub fn references(kind: &str, body: &[u8]) -> Vec<ObjectId> {
             decode::<snapshot::StateDelta>(body).map_or(Vec::new(), |d| vec![d.base])
         }
         _ => Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row of a quiet run: 1 mJ of work, most of it dissipated, a small residual.
+    fn quiet_row() -> SeriesRow {
+        SeriesRow {
+            step: 1000,
+            t: 0.5,
+            work_intruder: 1e-3,
+            dissipated_contacts: 6e-4,
+            dissipated_basal: 3e-4,
+            history_work: 1e-5,
+            energy_residual: -2e-5,
+            ..SeriesRow::default()
+        }
+    }
+
+    #[test]
+    fn the_energy_watch_passes_a_quiet_row_and_fires_on_energy_from_nowhere() {
+        assert_eq!(energy_alarm(&quiet_row(), 1e-4, true), None);
+        let blow_up = SeriesRow {
+            energy_residual: -0.8e-3,
+            ..quiet_row()
+        };
+        let what = energy_alarm(&blow_up, 1e-4, true).expect("half the work from nowhere");
+        assert!(what.contains("energy from nowhere"), "{what}");
+    }
+
+    #[test]
+    fn a_non_finite_ledger_stops_the_run_instead_of_silencing_its_watch() {
+        // The δ = 0 fault of session 30 (D32): one pair's 0/0 history work made the running
+        // sum NaN, and every later `-residual > bound` compared false.
+        for nan in [f64::NAN, f64::INFINITY] {
+            let row = SeriesRow {
+                history_work: nan,
+                energy_residual: nan,
+                ..quiet_row()
+            };
+            let what = energy_alarm(&row, 1e-4, true).expect("a NaN ledger is an alarm");
+            assert!(
+                what.contains("history_work") && what.contains("step 1000"),
+                "{what}"
+            );
+            // Without the ledger the columns are NaN by design, and nothing fires.
+            assert_eq!(energy_alarm(&row, 1e-4, false), None);
+        }
     }
 }

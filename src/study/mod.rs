@@ -91,7 +91,14 @@ impl Stability {
                     .iter()
                     .filter(|r| r.work_intruder >= 0.05 * w_end && r.work_intruder > 0.0)
                     .map(|r| rel(r).abs())
-                    .fold(0.0, f64::max)
+                    // Not `f64::max`, which drops a NaN: a ledger gone non-finite must show.
+                    .fold(0.0, |m: f64, x| {
+                        if m.is_nan() || x.is_nan() {
+                            f64::NAN
+                        } else {
+                            m.max(x)
+                        }
+                    })
             } else {
                 f64::NAN
             },
@@ -747,5 +754,23 @@ mod tests {
             fd.contains("1: 0.210 ± 0.010 N") && fd.contains("F(100 %)/F(0.1 %) = 10.0 ± 0.7"),
             "{fd}"
         );
+    }
+
+    #[test]
+    fn a_ledger_gone_nan_mid_run_shows_in_residual_max() {
+        let rows: Vec<crate::artifact::SeriesRow> = (1..=10)
+            .map(|i| crate::artifact::SeriesRow {
+                work_intruder: i as f64 * 1e-3,
+                dissipated_contacts: i as f64 * 9e-4,
+                energy_residual: if i == 6 { f64::NAN } else { -1e-5 * i as f64 },
+                ..Default::default()
+            })
+            .collect();
+        let s = Stability::of(&rows);
+        assert!(s.residual_max.is_nan(), "{}", s.residual_max);
+        let mut fine = rows.clone();
+        fine[5].energy_residual = -4e-5;
+        // The largest |residual|/W of the finite rows: 1e-5 i / 1e-3 i = 1 %.
+        assert!((Stability::of(&fine).residual_max - 0.01).abs() < 1e-12);
     }
 }
