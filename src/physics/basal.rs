@@ -207,6 +207,39 @@ pub struct BasalLanes<L> {
     pub inv_mass: L,
 }
 
+/// What [`literal_mean_in_lanes`] decides for four grains, lane k for grain k, in the rows the
+/// lanes hold it in, so that a sweep in lanes reads it back as vectors (the per-grain pass's
+/// sweep 2): the basal force, the velocity a held grain takes, and the held lanes as a mask.
+/// [`Self::outcomes`] gives the four [`BasalOutcome`]s. Aligned to a cache line, so that no
+/// row's 32-byte store or load straddles two lines: unaligned (160-byte records), the lanes'
+/// sweep 2 ran 6–9 % slower than the scalar one on a traversed state on Zen 3, aligned 5–11 %
+/// faster (data/validation/README.md, "Session 31").
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C, align(64))]
+pub struct BasalOutcomeRows {
+    /// Basal force F_b, x and y (N).
+    pub force: [[f64; 4]; 2],
+    /// The velocity w a held lane takes, x and y (m/s); not used where not held.
+    pub velocity: [[f64; 4]; 2],
+    /// All bits set in a held (stuck) lane, zero in the others.
+    pub held: [f64; 4],
+}
+
+impl BasalOutcomeRows {
+    /// The four grains' outcomes: a held lane sets its velocity to w and is stuck.
+    #[inline(always)]
+    pub fn outcomes(&self) -> [BasalOutcome; 4] {
+        std::array::from_fn(|l| {
+            let held = self.held[l].to_bits() != 0;
+            BasalOutcome {
+                force: [self.force[0][l], self.force[1][l]],
+                set_velocity: held.then_some([self.velocity[0][l], self.velocity[1][l]]),
+                stuck: held,
+            }
+        })
+    }
+}
+
 /// [`literal_mean_x4`] on inputs already in lanes.
 #[inline(always)]
 pub fn literal_mean_in_lanes<L: Lanes>(
@@ -215,6 +248,17 @@ pub fn literal_mean_in_lanes<L: Lanes>(
     v_threshold: f64,
     rows: &BasalLanes<L>,
 ) -> [BasalOutcome; 4] {
+    literal_mean_rows(isa, reference_dt, v_threshold, rows).outcomes()
+}
+
+/// [`literal_mean_in_lanes`], its outcome left in rows ([`BasalOutcomeRows`]).
+#[inline(always)]
+pub fn literal_mean_rows<L: Lanes>(
+    isa: L::Isa,
+    reference_dt: f64,
+    v_threshold: f64,
+    rows: &BasalLanes<L>,
+) -> BasalOutcomeRows {
     let splat = |x: f64| L::splat(isa, x);
     let zero = splat(0.0);
     let (ux, uy) = (rows.u[0], rows.u[1]);
@@ -248,17 +292,11 @@ pub fn literal_mean_in_lanes<L: Lanes>(
         let inv = rows.dynamic_force / norm2.sqrt();
         (held.select(-fx, -dx * inv), held.select(-fy, -dy * inv))
     };
-    let (force_x, force_y) = (force_x.to_array(), force_y.to_array());
-    let (wx, wy) = (wx.to_array(), wy.to_array());
-    let held = held.to_array();
-    std::array::from_fn(|l| {
-        let held = held[l].to_bits() != 0;
-        BasalOutcome {
-            force: [force_x[l], force_y[l]],
-            set_velocity: held.then_some([wx[l], wy[l]]),
-            stuck: held,
-        }
-    })
+    BasalOutcomeRows {
+        force: [force_x.to_array(), force_y.to_array()],
+        velocity: [wx.to_array(), wy.to_array()],
+        held: held.to_array(),
+    }
 }
 
 /// Branch 2(a): the grain sticks; the basal force balances the others exactly.

@@ -3,9 +3,12 @@
 
 use super::*;
 use crate::physics::basal::{
-    BasalGrain, BasalLanes, BasalOutcome, BasalVariant, basal_friction, literal_mean_in_lanes,
+    BasalGrain, BasalLanes, BasalOutcome, BasalOutcomeRows, BasalVariant, basal_friction,
+    literal_mean_in_lanes, literal_mean_rows,
 };
 use crate::physics::lanes::{Lanes, WithLanes, with_best_lanes};
+
+mod lanes;
 
 impl World {
     /// The step's energy ledger from the blocks' partial sums (contact dissipation, basal
@@ -78,8 +81,9 @@ impl<'a> BlockShare<'a> {
     /// `kick` the second half-kick, if `drift` the next step's first half-kick and drift; its
     /// ledger terms summed in grain order and its largest squared drift speed into its partial.
     pub(super) fn run(self, pass: &PerGrain) {
-        BLOCK_OUTCOMES.with_borrow_mut(|outcomes| {
+        BLOCK_OUTCOMES.with_borrow_mut(|(outcomes, rows)| {
             outcomes.resize(REDUCE_CHUNK, BasalOutcome::default());
+            rows.resize(REDUCE_CHUNK / 4, BasalOutcomeRows::default());
             let blocks = self
                 .ks
                 .chunks_mut(REDUCE_CHUNK)
@@ -95,6 +99,7 @@ impl<'a> BlockShare<'a> {
                     ps,
                     ss,
                     bo: &mut outcomes[..n],
+                    rows: &mut rows[..n / 4],
                     cs,
                     terms: None,
                 });
@@ -108,14 +113,16 @@ impl<'a> BlockShare<'a> {
     pub(super) fn record(self, pass: &PerGrain, terms: &mut [[f64; 4]]) {
         let n = self.ks.len();
         debug_assert!(n <= REDUCE_CHUNK && terms.len() == n);
-        BLOCK_OUTCOMES.with_borrow_mut(|outcomes| {
+        BLOCK_OUTCOMES.with_borrow_mut(|(outcomes, rows)| {
             outcomes.resize(REDUCE_CHUNK, BasalOutcome::default());
+            rows.resize(REDUCE_CHUNK / 4, BasalOutcomeRows::default());
             with_best_lanes(BlockJob {
                 pass,
                 ks: self.ks,
                 ps: self.ps,
                 ss: self.ss,
                 bo: &mut outcomes[..n],
+                rows: &mut rows[..n / 4],
                 cs: self.cs,
                 terms: Some(terms),
             });
@@ -127,9 +134,10 @@ thread_local! {
     /// The basal rule's outcomes of the block a thread works on: written by sweep 1 and read
     /// by sweep 2 while they are in the core's nearest cache, one block's worth per thread
     /// (allocated once), rather than a grain-long scratch streamed through memory each step
-    /// (at 127k grains that was 96 bytes a grain of memory traffic).
-    static BLOCK_OUTCOMES: std::cell::RefCell<Vec<BasalOutcome>> =
-        const { std::cell::RefCell::new(Vec::new()) };
+    /// (at 127k grains that was 96 bytes a grain of memory traffic). With them, the same
+    /// block's outcomes in rows of four, for the traverse's sweep 2 in lanes.
+    static BLOCK_OUTCOMES: std::cell::RefCell<(Vec<BasalOutcome>, Vec<BasalOutcomeRows>)> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
 }
 
 /// What the per-grain pass reads besides its blocks of grains. The sweeps are methods, each
@@ -210,16 +218,27 @@ impl PerGrain {
     ) {
         // One loop per case, so that the traverse's (no drag) has no test in it.
         if self.viscous > 0.0 {
-            self.rule_in_lanes_with::<L, true>(isa, reference_dt, ks, cs, ps, bo, b)
+            self.rule_in_lanes_with::<L, true, false>(isa, reference_dt, ks, cs, ps, bo, &mut [], b)
         } else {
-            self.rule_in_lanes_with::<L, false>(isa, reference_dt, ks, cs, ps, bo, b)
+            self.rule_in_lanes_with::<L, false, false>(
+                isa,
+                reference_dt,
+                ks,
+                cs,
+                ps,
+                bo,
+                &mut [],
+                b,
+            )
         }
     }
 
-    /// [`Self::rule_in_lanes`] for a scene with (`VISCOUS`) or without viscous drag.
+    /// [`Self::rule_in_lanes`] for a scene with (`VISCOUS`) or without viscous drag; with
+    /// `ROWS` each full group's outcome goes into `rows` as the lanes hold it (for the lanes'
+    /// sweep 2, `lanes.rs`), the last one to three grains' into `bo` as always.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn rule_in_lanes_with<L: Lanes, const VISCOUS: bool>(
+    fn rule_in_lanes_with<L: Lanes, const VISCOUS: bool, const ROWS: bool>(
         &self,
         isa: L::Isa,
         reference_dt: f64,
@@ -227,14 +246,16 @@ impl PerGrain {
         cs: &[ContactSum],
         ps: &[GrainProps],
         bo: &mut [BasalOutcome],
+        rows: &mut [BasalOutcomeRows],
         b: &BasalLaw,
     ) {
         let full = ks.len() - ks.len() % 4;
-        for (((k4, c4), p4), o4) in ks[..full]
+        for (q, (((k4, c4), p4), o4)) in ks[..full]
             .chunks_exact(4)
             .zip(cs[..full].chunks_exact(4))
             .zip(ps[..full].chunks_exact(4))
             .zip(bo[..full].chunks_exact_mut(4))
+            .enumerate()
         {
             let [ux, uy, _, _] = L::transpose([
                 motion(isa, &k4[0]),
@@ -271,12 +292,16 @@ impl PerGrain {
                 dynamic_force: dynamic_force * scale,
                 inv_mass,
             };
-            o4.copy_from_slice(&literal_mean_in_lanes::<L>(
-                isa,
-                reference_dt,
-                b.v_threshold,
-                &lanes,
-            ));
+            if ROWS {
+                rows[q] = literal_mean_rows::<L>(isa, reference_dt, b.v_threshold, &lanes);
+            } else {
+                o4.copy_from_slice(&literal_mean_in_lanes::<L>(
+                    isa,
+                    reference_dt,
+                    b.v_threshold,
+                    &lanes,
+                ));
+            }
         }
         for (((k, c), p), out) in ks[full..]
             .iter()
@@ -400,6 +425,9 @@ struct BlockJob<'p, 'b> {
     ps: &'b [GrainProps],
     ss: &'b mut [bool],
     bo: &'b mut [BasalOutcome],
+    /// The `literal-mean` rule's outcomes of each full group of four grains in rows, where
+    /// sweep 2 runs in lanes (`finish_in_lanes`); `bo` then holds only the last one to three.
+    rows: &'b mut [BasalOutcomeRows],
     /// The grains' contact sums (grain pairs, intruder, walls), zeroed once read (the pair
     /// pass of the next step adds to them from +0.0).
     cs: &'b mut [ContactSum],
@@ -432,10 +460,10 @@ impl BlockJob<'_, '_> {
     #[inline(always)]
     fn finish_drift<const VISCOUS: bool, const BASAL: bool, const KICK: bool>(self) -> [f64; 4] {
         match (self.pass.drift, self.terms.is_some()) {
-            (true, false) => self.finish_loop::<VISCOUS, BASAL, KICK, true, false>(),
-            (false, false) => self.finish_loop::<VISCOUS, BASAL, KICK, false, false>(),
-            (true, true) => self.finish_loop::<VISCOUS, BASAL, KICK, true, true>(),
-            (false, true) => self.finish_loop::<VISCOUS, BASAL, KICK, false, true>(),
+            (true, false) => self.finish_loop::<VISCOUS, BASAL, KICK, true, false>([0.0; 4]),
+            (false, false) => self.finish_loop::<VISCOUS, BASAL, KICK, false, false>([0.0; 4]),
+            (true, true) => self.finish_loop::<VISCOUS, BASAL, KICK, true, true>([0.0; 4]),
+            (false, true) => self.finish_loop::<VISCOUS, BASAL, KICK, false, true>([0.0; 4]),
         }
     }
 
@@ -449,6 +477,7 @@ impl BlockJob<'_, '_> {
         const RECORD: bool,
     >(
         self,
+        mut sum: [f64; 4],
     ) -> [f64; 4] {
         let BlockJob {
             pass,
@@ -456,10 +485,10 @@ impl BlockJob<'_, '_> {
             ps,
             ss,
             bo,
+            rows: _,
             cs,
             terms,
         } = self;
-        let mut sum = [0.0; 4];
         let terms = terms.unwrap_or_default();
         for (g, ((((k, c), p), s), out)) in ks
             .iter_mut()
@@ -507,7 +536,29 @@ impl WithLanes for BlockJob<'_, '_> {
                     variant: BasalVariant::LiteralMean { reference_dt },
                     ..
                 },
-            ) => pass.rule_in_lanes::<L>(isa, *reference_dt, ks, cs, ps, bo, b),
+            ) => {
+                // The traverse's case (a fused step, no viscous drag, into the block's
+                // partial): sweep 2 in lanes too, reading the rule's rows (`lanes.rs`).
+                if pass.viscous == 0.0 && pass.kick && pass.drift && self.terms.is_none() {
+                    let rows = &mut *self.rows;
+                    pass.rule_in_lanes_with::<L, false, true>(
+                        isa,
+                        *reference_dt,
+                        ks,
+                        cs,
+                        ps,
+                        bo,
+                        rows,
+                        b,
+                    );
+                    return if pass.ledger {
+                        self.finish_in_lanes::<L, true>(isa)
+                    } else {
+                        self.finish_in_lanes::<L, false>(isa)
+                    };
+                }
+                pass.rule_in_lanes::<L>(isa, *reference_dt, ks, cs, ps, bo, b)
+            }
             Some(b) => {
                 for (((k, c), p), out) in ks.iter().zip(cs).zip(ps).zip(bo.iter_mut()) {
                     *out = pass.rule(k, c, p, b);
@@ -552,24 +603,16 @@ mod tests {
         }
     }
 
-    /// The default rule's inputs gathered from the grain records (four fields at a time,
-    /// transposed) give every grain the scalar rule's outcome bit for bit, in the portable
-    /// lanes and in the CPU's best: grains still, slow and fast, unloaded, held and breaking
-    /// away, with thresholds that differ from grain to grain (so that a field taken for its
-    /// neighbour shows), in groups of four that mix the branches and groups that are all held
-    /// (where the lanes skip the dynamic branch), without and with viscous drag. The last three grains of the block
-    /// go through the scalar rule.
-    #[test]
-    fn gathered_basal_inputs_give_the_scalar_rule() {
-        let (reference_dt, v_threshold) = (1.0e-6, 1.0e-4);
-        let law = BasalLaw {
-            variant: BasalVariant::LiteralMean { reference_dt },
-            v_threshold,
-            scale: 0.7,
-            intruder_force: 0.0,
-        };
-        let mut rng = Rng::new(11);
-        let n = 4 * 40 + 3;
+    /// `n` grains for a block of the per-grain pass, drawn from `seed` around the basal
+    /// threshold speed `v_threshold`: still, slow and fast, unloaded, held and breaking away,
+    /// with thresholds that differ from grain to grain, in groups of four that mix the
+    /// branches and groups that are all held.
+    pub(super) fn random_block(
+        n: usize,
+        seed: u64,
+        v_threshold: f64,
+    ) -> (Vec<Kin>, Vec<ContactSum>, Vec<GrainProps>) {
+        let mut rng = Rng::new(seed);
         let mut ks = Vec::new();
         let mut ps = Vec::new();
         let mut cs = Vec::new();
@@ -609,6 +652,27 @@ mod tests {
                 basal,
             });
         }
+        (ks, cs, ps)
+    }
+
+    /// The default rule's inputs gathered from the grain records (four fields at a time,
+    /// transposed) give every grain the scalar rule's outcome bit for bit, in the portable
+    /// lanes and in the CPU's best: grains still, slow and fast, unloaded, held and breaking
+    /// away, with thresholds that differ from grain to grain (so that a field taken for its
+    /// neighbour shows), in groups of four that mix the branches and groups that are all held
+    /// (where the lanes skip the dynamic branch), without and with viscous drag. The last three grains of the block
+    /// go through the scalar rule.
+    #[test]
+    fn gathered_basal_inputs_give_the_scalar_rule() {
+        let (reference_dt, v_threshold) = (1.0e-6, 1.0e-4);
+        let law = BasalLaw {
+            variant: BasalVariant::LiteralMean { reference_dt },
+            v_threshold,
+            scale: 0.7,
+            intruder_force: 0.0,
+        };
+        let n = 4 * 40 + 3;
+        let (ks, cs, ps) = random_block(n, 11, v_threshold);
         // Without viscous drag (every traverse) and with it (compression).
         for viscous in [0.0, 5.0] {
             let pass = PerGrain {
