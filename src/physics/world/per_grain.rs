@@ -263,18 +263,8 @@ impl PerGrain {
                 motion(isa, &k4[2]),
                 motion(isa, &k4[3]),
             ]);
-            let [fx, fy, _, _] = L::transpose([
-                contact_resultant(isa, &c4[0]),
-                contact_resultant(isa, &c4[1]),
-                contact_resultant(isa, &c4[2]),
-                contact_resultant(isa, &c4[3]),
-            ]);
-            let [inv_mass, _, static_force, dynamic_force] = L::transpose([
-                inverses_and_thresholds(isa, &p4[0]),
-                inverses_and_thresholds(isa, &p4[1]),
-                inverses_and_thresholds(isa, &p4[2]),
-                inverses_and_thresholds(isa, &p4[3]),
-            ]);
+            let [fx, fy, _, _] = contact_rows::<L>(isa, c4);
+            let [inv_mass, _, static_force, dynamic_force] = property_rows::<L>(isa, p4);
             let (mut fx, mut fy) = (fx, fy);
             if VISCOUS {
                 // `viscous_loss`, 0 − (c m) u, added to the contact resultant.
@@ -415,6 +405,28 @@ fn inverses_and_thresholds<L: Lanes>(isa: L::Isa, p: &GrainProps) -> L {
             p.basal.dynamic_force,
         ],
     )
+}
+
+/// Four grains' contact sums as rows: F_x, F_y, torque and dissipation, lane k from grain k.
+#[inline(always)]
+fn contact_rows<L: Lanes>(isa: L::Isa, c4: &[ContactSum]) -> [L; 4] {
+    L::transpose([
+        contact_resultant(isa, &c4[0]),
+        contact_resultant(isa, &c4[1]),
+        contact_resultant(isa, &c4[2]),
+        contact_resultant(isa, &c4[3]),
+    ])
+}
+
+/// Four grains' constants as rows: 1/m, 1/I, μ_s m g and μ_d m g, lane k from grain k.
+#[inline(always)]
+fn property_rows<L: Lanes>(isa: L::Isa, p4: &[GrainProps]) -> [L; 4] {
+    L::transpose([
+        inverses_and_thresholds(isa, &p4[0]),
+        inverses_and_thresholds(isa, &p4[1]),
+        inverses_and_thresholds(isa, &p4[2]),
+        inverses_and_thresholds(isa, &p4[3]),
+    ])
 }
 
 /// One block of the per-grain pass, for the dispatch to the CPU's best instruction set (the
@@ -603,6 +615,18 @@ mod tests {
         }
     }
 
+    /// The default rule for the tests, with its Δt_ref and threshold speed v'.
+    pub(super) fn test_law() -> (BasalLaw, f64, f64) {
+        let (reference_dt, v_threshold) = (1.0e-6, 1.0e-4);
+        let law = BasalLaw {
+            variant: BasalVariant::LiteralMean { reference_dt },
+            v_threshold,
+            scale: 0.7,
+            intruder_force: 0.0,
+        };
+        (law, reference_dt, v_threshold)
+    }
+
     /// `n` grains for a block of the per-grain pass, drawn from `seed` around the basal
     /// threshold speed `v_threshold`: still, slow and fast, unloaded, held and breaking away,
     /// with thresholds that differ from grain to grain, in groups of four that mix the
@@ -664,13 +688,7 @@ mod tests {
     /// go through the scalar rule.
     #[test]
     fn gathered_basal_inputs_give_the_scalar_rule() {
-        let (reference_dt, v_threshold) = (1.0e-6, 1.0e-4);
-        let law = BasalLaw {
-            variant: BasalVariant::LiteralMean { reference_dt },
-            v_threshold,
-            scale: 0.7,
-            intruder_force: 0.0,
-        };
+        let (law, reference_dt, v_threshold) = test_law();
         let n = 4 * 40 + 3;
         let (ks, cs, ps) = random_block(n, 11, v_threshold);
         // Without viscous drag (every traverse) and with it (compression).

@@ -48,18 +48,8 @@ impl BlockJob<'_, '_> {
                 L::from_array(isa, [k4[3].x[0], k4[3].x[1], k4[3].v[0], k4[3].v[1]]),
             ]);
             let omega = L::from_array(isa, [k4[0].omega, k4[1].omega, k4[2].omega, k4[3].omega]);
-            let [fc0, fc1, torque, dissipation] = L::transpose([
-                contact_resultant(isa, &c4[0]),
-                contact_resultant(isa, &c4[1]),
-                contact_resultant(isa, &c4[2]),
-                contact_resultant(isa, &c4[3]),
-            ]);
-            let [inv_mass, inv_inertia, _, _] = L::transpose([
-                inverses_and_thresholds(isa, &p4[0]),
-                inverses_and_thresholds(isa, &p4[1]),
-                inverses_and_thresholds(isa, &p4[2]),
-                inverses_and_thresholds(isa, &p4[3]),
-            ]);
+            let [fc0, fc1, torque, dissipation] = contact_rows::<L>(isa, c4);
+            let [inv_mass, inv_inertia, _, _] = property_rows::<L>(isa, p4);
             let load = |a: [f64; 4]| L::from_array(isa, a);
             let held = load(o4.held);
             let (w0, w1) = (load(o4.velocity[0]), load(o4.velocity[1]));
@@ -132,7 +122,7 @@ impl BlockJob<'_, '_> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::tests::random_block;
+    use super::super::tests::{random_block, test_law};
     use super::*;
 
     /// One block of the per-grain pass through [`BlockJob::run`] in lanes `L` (the lanes'
@@ -189,13 +179,7 @@ mod tests {
     /// the block one by one.
     #[test]
     fn sweep_two_in_lanes_gives_the_scalar_sweep() {
-        let (reference_dt, v_threshold) = (1.0e-6, 1.0e-4);
-        let law = BasalLaw {
-            variant: BasalVariant::LiteralMean { reference_dt },
-            v_threshold,
-            scale: 0.7,
-            intruder_force: 0.0,
-        };
+        let (law, _, v_threshold) = test_law();
         let n = 4 * 40 + 3;
         let (ks, cs, ps) = random_block(n, 23, v_threshold);
         for ledger in [true, false] {
