@@ -113,16 +113,17 @@ impl<'a> BlockShare<'a> {
     pub(super) fn record(self, pass: &PerGrain, terms: &mut [[f64; 4]]) {
         let n = self.ks.len();
         debug_assert!(n <= REDUCE_CHUNK && terms.len() == n);
-        BLOCK_OUTCOMES.with_borrow_mut(|(outcomes, rows)| {
+        BLOCK_OUTCOMES.with_borrow_mut(|(outcomes, _)| {
             outcomes.resize(REDUCE_CHUNK, BasalOutcome::default());
-            rows.resize(REDUCE_CHUNK / 4, BasalOutcomeRows::default());
             with_best_lanes(BlockJob {
                 pass,
                 ks: self.ks,
                 ps: self.ps,
                 ss: self.ss,
                 bo: &mut outcomes[..n],
-                rows: &mut rows[..n / 4],
+                // No rows: a block's continuation records per-grain terms, so its sweep 2
+                // is the scalar one, which reads `bo` only.
+                rows: &mut [],
                 cs: self.cs,
                 terms: Some(terms),
             });

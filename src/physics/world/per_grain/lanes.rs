@@ -5,8 +5,9 @@
 //! The scalar sweep (`finish_loop`) spent ≈ 65 instructions a grain on a kick, a drift and
 //! the ledger's terms of light arithmetic; in lanes, with the rule's outcomes kept in rows
 //! ([`BasalOutcomeRows`]) rather than packed into a [`BasalOutcome`] per grain and unpacked
-//! again, the step takes 260 instructions per particle-step instead of 292 (the default
-//! packing, `data/validation/probes/instructions.sh`) and 4–7 % less time on Zen 3
+//! again, the step takes 260–263 instructions per particle-step instead of 292 on the
+//! default packing and 293 instead of 325 on a traversed state
+//! (`data/validation/probes/instructions.sh`), and 3–11 % less time on Zen 3
 //! (data/validation/README.md, "Session 31").
 
 use super::*;
