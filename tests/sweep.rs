@@ -300,6 +300,63 @@ fn two_sweeps_on_one_store_share_the_work() {
     walls_take_what_the_base_cannot(&std::fs::read_to_string(dir.join("out0/study.csv")).unwrap());
 }
 
+/// `sweep --only` runs a subset under the whole sweep's stage keys: the subset's rows are the
+/// whole sweep's rows for those points, and the whole sweep after it redoes none of the
+/// subset's stages. A pattern that matches no point is bad input (exit 2) that names it and
+/// touches no store.
+#[test]
+fn only_runs_a_subset_under_the_whole_sweeps_keys() {
+    let dir = util::temp_dir("sweep-only");
+    let (store, file) = (dir.join("s"), tiny_sweep());
+    let sweep_with = |extra: &[&str]| {
+        let mut args = vec!["sweep", file.as_str(), "--store", store.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        util::run(&args, &[])
+    };
+    let bad = sweep_with(&["--only", "grid-*,nothing-*"]);
+    assert_eq!(bad.status.code(), Some(2), "{bad:?}");
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("`--only` = nothing-*") && err.contains("grid-scale1.0-phi0.76-s1"),
+        "{err}"
+    );
+    assert!(!store.exists(), "a refused sweep created its store");
+
+    // φ = 0.80 at both basal factors: one packing, two traverses, two analyses.
+    let sub = sweep_with(&["--only", "*-phi0.8-s1"]);
+    util::assert_ok(&sub);
+    let (done_sub, _) = finishes(&store);
+    assert_eq!(done_sub.len(), 5, "{done_sub:?}");
+    let sub_csv =
+        std::fs::read_to_string(dir.join("dragnet-out/sweep-tiny-only-x-phi0.8-s1/study.csv"))
+            .unwrap();
+    let sub_rows: Vec<&str> = sub_csv.lines().skip(1).collect();
+    assert_eq!(sub_rows.len(), 2, "{sub_csv}");
+    assert!(
+        sub_rows.iter().all(|r| r.starts_with("grid-scale")),
+        "{sub_csv}"
+    );
+
+    let whole = sweep_with(&["--out", dir.join("whole").to_str().unwrap()]);
+    util::assert_ok(&whole);
+    let (done, rerun) = finishes(&store);
+    assert_eq!(rerun, 0);
+    assert!(
+        done.values().all(|&n| n == 1),
+        "a stage ran twice: {done:?}"
+    );
+    assert_eq!(done.len(), 10);
+    let whole_csv = std::fs::read_to_string(dir.join("whole/study.csv")).unwrap();
+    assert_eq!(whole_csv.lines().count(), 5, "{whole_csv}");
+    assert_eq!(sub_csv.lines().next(), whole_csv.lines().next());
+    for row in sub_rows {
+        assert!(
+            whole_csv.lines().any(|w| w == row),
+            "{row} not in\n{whole_csv}"
+        );
+    }
+}
+
 /// The walls' share of `study.csv` against the grains' momentum balance: over the averaging
 /// window the intruder's mean push equals the walls' mean load plus the basal friction on the
 /// grains plus the grains' mean rate of momentum change. The base can hold at most

@@ -59,7 +59,8 @@ pub fn run_report(
 }
 
 /// Writes the report page of a finished study (its tables and figures in `dir`); returns its
-/// path. Shared with `sweep`.
+/// path. Shared with `sweep`. `partial` (finished, all) titles a page of a study still
+/// running; `subset` describes the points a `sweep --only` ran.
 pub fn study_report(
     store: &Store,
     file: &Path,
@@ -67,17 +68,21 @@ pub fn study_report(
     dir: &Path,
     out: Option<PathBuf>,
     partial: Option<(usize, usize)>,
+    subset: Option<String>,
 ) -> Result<PathBuf, CliError> {
     let aggs = study::aggregate(rows);
     let checks = study::checks(&aggs);
     let page = out.unwrap_or_else(|| dir.join("report.html"));
-    let title = match partial {
+    let mut title = match partial {
         Some((done, all)) => format!(
             "dragnet study {} (partial: {done} of {all} points finished)",
             file.display()
         ),
         None => format!("dragnet study {}", file.display()),
     };
+    if let Some(subset) = subset {
+        title.push_str(&format!(" ({subset})"));
+    }
     report::write_study_report(store, &title, rows, &aggs, &checks, dir, &page)?;
     Ok(page)
 }
@@ -140,7 +145,7 @@ pub fn cmd_report(args: ReportArgs) -> Result<(), CliError> {
             beside_page(&args.out).unwrap_or_else(|| super::sweep::default_out(prefix, &path));
         let rows = run::results(&store, &sw, &outcomes)?;
         run::write_study(&rows, &sw.scene_text, &dir)?;
-        study_report(&store, &path, &rows, &dir, args.out, partial)?
+        study_report(&store, &path, &rows, &dir, args.out, partial, None)?
     } else {
         let id = store.resolve(&args.target)?;
         let dir = beside_page(&args.out);

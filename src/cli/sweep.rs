@@ -33,9 +33,16 @@ pub struct SweepArgs {
     /// reads), with --status their states, otherwise the study's outcome.
     #[arg(long)]
     json: bool,
-    /// Directory for the study tables (default `dragnet-out/sweep-<file stem>`).
+    /// Directory for the study tables (default `dragnet-out/sweep-<file stem>`, or
+    /// `…-only-<patterns>` with --only).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Only the points whose label matches one of these patterns (comma-separated; `*` any
+    /// characters, `?` one; labels as --plan prints them, e.g. `speed-v00.0001-*`): they run
+    /// with the same stage keys as in the whole sweep, and the tables, figures and report
+    /// cover them alone.
+    #[arg(long, value_delimiter = ',', value_name = "PATTERNS")]
+    only: Vec<String>,
     #[command(flatten)]
     store: StoreArgs,
 }
@@ -72,9 +79,30 @@ pub(super) fn default_out(prefix: &str, file: &std::path::Path) -> PathBuf {
     ))
 }
 
+/// The default output directory of a sweep run with `--only`: the whole sweep's, then
+/// `-only-` and the patterns (`*` written `x`, `?` written `q`, so the name is a plain one).
+fn only_out(file: &std::path::Path, only: &[String]) -> PathBuf {
+    let base = default_out("sweep", file);
+    let tag = only.join("+").replace('*', "x").replace('?', "q").replace(
+        |c: char| !(c.is_ascii_alphanumeric() || "-_.+".contains(c)),
+        "_",
+    );
+    let name = format!(
+        "{}-only-{tag}",
+        base.file_name().and_then(|n| n.to_str()).unwrap_or("sweep")
+    );
+    base.with_file_name(name)
+}
+
 /// Runs `sweep`.
 pub fn cmd_sweep(args: SweepArgs) -> Result<(), CliError> {
-    let sw = sweep::load(&args.file)?;
+    let whole = sweep::load(&args.file)?;
+    let all_points = whole.points.len();
+    let sw = if args.only.is_empty() {
+        whole
+    } else {
+        whole.only(&args.only, &args.file.display().to_string())?
+    };
     if args.plan {
         let v: Vec<serde_json::Value> = sw
             .points
@@ -111,14 +139,24 @@ pub fn cmd_sweep(args: SweepArgs) -> Result<(), CliError> {
     let threads = args.threads.unwrap_or((cores / jobs).max(1));
     let outcomes = run_points(&store, &sw, jobs, threads, &|m| progress_line("sweep", m));
     let failed = check_outcomes(&sw, &outcomes, &args.file)?;
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| default_out("sweep", &args.file));
+    let dir = args.out.clone().unwrap_or_else(|| {
+        if args.only.is_empty() {
+            default_out("sweep", &args.file)
+        } else {
+            only_out(&args.file, &args.only)
+        }
+    });
     let rows = results(&store, &sw, &outcomes)?;
     let report = write_study(&rows, &sw.scene_text, &dir)?;
     dragnet::study::run::study_panels(&store, &rows, &dir)?;
-    let page = super::report::study_report(&store, &args.file, &rows, &dir, None, None)?;
+    let subset = (!args.only.is_empty()).then(|| {
+        format!(
+            "only {}: {} of {all_points} points",
+            args.only.join(", "),
+            sw.points.len()
+        )
+    });
+    let page = super::report::study_report(&store, &args.file, &rows, &dir, None, None, subset)?;
     if args.json {
         println!(
             "{}",

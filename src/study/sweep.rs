@@ -205,6 +205,83 @@ pub fn load(path: &Path) -> Result<Sweep, SceneError> {
     })
 }
 
+impl Sweep {
+    /// The sweep narrowed to the points whose label matches one of `patterns` (`*` stands
+    /// for any run of characters, `?` for one; `speed-*` is a group, `*-s1` a seed), with the
+    /// members that name them: each kept point is the same scene, seed and analysis as in the
+    /// whole sweep, so it has the same stage keys and shares the store's work with it. A
+    /// pattern that matches no point is an error naming it, `origin` (the sweep file) and the
+    /// labels there are.
+    pub fn only(self, patterns: &[String], origin: &str) -> Result<Sweep, SceneError> {
+        if let Some(unmatched) = patterns
+            .iter()
+            .find(|pat| !self.points.iter().any(|p| glob_match(pat, &p.label)))
+        {
+            let labels: Vec<&str> = self.points.iter().map(|p| p.label.as_str()).collect();
+            return Err(SceneError::Invalid {
+                at: origin.to_string(),
+                field: "--only".into(),
+                value: unmatched.clone(),
+                allowed: format!(
+                    "a pattern (`*` any characters, `?` one) that matches one of its {} \
+                     point labels: {}",
+                    labels.len(),
+                    labels.join(", ")
+                ),
+            });
+        }
+        let keep: Vec<bool> = self
+            .points
+            .iter()
+            .map(|p| patterns.iter().any(|pat| glob_match(pat, &p.label)))
+            .collect();
+        let mut new_index = vec![usize::MAX; keep.len()];
+        let mut points = Vec::new();
+        for (k, p) in self.points.into_iter().enumerate() {
+            if keep[k] {
+                new_index[k] = points.len();
+                points.push(p);
+            }
+        }
+        let members = self
+            .members
+            .into_iter()
+            .filter(|(_, k)| keep[*k])
+            .map(|(p, k)| (p, new_index[k]))
+            .collect();
+        Ok(Sweep {
+            points,
+            members,
+            ..self
+        })
+    }
+}
+
+/// Whether `text` matches `pattern`, where `*` stands for any run of characters (none
+/// included) and `?` for exactly one; every other character stands for itself.
+pub fn glob_match(pattern: &str, text: &str) -> bool {
+    let (p, t): (Vec<char>, Vec<char>) = (pattern.chars().collect(), text.chars().collect());
+    // The classic two-pointer walk: on a mismatch, let the last `*` take one more character.
+    let (mut i, mut j) = (0, 0);
+    let mut star: Option<(usize, usize)> = None;
+    while j < t.len() {
+        if i < p.len() && (p[i] == '?' || p[i] == t[j]) {
+            i += 1;
+            j += 1;
+        } else if i < p.len() && p[i] == '*' {
+            star = Some((i, j));
+            i += 1;
+        } else if let Some((si, sj)) = star {
+            i = si + 1;
+            j = sj + 1;
+            star = Some((si, sj + 1));
+        } else {
+            return false;
+        }
+    }
+    p[i..].iter().all(|&c| c == '*')
+}
+
 /// The analysis parameters of a point: the defaults with its `analyze.*` overrides applied.
 /// Known keys: `analyze.snapshot_stride` (analyse every k-th stored state, k ≥ 1: a coarser
 /// snapshot cadence without re-simulating) and `analyze.chain_frames` (0 turns the chain
@@ -239,4 +316,40 @@ pub fn analyze_params(p: &Point) -> Result<AnalyzeParams, SceneError> {
         }
     }
     Ok(a)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::glob_match;
+
+    #[test]
+    fn glob_patterns_match_labels_as_a_shell_would() {
+        let label = "speed-v00.0001-s1";
+        for yes in [
+            "speed-*",
+            "*-s1",
+            "speed-v00.0001-s?",
+            "*",
+            label,
+            "s*1",
+            "*0001*",
+        ] {
+            assert!(glob_match(yes, label), "{yes}");
+        }
+        for no in [
+            "speed",
+            "*-s2",
+            "speed-v00.0001-s??",
+            "base-*",
+            "?",
+            "",
+            "s*2",
+        ] {
+            assert!(!glob_match(no, label), "{no}");
+        }
+        assert!(glob_match("", ""));
+        assert!(glob_match("*", ""));
+        assert!(glob_match("a*b*c", "aXbYbZc"));
+        assert!(!glob_match("a*b*c", "aXbYbZ"));
+    }
 }
