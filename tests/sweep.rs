@@ -252,10 +252,28 @@ fn signalled_sweep_is_interrupted_not_failed() {
     assert!(stages.contains(&"interrupted"), "{st}");
     assert!(!stages.contains(&"failed"), "{st}");
     assert_eq!(st["failed"], 0, "{st}");
-    // The signal wrote a checkpoint: the interrupted traverse counts only what it has left.
+    // The signal wrote a checkpoint: the interrupted traverse counts only what it has left,
+    // and says how far along its path it is.
     assert!(work(&st) < all_work, "{st}");
+    let progress = |st: &serde_json::Value, state: &str| -> Vec<f64> {
+        st["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|p| p["traverse"] == state)
+            .map(|p| p["traverse_progress"].as_f64().unwrap())
+            .collect()
+    };
+    let stopped = progress(&st, "interrupted");
+    assert!(
+        !stopped.is_empty() && stopped.iter().all(|&f| f > 0.0 && f < 1.0),
+        "{st}"
+    );
+    assert!(progress(&st, "done").iter().all(|&f| f == 1.0), "{st}");
     util::assert_ok(&sweep(&store, &dir.join("out")));
-    assert_eq!(status(&store)["done"], 4);
+    let end = status(&store);
+    assert_eq!(end["done"], 4);
+    assert_eq!(progress(&end, "done"), [1.0; 4], "{end}");
 }
 
 #[test]

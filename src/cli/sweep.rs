@@ -204,6 +204,7 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
                 serde_json::json!({
                     "label": p.label, "pack": s[0], "traverse": s[1], "analyze": s[2],
                     "state": p.overall, "run": p.run, "analysis": p.analysis,
+                    "traverse_progress": p.traverse_progress,
                 })
             })
             .collect();
@@ -221,14 +222,19 @@ fn print_status(args: &SweepArgs, sw: &sweep::Sweep) -> Result<(), CliError> {
         return Ok(());
     }
     println!(
-        "{:<40} {:<12} {:<12} {:<12} run",
+        "{:<40} {:<12} {:<17} {:<12} run",
         "point", "pack", "traverse", "analyze"
     );
     for p in &st.points {
         let (s, run) = (p.stages, p.run.as_deref().map_or("-", |r| &r[..12]));
+        // A traverse under way shows how far its last checkpoint is along the path.
+        let traverse = match p.traverse_progress {
+            Some(f) if s[1] != "done" && f > 0.0 => format!("{} {:.1} %", s[1], 100.0 * f),
+            _ => s[1].to_string(),
+        };
         println!(
-            "{:<40} {:<12} {:<12} {:<12} {run}",
-            p.label, s[0], s[1], s[2]
+            "{:<40} {:<12} {traverse:<17} {:<12} {run}",
+            p.label, s[0], s[2]
         );
     }
     println!(

@@ -69,6 +69,9 @@ pub struct PointStatus {
     pub run: Option<String>,
     /// The analysis (full id), once finished.
     pub analysis: Option<String>,
+    /// The share of the traverse's steps behind it: 1 once it finished, else its last
+    /// checkpoint's step over the path's steps (0 before the first); `None` without a store.
+    pub traverse_progress: Option<f64>,
 }
 
 /// Where a sweep stands in a store, and how fast its traverses have run there.
@@ -164,7 +167,7 @@ pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, St
         };
         let cad = traverse::Cadence::of(&scene);
         let mut stages = ["left"; 3];
-        let (mut run, mut analysis) = (None, None);
+        let (mut run, mut analysis, mut traverse_progress) = (None, None, None);
         // The traverse is a function of the scene (and its packing of the scene): points
         // that differ only in their analysis share it.
         let shared = !counted
@@ -175,6 +178,12 @@ pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, St
             if let Some((tkey, id)) = &keys.traverse {
                 stages[1] = key_state(store, journal, tkey);
                 run = id.map(|r| r.hex());
+                let behind = journal.get(tkey).checkpoint_times.last().map(|c| c.1);
+                traverse_progress = Some(if stages[1] == "done" {
+                    1.0
+                } else {
+                    behind.map_or(0.0, |step| step.min(cad.total) as f64 / cad.total as f64)
+                });
                 if !shared {
                     let checkpoints = journal.get(tkey).checkpoint_times.clone();
                     // A traverse stopped part way resumes from its last checkpoint.
@@ -212,6 +221,7 @@ pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, St
             overall,
             run,
             analysis,
+            traverse_progress,
         });
     }
     Ok(SweepStatus {
