@@ -182,7 +182,9 @@ pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, St
                 traverse_progress = Some(if stages[1] == "done" {
                     1.0
                 } else {
-                    behind.map_or(0.0, |step| step.min(cad.total) as f64 / cad.total as f64)
+                    behind.map_or(0.0, |step| {
+                        step.min(cad.total) as f64 / cad.total.max(1) as f64
+                    })
                 });
                 if !shared {
                     let checkpoints = journal.get(tkey).checkpoint_times.clone();
