@@ -94,6 +94,19 @@ fn finishes(store: &std::path::Path) -> (BTreeMap<String, usize>, usize) {
     (done, rerun)
 }
 
+/// Asserts that each of the `stages` stages on `store` finished once and none started again
+/// after it had finished.
+#[track_caller]
+fn assert_each_stage_ran_once(store: &std::path::Path, stages: usize) {
+    let (done, rerun) = finishes(store);
+    assert_eq!(rerun, 0);
+    assert!(
+        done.values().all(|&n| n == 1),
+        "a stage ran twice: {done:?}"
+    );
+    assert_eq!(done.len(), stages);
+}
+
 #[test]
 fn killed_sweep_resumes_without_redoing_work() {
     let dir = util::temp_dir("sweep-kill");
@@ -302,13 +315,7 @@ fn two_sweeps_on_one_store_share_the_work() {
         let o = c.wait_with_output().unwrap();
         util::assert_ok(&o);
     }
-    let (done, rerun) = finishes(&store);
-    assert_eq!(rerun, 0);
-    assert!(
-        done.values().all(|&n| n == 1),
-        "a stage ran twice: {done:?}"
-    );
-    assert_eq!(done.len(), 10);
+    assert_each_stage_ran_once(&store, 10);
     let v = util::run(&["verify", "--store", store.to_str().unwrap()], &[]);
     util::assert_ok(&v);
     assert_eq!(
@@ -357,13 +364,7 @@ fn only_runs_a_subset_under_the_whole_sweeps_keys() {
 
     let whole = sweep_with(&["--out", dir.join("whole").to_str().unwrap()]);
     util::assert_ok(&whole);
-    let (done, rerun) = finishes(&store);
-    assert_eq!(rerun, 0);
-    assert!(
-        done.values().all(|&n| n == 1),
-        "a stage ran twice: {done:?}"
-    );
-    assert_eq!(done.len(), 10);
+    assert_each_stage_ran_once(&store, 10);
     let whole_csv = std::fs::read_to_string(dir.join("whole/study.csv")).unwrap();
     assert_eq!(whole_csv.lines().count(), 5, "{whole_csv}");
     assert_eq!(sub_csv.lines().next(), whole_csv.lines().next());
