@@ -357,8 +357,14 @@ fn only_runs_a_subset_under_the_whole_sweeps_keys() {
             .unwrap();
     let sub_rows: Vec<&str> = sub_csv.lines().skip(1).collect();
     assert_eq!(sub_rows.len(), 2, "{sub_csv}");
-    assert!(
-        sub_rows.iter().all(|r| r.starts_with("grid-scale")),
+    let mut sub_labels: Vec<&str> = sub_rows
+        .iter()
+        .map(|r| r.split(',').next().unwrap())
+        .collect();
+    sub_labels.sort();
+    assert_eq!(
+        sub_labels,
+        ["grid-scale0.1-phi0.8-s1", "grid-scale1.0-phi0.8-s1"],
         "{sub_csv}"
     );
 

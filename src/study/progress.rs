@@ -178,25 +178,25 @@ pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, St
             if let Some((tkey, id)) = &keys.traverse {
                 stages[1] = key_state(store, journal, tkey);
                 run = id.map(|r| r.hex());
-                let behind = journal.get(tkey).checkpoint_times.last().map(|c| c.1);
-                traverse_progress = Some(if stages[1] == "done" {
+                // A traverse stopped part way resumes from its last checkpoint: the steps
+                // behind it count as done, both for its progress and for the work left.
+                let checkpoints = &journal.get(tkey).checkpoint_times;
+                let behind = checkpoints
+                    .last()
+                    .map_or(0, |&(_, step)| step.min(cad.total));
+                let done = stages[1] == "done";
+                traverse_progress = Some(if done {
                     1.0
                 } else {
-                    behind.map_or(0.0, |step| {
-                        step.min(cad.total) as f64 / cad.total.max(1) as f64
-                    })
+                    behind as f64 / cad.total.max(1) as f64
                 });
                 if !shared {
-                    let checkpoints = journal.get(tkey).checkpoint_times.clone();
-                    // A traverse stopped part way resumes from its last checkpoint.
-                    if stages[1] != "done"
-                        && let Some((_, step)) = checkpoints.last()
-                    {
-                        steps_left -= (*step).min(cad.total) as f64 * grains;
+                    if !done {
+                        steps_left -= behind as f64 * grains;
                     }
                     progress.push(Progress {
                         grains,
-                        checkpoints,
+                        checkpoints: checkpoints.clone(),
                     });
                 }
             }
