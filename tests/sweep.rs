@@ -367,6 +367,22 @@ fn only_runs_a_subset_under_the_whole_sweeps_keys() {
         ["grid-scale0.1-phi0.8-s1", "grid-scale1.0-phi0.8-s1"],
         "{sub_csv}"
     );
+    // The φ = 0.76 points have not run: their `--status` times them by the points that
+    // have (the same file in the same store), not by the assumed reference speed.
+    let st = sweep_with(&["--only", "*-phi0.76-*", "--status", "--json"]);
+    util::assert_ok(&st);
+    let st: serde_json::Value = serde_json::from_slice(&st.stdout).unwrap();
+    assert_eq!(st["left"], 2, "{st}");
+    let basis = st["speed_basis"].as_str().unwrap();
+    assert!(
+        basis.starts_with("measured: none of these points has checkpointed yet"),
+        "{basis}"
+    );
+    let ns = st["ns_per_particle_step"].as_f64().unwrap();
+    assert!(
+        ns > 0.0 && ns != dragnet::study::progress::FALLBACK_NS,
+        "{st}"
+    );
 
     let whole = sweep_with(&["--out", dir.join("whole").to_str().unwrap()]);
     util::assert_ok(&whole);

@@ -84,6 +84,10 @@ pub struct SweepStatus {
     pub particle_steps_left: f64,
     /// The rate measured on this sweep's checkpoints, if any.
     pub rate: Option<SweepRate>,
+    /// Whether `rate` comes from the points a narrowed sweep left out ([`Sweep::left_out`]),
+    /// none of its own points having checkpointed yet: the same machine and file, so a
+    /// better guess than [`FALLBACK_NS`].
+    pub rate_from_left_out: bool,
 }
 
 impl SweepStatus {
@@ -115,7 +119,9 @@ impl SweepStatus {
 
     /// Points done and time left in one phrase, as a running sweep's progress lines end.
     pub fn standing(&self) -> String {
-        let rate = if self.rate.is_some() {
+        let rate = if self.rate_from_left_out {
+            "the rate of the sweep's other points".to_string()
+        } else if self.rate.is_some() {
             "the rate so far".to_string()
         } else {
             format!("an assumed {FALLBACK_NS} ns per particle-step")
@@ -130,11 +136,16 @@ impl SweepStatus {
 
     /// Where the rate comes from, in words.
     pub fn basis(&self) -> String {
+        let whose = if self.rate_from_left_out {
+            "none of these points has checkpointed yet; the sweep file's other traverses"
+        } else {
+            "this sweep's traverses"
+        };
         match self.rate {
             Some(r) => format!(
-                "measured: this sweep's traverses in this store ran {:.3e} particle-steps/s \
-                 over {:.2} h of checkpoints, {:.1} points at once, {:.1} ns per \
-                 particle-step each; stops left out",
+                "measured: {whose} in this store ran {:.3e} particle-steps/s over {:.2} h of \
+                 checkpoints, {:.1} points at once, {:.1} ns per particle-step each; stops \
+                 left out",
                 r.particle_steps_per_s,
                 r.busy_s / 3600.0,
                 r.points_at_once,
@@ -150,7 +161,8 @@ impl SweepStatus {
 }
 
 /// Each point's stages in `store` (`None`: no store yet, everything left), the traverse work
-/// left and the rate of the sweep's checkpointed traverses. Runs nothing.
+/// left and the rate of the sweep's checkpointed traverses, or, if none of its points has
+/// checkpointed, that of the points [`Sweep::only`] left out. Runs nothing.
 pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, StudyError> {
     // One read of the journal for every point's keys.
     let journal = store.map(Statuses::read).transpose()?;
@@ -226,10 +238,33 @@ pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, St
             traverse_progress,
         });
     }
+    let mut rate = sweep_rate(&progress);
+    let mut rate_from_left_out = false;
+    if let (None, Some(journal)) = (rate, &journal) {
+        let mut others = Vec::new();
+        for p in &sw.left_out {
+            let scene = crate::scene::load(&sw.scene, &p.overrides)?;
+            let canonical =
+                serde_json::to_string(&traverse::canonical_scene(&scene)).expect("serialises");
+            if !counted.insert(canonical) {
+                continue;
+            }
+            if let Some((tkey, _)) = point_stages(journal, &sw.scene, p)?.traverse {
+                let c = pack::grain_counts(&scene);
+                others.push(Progress {
+                    grains: (c.small + c.large) as f64,
+                    checkpoints: journal.get(&tkey).checkpoint_times.clone(),
+                });
+            }
+        }
+        rate = sweep_rate(&others);
+        rate_from_left_out = rate.is_some();
+    }
     Ok(SweepStatus {
         points,
         particle_steps_left: steps_left,
-        rate: sweep_rate(&progress),
+        rate,
+        rate_from_left_out,
     })
 }
 

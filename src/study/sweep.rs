@@ -97,6 +97,10 @@ pub struct Sweep {
     /// it: a point reached from two groups (the base case of a study usually is) belongs to
     /// both groups' tables and figures.
     pub members: Vec<(Point, usize)>,
+    /// The file's points that [`Sweep::only`] left out (none for a whole sweep): not run, but
+    /// their traverses in the store still say how fast this machine runs the sweep
+    /// (`progress::sweep_status`).
+    pub left_out: Vec<Point>,
 }
 
 fn value_text(v: &toml::Value) -> String {
@@ -202,6 +206,7 @@ pub fn load(path: &Path) -> Result<Sweep, SceneError> {
         scene_text: file.scene.clone(),
         points: unique,
         members,
+        left_out: Vec::new(),
     })
 }
 
@@ -236,11 +241,13 @@ impl Sweep {
             .map(|p| patterns.iter().any(|pat| glob_match(pat, &p.label)))
             .collect();
         let mut new_index = vec![usize::MAX; keep.len()];
-        let mut points = Vec::new();
+        let (mut points, mut left_out) = (Vec::new(), self.left_out);
         for (k, p) in self.points.into_iter().enumerate() {
             if keep[k] {
                 new_index[k] = points.len();
                 points.push(p);
+            } else {
+                left_out.push(p);
             }
         }
         let members = self
@@ -252,6 +259,7 @@ impl Sweep {
         Ok(Sweep {
             points,
             members,
+            left_out,
             ..self
         })
     }
