@@ -172,18 +172,10 @@ pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, St
     // Points that share a traverse (variants that only analyse differently) count it once.
     let mut counted = std::collections::BTreeSet::new();
     for p in &sw.points {
-        let scene = crate::scene::load(&sw.scene, &p.overrides)?;
-        let grains = {
-            let c = pack::grain_counts(&scene);
-            (c.small + c.large) as f64
-        };
+        let (scene, grains, shared) = point_scene(sw, p, &mut counted)?;
         let cad = traverse::Cadence::of(&scene);
         let mut stages = ["left"; 3];
         let (mut run, mut analysis, mut traverse_progress) = (None, None, None);
-        // The traverse is a function of the scene (and its packing of the scene): points
-        // that differ only in their analysis share it.
-        let shared = !counted
-            .insert(serde_json::to_string(&traverse::canonical_scene(&scene)).expect("serialises"));
         if let (Some(store), Some(journal)) = (store, &journal) {
             let keys = point_stages(journal, &sw.scene, p)?;
             stages[0] = key_state(store, journal, &keys.pack.0);
@@ -243,16 +235,13 @@ pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, St
     if let (None, Some(journal)) = (rate, &journal) {
         let mut others = Vec::new();
         for p in &sw.left_out {
-            let scene = crate::scene::load(&sw.scene, &p.overrides)?;
-            let canonical =
-                serde_json::to_string(&traverse::canonical_scene(&scene)).expect("serialises");
-            if !counted.insert(canonical) {
+            let (_, grains, shared) = point_scene(sw, p, &mut counted)?;
+            if shared {
                 continue;
             }
             if let Some((tkey, _)) = point_stages(journal, &sw.scene, p)?.traverse {
-                let c = pack::grain_counts(&scene);
                 others.push(Progress {
-                    grains: (c.small + c.large) as f64,
+                    grains,
                     checkpoints: journal.get(&tkey).checkpoint_times.clone(),
                 });
             }
@@ -266,6 +255,21 @@ pub fn sweep_status(store: Option<&Store>, sw: &Sweep) -> Result<SweepStatus, St
         rate,
         rate_from_left_out,
     })
+}
+
+/// Point `p`'s scene, its grains, and whether its traverse is one `counted` already holds:
+/// the traverse is a function of the scene (and its packing of the scene), so points that
+/// differ only in their analysis share it, and it counts once.
+fn point_scene(
+    sw: &Sweep,
+    p: &super::sweep::Point,
+    counted: &mut std::collections::BTreeSet<String>,
+) -> Result<(crate::scene::Scene, f64, bool), StudyError> {
+    let scene = crate::scene::load(&sw.scene, &p.overrides)?;
+    let c = pack::grain_counts(&scene);
+    let shared = !counted
+        .insert(serde_json::to_string(&traverse::canonical_scene(&scene)).expect("serialises"));
+    Ok((scene, (c.small + c.large) as f64, shared))
 }
 
 /// The rate of the traverses that have at least two checkpoints in a row, or `None` when
