@@ -505,6 +505,58 @@ fn unstable_dt_fails_well_and_a_smaller_dt_continues() {
     assert!(run.series.iter().all(|r| r.max_overlap < 0.5 * 0.004));
 }
 
+/// A granular gas (data/scenes/gas.toml: 175 grains at 0.1 m/s under the paper's contact laws,
+/// whose collisions dissipate far more than the intruder's work) runs to its end with the
+/// energy watch on: its ledger closes to a few per cent of what the contacts dissipated (the
+/// first-order booking of D18), which the watch once took for a blow-up (D36). At 20 times the
+/// step the same gas still stops, on that watch.
+#[test]
+fn a_granular_gas_runs_to_its_end_and_its_blow_up_still_stops() {
+    let dir = util::temp_dir("tr-gas");
+    let store = dir.join("s");
+    let s = store.to_str().unwrap();
+    let gas = util::root().join("data/scenes/gas.toml");
+    let gas = gas.to_str().unwrap();
+    let out = util::run(&["traverse", gas, "--store", s, "--json"], &[]);
+    util::assert_ok(&out);
+    let run = load_run(&store, util::json(&out)["artifact"].as_str().unwrap());
+    let last = run.series.last().unwrap();
+    assert!(
+        (last.t - 0.05).abs() < 2e-4,
+        "reached the end: t = {}",
+        last.t
+    );
+    assert!(run.series.iter().any(|r| r.intruder_contacts > 0));
+    assert!(
+        last.dissipated_contacts > 10.0 * last.work_intruder,
+        "a gas: the contacts dissipate {} J against {} J of work",
+        last.dissipated_contacts,
+        last.work_intruder
+    );
+    assert!(
+        -last.energy_residual < 0.05 * last.dissipated_contacts,
+        "residual {} against {} J dissipated",
+        last.energy_residual,
+        last.dissipated_contacts
+    );
+    let out = util::run(
+        &[
+            "traverse",
+            gas,
+            "--store",
+            s,
+            "--set",
+            "integration.allow_unstable_dt=true",
+            "--set",
+            "integration.dt=2e-4",
+        ],
+        &[],
+    );
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("energy from nowhere"), "{err}");
+}
+
 /// A traverse continued from a checkpoint far along another run's path (the intruder 20 mm
 /// on, so the packing's contacts with it are out of reach) starts from that run's state: at
 /// the same Δt its first drag sample is the original's (the clocks differ only by rounding,

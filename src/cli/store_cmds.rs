@@ -284,8 +284,9 @@ pub enum Format {
     /// Apache Parquet, zstd.
     Parquet,
     /// A LIGGGHTS/LAMMPS `read_data` file (atom_style granular: id type diameter density x y z;
-    /// types 1 small, 2 large, 3 the intruder; density ρh, the areal density that 2D LIGGGHTS
-    /// multiplies by πr² to get the disk's mass). Packings only.
+    /// types 1 small or listed, 2 large, 3 the intruder; density ρh, the areal density that 2D
+    /// LIGGGHTS multiplies by πr² to get the disk's mass), and the grains' velocities and
+    /// spins. Packings only.
     Liggghts,
 }
 

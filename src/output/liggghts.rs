@@ -1,6 +1,14 @@
 //! A packing as a LIGGGHTS data file (`read_data`, atom style sphere): the grains as types 1
 //! (small) and 2 (large) with the paper's densities and thicknesses folded into a sphere
 //! density, the intruder as type 3, so that the reference decks can run dragnet's packing.
+//!
+//! The `Velocities` section holds the stored velocities and spins. Those are the half-step
+//! v^{n−½} of the pre-force state (docs/PHYSICS.md §5.1), and LIGGGHTS reads full-step ones:
+//! the two are the same where the state is force-free (a packing at rest, the granular gas of
+//! `pipeline/check-vs-liggghts.sh`), and differ by ½Δt F/m where grains touch. The intruder
+//! is written at rest: `fix move` gives it its speed from the first step, but LIGGGHTS's setup
+//! force sees this velocity, so a grain touching the intruder at the start feels the
+//! intruder's dashpot in dragnet's first evaluation and not in LIGGGHTS's.
 
 use std::fmt::Write as _;
 
@@ -50,6 +58,20 @@ pub fn data_file(p: &Packing, id: &ObjectId) -> String {
             xi[0],
             xi[1]
         );
+    }
+    let _ = writeln!(s, "\nVelocities\n");
+    for g in 0..n {
+        let _ = writeln!(
+            s,
+            "{} {:?} {:?} 0.0 0.0 0.0 {:?}",
+            g + 1,
+            p.state.vx[g],
+            p.state.vy[g],
+            p.state.omega[g]
+        );
+    }
+    if p.intruder.is_some() {
+        let _ = writeln!(s, "{} 0.0 0.0 0.0 0.0 0.0 0.0", n + 1);
     }
     s
 }

@@ -106,9 +106,14 @@ fn unstable(
 /// The excess must also pass 1 % of the energy the packing held at the start (`energy0`): the
 /// booking error on dissipating that energy is first order in Δt, and in a nearly quasi-static
 /// run (V0 = 0.1 mm/s, W ≈ 10⁻⁹ J after a second) it alone passed half the work, a false alarm
-/// (data/validation). A blow-up multiplies the stored energy and passes both at once. Without
-/// the ledger the columns are NaN by design and only the state's finiteness and overlap are
-/// watched.
+/// (data/validation). And it must pass a quarter of the energy dissipated so far, for the same
+/// reason: in a collisional scene the grains dissipate far more than the intruder's work. The
+/// granular gas of `data/scenes/gas.toml` (175 grains at 0.1 m/s, Δt = 10⁻⁵ s), whose
+/// trajectory is LIGGGHTS's to 10⁻¹⁵ m (`pipeline/check-vs-liggghts.sh`, D36), books 1.9 % of
+/// its dissipation as residual at t = 0.013 s: 1.5 times the intruder's work and 1 % of the
+/// energy it started with, which stopped it there before this third bound. A blow-up
+/// multiplies the stored energy and passes all three at once. Without the ledger the columns are NaN by design and only the state's
+/// finiteness and overlap are watched.
 fn energy_alarm(row: &SeriesRow, energy0: f64, ledger: bool) -> Option<String> {
     if !ledger {
         return None;
@@ -129,9 +134,11 @@ fn energy_alarm(row: &SeriesRow, energy0: f64, ledger: bool) -> Option<String> {
              ledger (a run of its own key)"
         ));
     }
-    if row.work_intruder > 1e-9
-        && -row.energy_residual > (0.5 * row.work_intruder).max(0.01 * energy0)
-    {
+    let dissipated = row.dissipated_contacts + row.dissipated_basal;
+    let bound = (0.5 * row.work_intruder)
+        .max(0.01 * energy0)
+        .max(0.25 * dissipated);
+    if row.work_intruder > 1e-9 && -row.energy_residual > bound {
         return Some(format!(
             "energy from nowhere at step {n} (t = {t:.5} s): the grains gained {:.3e} J more \
              than the {:.3e} J of work done on them",
@@ -759,6 +766,28 @@ mod tests {
         };
         let what = energy_alarm(&blow_up, 1e-4, true).expect("half the work from nowhere");
         assert!(what.contains("energy from nowhere"), "{what}");
+    }
+
+    #[test]
+    fn the_energy_watch_allows_for_a_gas_dissipating_more_than_the_work() {
+        // data/scenes/gas.toml at t = 0.013 s, Δt = 10⁻⁵ s (D36): the residual is 1.9 % of the
+        // dissipation, 1.5 times the intruder's work and 1 % of the 1.1×10⁻⁴ J at the start;
+        // the first-order booking of the dissipation, not a blow-up.
+        let gas = SeriesRow {
+            work_intruder: 7.28e-7,
+            dissipated_contacts: 5.95e-5,
+            dissipated_basal: 0.0,
+            history_work: 1.13e-6,
+            energy_residual: -1.105e-6,
+            ..quiet_row()
+        };
+        assert_eq!(energy_alarm(&gas, 1.1e-4, true), None);
+        // A blow-up of the same gas passes a quarter of what it dissipated.
+        let blow_up = SeriesRow {
+            energy_residual: -2e-5,
+            ..gas
+        };
+        assert!(energy_alarm(&blow_up, 1.1e-4, true).is_some());
     }
 
     #[test]
