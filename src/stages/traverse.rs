@@ -112,8 +112,8 @@ fn unstable(
 /// trajectory is LIGGGHTS's to 10⁻¹⁵ m (`pipeline/check-vs-liggghts.sh`, D36), books 1.9 % of
 /// its dissipation as residual at t = 0.013 s: 1.5 times the intruder's work and 1 % of the
 /// energy it started with, which stopped it there before this third bound. A blow-up
-/// multiplies the stored energy and passes all three at once. Without the ledger the columns are NaN by design and only the state's
-/// finiteness and overlap are watched.
+/// multiplies the stored energy and passes all three at once. Without the ledger the columns
+/// are NaN by design and only the state's finiteness and overlap are watched.
 fn energy_alarm(row: &SeriesRow, energy0: f64, ledger: bool) -> Option<String> {
     if !ledger {
         return None;
