@@ -8,6 +8,7 @@
 
 pub mod analyze;
 pub mod build;
+mod energy_watch;
 pub mod fingerprint;
 pub mod pack;
 pub mod traverse;
