@@ -10,20 +10,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 steps=${1:-5000}
 store=${DRAGNET_STORE:-dragnet-store}
-command -v liggghts > /dev/null || apt-get install -y -qq --no-install-recommends liggghts openmpi-bin > /dev/null
-if [ -n "${DRAGNET_BIN:-}" ]; then
-  bin=$DRAGNET_BIN
-else
-  cargo build --release --quiet
-  bin=target/release/dragnet
-fi
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+source pipeline/liggghts/prepare.sh
 pack=$("$bin" pack data/scenes/paper.toml --store "$store" --json 2> /dev/null \
   | python3 -c 'import json,sys; print(json.load(sys.stdin)["artifact"])')
 "$bin" export "$pack" --format liggghts --out "$work/pack.data" --store "$store" > /dev/null
 cp pipeline/liggghts/bench.in "$work/"
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 rounds=${ROUNDS:-3}
 load=$(cut -d' ' -f1-3 /proc/loadavg)
 # The codes alternate round by round, so that a change of the machine's speed (this VM's moved

@@ -10,15 +10,7 @@
 # Installs liggghts and openmpi-bin with apt if they are missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-command -v liggghts > /dev/null || apt-get install -y -qq --no-install-recommends liggghts openmpi-bin > /dev/null
-if [ -n "${DRAGNET_BIN:-}" ]; then
-  bin=$DRAGNET_BIN
-else
-  cargo build --release --quiet
-  bin=target/release/dragnet
-fi
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+source pipeline/liggghts/prepare.sh
 store=$work/store
 "$bin" traverse data/scenes/gas.toml --store "$store" --json > "$work/run.json"
 run=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["artifact"])' "$work/run.json")
@@ -30,7 +22,6 @@ python3 -c 'import json,sys; [print(s["step"], s["object"]) for s in json.load(o
   | while read -r step object; do
       "$bin" export "$object" --format csv --out "$work/dragnet/$step.csv" --store "$store" > /dev/null
     done
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 (cd "$work/liggghts" && liggghts -var data ../gas.data -var nrun "$steps" -var every 10 -var dt 1e-5 -var v0 0.1 \
   -in "$OLDPWD/pipeline/liggghts/check.in" -log none > liggghts.out 2>&1) \
   || { cat "$work/liggghts/liggghts.out"; exit 1; }
