@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # Cross-code check: dragnet and Debian's LIGGGHTS 3.8, an independent implementation of the
 # same contact law and integrator, on the same grains (data/scenes/gas.toml: 175 grains
-# colliding with each other, the walls and the moving intruder; Hertz with the restitution
-# dashpots of Table II, no friction, no basal friction). Both codes store every grain every
-# 100 steps for 5 000 steps; the check compares positions, full-step velocities, spins and
-# the force on the intruder, and fails if any position differs by more than TOL_X metres
-# (default 1e-12). DECISIONS.md D36 says what it covers and why friction is left out.
+# colliding with each other, the walls and the moving intruder under the paper's contact laws,
+# friction included; no basal friction, which LIGGGHTS lacks). Both codes store every grain
+# every 10 steps for 5 000 steps; the check compares positions, full-step velocities, spins
+# and the force on the intruder, and fails if any position differs by more than TOL_X metres
+# (default 1e-12) or a kind of contact never occurs. DECISIONS.md D36 says what it covers.
 # Usage: bash pipeline/check-vs-liggghts.sh        (DRAGNET_BIN=path checks that binary)
 # Installs liggghts and openmpi-bin with apt if they are missing.
 set -euo pipefail
@@ -22,8 +22,9 @@ python3 -c 'import json,sys; [print(s["step"], s["object"]) for s in json.load(o
   | while read -r step object; do
       "$bin" export "$object" --format csv --out "$work/dragnet/$step.csv" --store "$store" > /dev/null
     done
+deck=$(pwd)/pipeline/liggghts/check.in
 (cd "$work/liggghts" && liggghts -var data ../gas.data -var nrun "$steps" -var every 10 -var dt 1e-5 -var v0 0.1 \
-  -in "$OLDPWD/pipeline/liggghts/check.in" -log none > liggghts.out 2>&1) \
+  -in "$deck" -log none > liggghts.out 2>&1) \
   || { cat "$work/liggghts/liggghts.out"; exit 1; }
 python3 - "$work" "${TOL_X:-1e-12}" <<'PY'
 import csv, glob, math, os, sys
