@@ -362,11 +362,17 @@ pub fn checks(aggs: &[Aggregate]) -> Vec<Check> {
             Some(spread <= 0.3),
         );
     } else {
+        // One speed (a sweep narrowed to one V0, say) has nothing to compare: its drag is shown.
+        let ours = if speed.is_empty() {
+            "no V0 group in this study".to_string()
+        } else {
+            format!("one V0 only, {}", list(&speed, fd, 1.0, " N"))
+        };
         push(
             7,
             "⟨F_D,total⟩ vs V0",
             "roughly the same for 0.1–10 mm/s",
-            "no V0 group in this study".into(),
+            ours,
             "—",
             None,
         );
@@ -721,6 +727,15 @@ mod tests {
         assert_eq!(get(24).pass, Some(false)); // L unchanged: ratio 1
         assert_eq!(get(7).pass, Some(false)); // 0.2 vs 0.4: ±33 % of the mean
         assert_eq!(get(9).pass, None); // no φ group
+        // One speed: not judged, its drag shown.
+        let one = checks(&aggregate(&[row("speed", "traverse.v0", 0.0001, 1, 0.18)]));
+        let r7 = one.iter().find(|c| c.target == 7).expect("listed");
+        assert_eq!(r7.pass, None);
+        assert!(
+            r7.ours.starts_with("one V0 only, 0.0001: 0.180"),
+            "{}",
+            r7.ours
+        );
         // ⟨L⟩ at 100 % within 5 % of the cell's bound (66 against 68.9): the cell sets it, so
         // row 24 is shown but not judged; at 65 (5.7 % below) it is judged.
         let reach = metric("reach_over_dg");
