@@ -12,6 +12,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 source pipeline/liggghts/prepare.sh
 store=$work/store
+# The scene's step, intruder speed, snapshot cadence and wall half-widths, for LIGGGHTS's deck
+# and the comparison (one source: the scene file).
+read -r dt v0 every hx hy <<< "$(python3 -c '
+import sys, tomllib
+s = tomllib.load(open(sys.argv[1], "rb"))
+dt = s["integration"]["dt"]
+print(dt, s["traverse"]["v0"], round(s["traverse"]["snapshot_interval"] / dt), s["cell"]["lx"] / 2, s["cell"]["ly"] / 2)' data/scenes/gas.toml)"
 "$bin" traverse data/scenes/gas.toml --store "$store" --json > "$work/run.json"
 run=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["artifact"])' "$work/run.json")
 "$bin" show "$run" --store "$store" --json > "$work/show.json"
@@ -23,13 +30,12 @@ python3 -c 'import json,sys; [print(s["step"], s["object"]) for s in json.load(o
       "$bin" export "$object" --format csv --out "$work/dragnet/$step.csv" --store "$store" > /dev/null
     done
 deck=$(pwd)/pipeline/liggghts/check.in
-(cd "$work/liggghts" && liggghts -var data ../gas.data -var nrun "$steps" -var every 10 -var dt 1e-5 -var v0 0.1 \
-  -in "$deck" -log none > liggghts.out 2>&1) \
+(cd "$work/liggghts" && liggghts -var data ../gas.data -var nrun "$steps" -var every "$every" -var dt "$dt" \
+  -var v0 "$v0" -var hx "$hx" -var hy "$hy" -in "$deck" -log none > liggghts.out 2>&1) \
   || { cat "$work/liggghts/liggghts.out"; exit 1; }
-python3 - "$work" "${TOL_X:-1e-12}" <<'PY'
+python3 - "$work" "${TOL_X:-1e-12}" "$dt" "$hx" "$hy" <<'PY'
 import csv, glob, math, os, sys
-work, tol = sys.argv[1], float(sys.argv[2])
-dt = 1e-5
+work, tol, dt, hx, hy = sys.argv[1], *map(float, sys.argv[2:])
 def liggghts(step):
     text = open(f"{work}/liggghts/dump.{step}.txt").read()
     rows = text.split("ITEM: ATOMS")[1].strip().split("\n")[1:]
@@ -77,7 +83,7 @@ for step in steps:
     xi, yi = lig[intruder]["x"], lig[intruder]["y"]
     for i, (x, y, r) in enumerate(pts):
         contacts["grain-intruder"] += math.hypot(x - xi, y - yi) < r + lig[intruder]["radius"]
-        contacts["grain-wall"] += sum(abs(c) > 0.04 - r for c in (x, y))
+        contacts["grain-wall"] += (abs(x) > hx - r) + (abs(y) > hy - r)
         for x2, y2, r2 in pts[i + 1:]:
             contacts["grain-grain"] += math.hypot(x - x2, y - y2) < r + r2
 print(f"{len(steps)} stored states of {len(dra)} grains, steps 0 to {steps[-1]}, dt = {dt} s")
